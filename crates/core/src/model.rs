@@ -1,0 +1,695 @@
+//! The validated application model: what an application file declares, as plain data.
+//!
+//! Everything that others refer to lives in a [`Set`] keyed by a typed handle
+//! ([`EntityHandle`], [`SensorHandle`], …). The loader resolves every id string to a handle once;
+//! nothing downstream looks ids up again, and a handle of one kind cannot be passed where another
+//! is expected. A value of [`Application`] is consistent by construction of the loader: every
+//! handle in it points into its own sets, every robot's kinematics is full rank.
+
+use std::collections::HashMap;
+use std::marker::PhantomData;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use crate::geometry::{Pose, Twist, Vec2};
+use crate::kinematics::Drive;
+
+/// A typed index into a [`Set`].
+pub struct Handle<T> {
+    index: u32,
+    _kind: PhantomData<fn() -> T>,
+}
+
+impl<T> Handle<T> {
+    /// The handle of the `index`-th element of its set.
+    pub const fn from_index(index: usize) -> Self {
+        Handle {
+            index: index as u32,
+            _kind: PhantomData,
+        }
+    }
+
+    /// Position in its set, for dense per-element tables.
+    pub const fn index(self) -> usize {
+        self.index as usize
+    }
+}
+
+impl<T> Clone for Handle<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Handle<T> {}
+impl<T> PartialEq for Handle<T> {
+    fn eq(&self, o: &Self) -> bool {
+        self.index == o.index
+    }
+}
+impl<T> Eq for Handle<T> {}
+impl<T> std::hash::Hash for Handle<T> {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.index.hash(h)
+    }
+}
+impl<T> PartialOrd for Handle<T> {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl<T> Ord for Handle<T> {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.index.cmp(&o.index)
+    }
+}
+impl<T> std::fmt::Debug for Handle<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "#{}", self.index)
+    }
+}
+
+/// Something with an id, stored in a [`Set`].
+pub trait Named {
+    /// The id the application file gave it.
+    fn id(&self) -> &str;
+}
+
+/// Elements of one kind in declaration order, addressed by handle or looked up by id.
+#[derive(Debug, Clone)]
+pub struct Set<T> {
+    items: Vec<T>,
+    by_id: HashMap<String, Handle<T>>,
+}
+
+impl<T> Default for Set<T> {
+    fn default() -> Self {
+        Set {
+            items: Vec::new(),
+            by_id: HashMap::new(),
+        }
+    }
+}
+
+impl<T: Named> Set<T> {
+    /// Adds an element and returns its handle. An id already present keeps pointing at the
+    /// first element (the loader reports duplicates before it builds sets).
+    pub fn insert(&mut self, item: T) -> Handle<T> {
+        let handle = Handle::from_index(self.items.len());
+        self.by_id.entry(item.id().to_owned()).or_insert(handle);
+        self.items.push(item);
+        handle
+    }
+
+    /// The handle of the element with this id.
+    pub fn find(&self, id: &str) -> Option<Handle<T>> {
+        self.by_id.get(id).copied()
+    }
+}
+
+impl<T> Set<T> {
+    /// The element a handle points to.
+    ///
+    /// # Panics
+    /// If the handle belongs to another set; handles of an [`Application`] always fit it.
+    pub fn get(&self, handle: Handle<T>) -> &T {
+        &self.items[handle.index()]
+    }
+
+    /// Mutable access to the element a handle points to.
+    pub fn get_mut(&mut self, handle: Handle<T>) -> &mut T {
+        &mut self.items[handle.index()]
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    /// Every element with its handle, in declaration order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = (Handle<T>, &T)> {
+        self.items
+            .iter()
+            .enumerate()
+            .map(|(i, t)| (Handle::from_index(i), t))
+    }
+
+    /// Every handle, in declaration order.
+    pub fn handles(&self) -> impl ExactSizeIterator<Item = Handle<T>> {
+        (0..self.items.len()).map(Handle::from_index)
+    }
+}
+
+impl<T> std::ops::Index<Handle<T>> for Set<T> {
+    type Output = T;
+    fn index(&self, h: Handle<T>) -> &T {
+        self.get(h)
+    }
+}
+
+/// Handle of an [`Entity`].
+pub type EntityHandle = Handle<Entity>;
+/// Handle of a [`Sensor`].
+pub type SensorHandle = Handle<Sensor>;
+/// Handle of a [`Behaviour`].
+pub type BehaviourHandle = Handle<Behaviour>;
+/// Handle of a [`Controller`].
+pub type ControllerHandle = Handle<Controller>;
+
+/// A whole application: what one application file declares, linked.
+#[derive(Debug, Clone, Default)]
+pub struct Application {
+    /// The root element's `name`, if any.
+    pub name: Option<String>,
+    /// The file it was loaded from, if it came from a file.
+    pub origin: Option<PathBuf>,
+    /// Tracked objects and robots.
+    pub entities: Set<Entity>,
+    /// Position systems.
+    pub sensors: Set<Sensor>,
+    /// Behaviours ("strategies").
+    pub behaviours: Set<Behaviour>,
+    /// Physical controllers.
+    pub controllers: Set<Controller>,
+    /// The `<simulation>` element, if the file has one.
+    pub simulation: Option<Simulation>,
+    /// Safety settings from the root element.
+    pub safety: Safety,
+}
+
+/// Safety settings (SPEC §7), attributes of the root `<application>` element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Safety {
+    /// A robot whose own position is older than this is commanded to zero (`staleAfter`).
+    pub stale_after: Duration,
+    /// A robot that has had no new command for this long is commanded to zero
+    /// (`commandTimeout`).
+    pub command_timeout: Duration,
+}
+
+impl Default for Safety {
+    fn default() -> Self {
+        Safety {
+            stale_after: Duration::from_millis(250),
+            command_timeout: Duration::from_millis(500),
+        }
+    }
+}
+
+/// One measured pose of one entity by one sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// The sensor that measured it.
+    pub sensor: SensorHandle,
+    /// The entity measured.
+    pub entity: EntityHandle,
+    /// The measured pose.
+    pub pose: Pose,
+    /// When it was measured (capture time, not arrival time).
+    pub measured_at: Duration,
+}
+
+impl Application {
+    /// The robots among the entities, with their handles.
+    pub fn robots(&self) -> impl Iterator<Item = (EntityHandle, &Entity, &Robot)> {
+        self.entities
+            .iter()
+            .filter_map(|(h, e)| e.robot().map(|r| (h, e, r)))
+    }
+
+    /// The entities whose position comes straight from `sensor` (their `positionId`).
+    pub fn entities_of(&self, sensor: SensorHandle) -> impl Iterator<Item = EntityHandle> + '_ {
+        self.entities
+            .iter()
+            .filter(move |(_, e)| e.sensor == sensor)
+            .map(|(h, _)| h)
+    }
+
+    /// The entities a sensor has to measure: those whose `positionId` it is, the managed entity
+    /// of every fusion that fuses it, and that of every predictor that references it. Each once,
+    /// in entity order. Empty for fusions and predictors themselves, which measure nothing.
+    pub fn measured_by(&self, sensor: SensorHandle) -> Vec<EntityHandle> {
+        if !self.sensors[sensor].is_measuring() {
+            return Vec::new();
+        }
+        let mut wanted = vec![false; self.entities.len()];
+        for h in self.entities_of(sensor) {
+            wanted[h.index()] = true;
+        }
+        for (_, s) in self.sensors.iter() {
+            match &s.kind {
+                SensorKind::Fusion(f) if f.fused.contains(&sensor) => {
+                    wanted[f.managed.index()] = true
+                }
+                SensorKind::Prediction(p) if p.reference == Some(sensor) => {
+                    wanted[p.managed.index()] = true
+                }
+                _ => {}
+            }
+        }
+        self.entities
+            .handles()
+            .filter(|h| wanted[h.index()])
+            .collect()
+    }
+}
+
+/// A tracked object: a ball, an obstacle, or a robot.
+#[derive(Debug, Clone)]
+pub struct Entity {
+    /// Unique id.
+    pub id: String,
+    /// The sensor whose measurements give its position (`positionId`).
+    pub sensor: SensorHandle,
+    /// What kind of entity, and for robots everything needed to command them.
+    pub kind: EntityKind,
+}
+
+impl Named for Entity {
+    fn id(&self) -> &str {
+        &self.id
+    }
+}
+
+impl Entity {
+    /// The robot part, if this entity is a robot.
+    pub fn robot(&self) -> Option<&Robot> {
+        match &self.kind {
+            EntityKind::Robot(r) => Some(r),
+            EntityKind::Object { .. } => None,
+        }
+    }
+}
+
+/// What an entity is.
+#[derive(Debug, Clone)]
+pub enum EntityKind {
+    /// `Entity` or `GeneralEntity`: tracked, never commanded.
+    Object {
+        /// True when declared as `GeneralEntity`.
+        general: bool,
+    },
+    /// Any robot kind: can be commanded.
+    Robot(Robot),
+}
+
+/// A robot: its drive (kinematics), its limits and how commands reach it.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Wheel geometry, or none for a holonomic robot.
+    pub drive: Drive,
+    /// Speed limits.
+    pub limits: Limits,
+    /// The physical robot commands are sent to, if declared.
+    pub physical: Option<PhysicalRobot>,
+}
+
+/// Speed limits (SPEC §4). `None` means no limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Limits {
+    /// Largest |vx|, |vy|, |ω| in the robot's body frame (m/s, m/s, rad/s).
+    pub max_speed: Option<Twist>,
+    /// Largest wheel rim speed |φ̇|·r, m/s (`maxwheelrotation`; absent or 0 means no limit).
+    pub max_wheel_rim_m_s: Option<f64>,
+}
+
+/// A 48-bit Bluetooth MAC address.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MacAddress(pub [u8; 6]);
+
+impl std::fmt::Display for MacAddress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let b = self.0;
+        write!(
+            f,
+            "{:02X}:{:02X}:{:02X}:{:02X}:{:02X}:{:02X}",
+            b[0], b[1], b[2], b[3], b[4], b[5]
+        )
+    }
+}
+
+impl std::str::FromStr for MacAddress {
+    type Err = ();
+    /// `00:16:53:01:4E:3B` or `00-16-53-01-4E-3B`, any case.
+    fn from_str(s: &str) -> Result<Self, ()> {
+        let parts: Vec<&str> = s.split([':', '-']).collect();
+        if parts.len() != 6 {
+            return Err(());
+        }
+        let mut out = [0u8; 6];
+        for (o, p) in out.iter_mut().zip(parts) {
+            if p.len() != 2 {
+                return Err(());
+            }
+            *o = u8::from_str_radix(p, 16).map_err(|_| ())?;
+        }
+        Ok(MacAddress(out))
+    }
+}
+
+/// The hardware a robot's commands go to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PhysicalRobot {
+    /// A LEGO NXT brick reached through an [`ControllerKind::Nxt`] communication server.
+    Nxt {
+        /// The brick's Bluetooth address.
+        mac: MacAddress,
+        /// The controller that relays to it.
+        controller: ControllerHandle,
+    },
+}
+
+impl PhysicalRobot {
+    /// The controller this robot's commands go through.
+    pub fn controller(&self) -> ControllerHandle {
+        match self {
+            PhysicalRobot::Nxt { controller, .. } => *controller,
+        }
+    }
+}
+
+/// A physical controller: how wheel speeds leave this process.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    /// Unique id.
+    pub id: String,
+    /// Kind and settings.
+    pub kind: ControllerKind,
+}
+
+impl Named for Controller {
+    fn id(&self) -> &str {
+        &self.id
+    }
+}
+
+/// Kinds of physical controller.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControllerKind {
+    /// The NXT communication server (SPEC §8).
+    Nxt {
+        /// Host name or IP address of the server (`ipServer`).
+        host: String,
+        /// TCP/UDP port of the server (`portServer`).
+        port: u16,
+        /// How often the latest wheel speeds are sent.
+        period: Duration,
+    },
+}
+
+/// A position system (SPEC §5).
+#[derive(Debug, Clone)]
+pub struct Sensor {
+    /// Unique id.
+    pub id: String,
+    /// Trust in its measurements, in [0, 1].
+    pub confidence: f64,
+    /// How often it produces a measurement.
+    pub period: Duration,
+    /// Kind and kind-specific settings.
+    pub kind: SensorKind,
+}
+
+impl Named for Sensor {
+    fn id(&self) -> &str {
+        &self.id
+    }
+}
+
+impl Sensor {
+    /// True for sensors that measure the world themselves (plain and global ones), as opposed
+    /// to fusions and predictors, which compute from other sensors.
+    pub fn is_measuring(&self) -> bool {
+        matches!(self.kind, SensorKind::Plain | SensorKind::Global(_))
+    }
+}
+
+/// Kinds of sensor.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SensorKind {
+    /// Positions are pushed to it (API, dashboard, tests, the simulator).
+    Plain,
+    /// Measures the global poses of many entities at once.
+    Global(GlobalSource),
+    /// Combines the latest measurements of several sensors of one entity.
+    Fusion(Fusion),
+    /// Predicts an entity's pose from its last measurement and its twist.
+    Prediction(Prediction),
+}
+
+/// Where a `GlobalPositionSensor`'s measurements come from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GlobalSource {
+    /// No concrete source: fed like a plain sensor (and by simulated vision in `sim`).
+    Bare,
+}
+
+/// How a fusion combines its inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FusionMethod {
+    /// Confidence-weighted mean of the fresh measurements (`SensorFusion`,
+    /// `AverageSensorFusion`).
+    Average,
+    /// The first fused sensor, in declared order, with a measurement younger than the threshold
+    /// (`FashionSensorFusion`).
+    Fashion {
+        /// `checkThreshold`.
+        check_threshold: Duration,
+    },
+}
+
+/// A fusion's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fusion {
+    /// The entity whose measurements are fused (`managedEntityId`).
+    pub managed: EntityHandle,
+    /// The fused sensors, in declared order (`fusionedSensorId`).
+    pub fused: Vec<SensorHandle>,
+    /// How they are combined.
+    pub method: FusionMethod,
+    /// True when declared as the bare `SensorFusion` type.
+    pub bare: bool,
+}
+
+/// A predictor's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// The entity whose pose is predicted (`managedEntityId`).
+    pub managed: EntityHandle,
+    /// The sensor whose last measurement the prediction starts from (`referenceSensorId`);
+    /// `None` means the entity's own last pose.
+    pub reference: Option<SensorHandle>,
+}
+
+/// A behaviour ("strategy", SPEC §6).
+#[derive(Debug, Clone)]
+pub struct Behaviour {
+    /// Unique id.
+    pub id: String,
+    /// How often it runs (default 16 ms).
+    pub period: Duration,
+    /// The robots it commands, in declared order.
+    pub controlled: Vec<EntityHandle>,
+    /// Other entities whose positions it reads.
+    pub referenced: Vec<EntityHandle>,
+    /// Kind and settings.
+    pub kind: BehaviourKind,
+}
+
+impl Named for Behaviour {
+    fn id(&self) -> &str {
+        &self.id
+    }
+}
+
+impl Behaviour {
+    /// The default `period` of a behaviour.
+    pub const DEFAULT_PERIOD: Duration = Duration::from_millis(16);
+
+    /// Every entity whose pose a tick needs: controlled robots, referenced entities, and
+    /// entities named by field dots or waypoints, each once, in that order.
+    pub fn needed_entities(&self) -> Vec<EntityHandle> {
+        let mut out: Vec<EntityHandle> = Vec::new();
+        let mut push = |h: EntityHandle| {
+            if !out.contains(&h) {
+                out.push(h)
+            }
+        };
+        self.controlled.iter().copied().for_each(&mut push);
+        self.referenced.iter().copied().for_each(&mut push);
+        match &self.kind {
+            BehaviourKind::Fields(fields) => fields
+                .iter()
+                .flat_map(Field::dots)
+                .filter_map(Dot::entity)
+                .for_each(&mut push),
+            BehaviourKind::Waypoints(w) => w
+                .waypoints
+                .iter()
+                .filter_map(Dot::entity)
+                .for_each(&mut push),
+            BehaviourKind::Hold | BehaviourKind::Java { .. } => {}
+        }
+        out
+    }
+}
+
+/// Kinds of behaviour.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BehaviourKind {
+    /// The base `Strategy`: holds its robots still.
+    Hold,
+    /// `PotentialFieldsStrategy`: the sum of the fields at each robot.
+    Fields(Vec<Field>),
+    /// `WaypointsStrategy`.
+    Waypoints(Waypoints),
+    /// `JavaStrategy`: user code compiled at run time (runs in a later release).
+    Java {
+        /// The source file, resolved relative to the application file.
+        file: PathBuf,
+    },
+}
+
+/// A point that is either fixed or wherever an entity currently is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dot {
+    /// A fixed point, metres.
+    Static(Vec2),
+    /// The current position of an entity.
+    Entity(EntityHandle),
+}
+
+impl Dot {
+    /// The entity, for an entity dot.
+    pub fn entity(&self) -> Option<EntityHandle> {
+        match self {
+            Dot::Entity(h) => Some(*h),
+            Dot::Static(_) => None,
+        }
+    }
+}
+
+/// Distance window and magnitude ramp shared by circle and half-plane fields.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Window {
+    /// Distance where the field starts acting, metres.
+    pub min_width: f64,
+    /// Distance beyond which it stops acting, metres.
+    pub max_width: f64,
+    /// Magnitude at `min_width` (negative attracts, positive repels).
+    pub pow_start: f64,
+    /// Magnitude at `max_width`.
+    pub pow_end: f64,
+}
+
+/// One potential field.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Field {
+    /// `FieldCircle`: radial field around a dot.
+    Circle {
+        /// Centre.
+        center: Dot,
+        /// Window and ramp.
+        window: Window,
+    },
+    /// `FieldUniform`: the same vector everywhere.
+    Uniform {
+        /// (vX, vY), m/s.
+        value: Vec2,
+    },
+    /// `FieldSemiPlane`: acts on one side of the line P1 → P2.
+    SemiPlane {
+        /// First point of the line.
+        p1: Dot,
+        /// Second point of the line.
+        p2: Dot,
+        /// Direction of the field, radians counter-clockwise from unit(P2 − P1).
+        angle: f64,
+        /// Window and ramp, over the perpendicular distance to the line.
+        window: Window,
+    },
+}
+
+impl Field {
+    /// The dots this field depends on.
+    pub fn dots(&self) -> impl Iterator<Item = &Dot> {
+        let (a, b) = match self {
+            Field::Circle { center, .. } => (Some(center), None),
+            Field::Uniform { .. } => (None, None),
+            Field::SemiPlane { p1, p2, .. } => (Some(p1), Some(p2)),
+        };
+        a.into_iter().chain(b)
+    }
+}
+
+/// `WaypointsStrategy` settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoints {
+    /// Distance at which a waypoint counts as reached, metres (> 0).
+    pub epsilon: f64,
+    /// How many tours to make (ignored when `looping`).
+    pub laps: u32,
+    /// Tour forever.
+    pub looping: bool,
+    /// Cruising speed, m/s.
+    pub speed: f64,
+    /// The tour, in order (at least one).
+    pub waypoints: Vec<Dot>,
+}
+
+/// The `<simulation>` element (SPEC §12).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    /// Random seed for noise and drop-outs.
+    pub seed: u64,
+    /// Field length along X, metres; walls at ±length/2.
+    pub field_length: f64,
+    /// Field width along Y, metres; walls at ±width/2.
+    pub field_width: f64,
+    /// Start poses and body sizes.
+    pub places: Vec<Place>,
+    /// Simulated vision settings per sensor.
+    pub vision: Vec<VisionNoise>,
+}
+
+impl Default for Simulation {
+    fn default() -> Self {
+        Simulation {
+            seed: 0,
+            field_length: 9.0,
+            field_width: 6.0,
+            places: Vec::new(),
+            vision: Vec::new(),
+        }
+    }
+}
+
+/// A `<place>`: where an entity starts in simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Place {
+    /// The entity placed.
+    pub entity: EntityHandle,
+    /// Start pose (θ defaults to 0).
+    pub pose: Pose,
+    /// Body radius in metres, if given.
+    pub radius_m: Option<f64>,
+}
+
+/// A `<vision>`: how simulated vision measures for one sensor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VisionNoise {
+    /// The measuring sensor.
+    pub sensor: SensorHandle,
+    /// Standard deviation of position noise, metres.
+    pub noise_m: f64,
+    /// Standard deviation of heading noise, radians.
+    pub angle_noise_rad: f64,
+    /// Delay between the measurement and its delivery.
+    pub latency: Duration,
+    /// Probability that a measurement is lost, [0, 1].
+    pub drop_rate: f64,
+}
