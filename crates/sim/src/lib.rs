@@ -1,1 +1,37 @@
-//! placeholder
+//! EasyRobots' built-in simulator (SPEC §9): the simulated world and simulated vision.
+//!
+//! An application runs in simulation unchanged: its robots' wheel speeds go to a [`World`]
+//! instead of a physical controller, and its measuring sensors are fed by [`Vision`] instead of a
+//! camera. Both are plain values stepped by whoever drives the simulation (the runtime's
+//! simulated clock, a test, a benchmark) with time passed in; nothing here reads the wall clock
+//! or spawns threads, so a run is deterministic: same application, same commands, same seed →
+//! bit-identical poses and measurements.
+//!
+//! # Physical model
+//!
+//! The field is seen from above: no gravity; walls are fixed at ±fieldLength/2 and
+//! ±fieldWidth/2. Every entity is a disc in rapier2d:
+//!
+//! - **Robots** (radius 0.09 m unless placed with a radius, 2.5 kg) have ideal motors: before
+//!   each step their velocity is set to the forward kinematics of the wheel speeds last sent,
+//!   turned to the global frame with the current heading. Contacts still act within the step,
+//!   so a robot commanded into a wall stops at the wall and a robot pushes what it drives into.
+//!   A robot never commanded holds still (as if braked) but can be shoved during a step.
+//! - **Balls** (an object whose id contains "ball", any case): 0.0215 m, 0.046 kg, a golf ball
+//!   as in the RoboCup small-size league. Rolling friction is a constant deceleration of
+//!   0.3 m/s² plus a light 0.2/s drag, so a kicked ball stops after a finite distance;
+//!   restitution 0.6 against walls and robots; rotation locked (a ball's heading means nothing).
+//! - **Obstacles** (other objects): 0.1 m unless placed with a radius, 20 kg, damping 10/s, so
+//!   robots can push them only slowly and they stop once released.
+//!
+//! Unplaced entities start on a grid from the field's (−X, −Y) corner, skipping spots that
+//! overlap placed bodies ([`world::default_spots`]).
+//!
+//! rapier2d works in `f32`; poses and twists are converted to `f64` at this crate's boundary.
+#![deny(missing_docs)]
+
+pub mod vision;
+pub mod world;
+
+pub use vision::Vision;
+pub use world::{BodyKind, World};

@@ -1,0 +1,3 @@
+//! Simulated vision.
+/// Simulated vision.
+pub struct Vision;

@@ -1,0 +1,424 @@
+//! The simulated field: one rapier2d body per entity, walls around the field, ideal motors.
+//!
+//! Robots are dynamic discs whose velocity is overwritten before every physics step with the
+//! motion their wheels produce (forward kinematics of the last wheel speeds sent, turned to the
+//! global frame with the robot's current heading). So the motors track commands perfectly, yet
+//! the contact solver still acts within the step: a robot driven into a wall stops at it, robots
+//! shove each other, and a robot pushes the ball. Not modelling motor torque keeps the
+//! simulator's motion exactly the one the kinematics predicts in free space, which is what a
+//! user checking a wheel declaration wants to see.
+//!
+//! Non-robot entities are either a ball (an id containing "ball") or an obstacle; see the crate
+//! documentation for their physical constants and why they were chosen.
+
+use std::time::Duration;
+
+use easyrobots_core::geometry::wrap_angle;
+use easyrobots_core::kinematics::Drive;
+use easyrobots_core::model::{Application, EntityHandle, EntityKind, Simulation};
+use easyrobots_core::{Pose, Twist};
+use rapier2d::prelude::{
+    CoefficientCombineRule, ColliderBuilder, IntegrationParameters, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle, Vector,
+};
+
+/// Body radius of a robot without a `<place radius=…>`, metres.
+pub const ROBOT_RADIUS_M: f64 = 0.09;
+/// Mass of a robot, kg (a small-size-league robot).
+pub const ROBOT_MASS_KG: f64 = 2.5;
+/// Radius of a ball, metres (a golf ball, as in the RoboCup small-size league).
+pub const BALL_RADIUS_M: f64 = 0.0215;
+/// Mass of a ball, kg.
+pub const BALL_MASS_KG: f64 = 0.046;
+/// Rolling resistance of the ball: a constant deceleration while it rolls, m/s².
+///
+/// Rolling friction is a force of nearly constant size, so a kicked ball stops after a finite
+/// time and distance (v²/2a), which exponential damping alone never does.
+pub const BALL_ROLLING_DECEL_M_S2: f64 = 0.3;
+/// Speed-proportional drag on the ball, 1/s (air and carpet).
+pub const BALL_LINEAR_DAMPING: f64 = 0.2;
+/// Restitution of the ball against walls and robots.
+pub const BALL_RESTITUTION: f64 = 0.6;
+/// Body radius of an obstacle without a `<place radius=…>`, metres.
+pub const OBSTACLE_RADIUS_M: f64 = 0.1;
+/// Mass of an obstacle, kg: heavy, so that robots push it only slowly.
+pub const OBSTACLE_MASS_KG: f64 = 20.0;
+/// Linear and angular damping of an obstacle, 1/s: it stops soon after it stops being pushed.
+pub const OBSTACLE_DAMPING: f64 = 10.0;
+/// Longest physics step: a longer `dt` is split into equal sub-steps of at most this.
+pub const MAX_SUBSTEP: Duration = Duration::from_millis(20);
+
+/// Half thickness of the wall cuboids, metres. Thick walls cannot be tunnelled through.
+const WALL_HALF_THICKNESS_M: f64 = 0.5;
+/// Clearance between default spots, metres.
+const SPOT_GAP_M: f64 = 0.05;
+
+/// What kind of physical body an entity is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodyKind {
+    /// A commandable disc.
+    Robot,
+    /// A light ball that rolls, bounces and slows down by rolling friction.
+    Ball,
+    /// A heavy, strongly damped disc.
+    Obstacle,
+}
+
+impl BodyKind {
+    /// The kind of a non-robot entity with this id: a ball if the id says so.
+    pub fn of_object(id: &str) -> BodyKind {
+        if id.to_ascii_lowercase().contains("ball") {
+            BodyKind::Ball
+        } else {
+            BodyKind::Obstacle
+        }
+    }
+
+    fn default_radius_m(self) -> f64 {
+        match self {
+            BodyKind::Robot => ROBOT_RADIUS_M,
+            BodyKind::Ball => BALL_RADIUS_M,
+            BodyKind::Obstacle => OBSTACLE_RADIUS_M,
+        }
+    }
+}
+
+/// One entity's body.
+#[derive(Debug, Clone)]
+struct Body {
+    handle: RigidBodyHandle,
+    kind: BodyKind,
+    radius_m: f64,
+    /// The robot's drive, for forward kinematics.
+    drive: Option<Drive>,
+    /// The commanded body-frame twist (zero until commanded).
+    command: Twist,
+}
+
+/// The simulated world: ground truth for every entity of an application.
+pub struct World {
+    physics: PhysicsWorld,
+    /// Indexed by entity index.
+    bodies: Vec<Body>,
+    /// Entity indices of robots and balls, the bodies touched before every step.
+    robots: Vec<usize>,
+    balls: Vec<usize>,
+    field: (f64, f64),
+    time: Duration,
+    ignored_commands: u64,
+}
+
+impl World {
+    /// Bodies for every entity of the application; field walls from settings.
+    ///
+    /// Start poses come from `settings.places` (a place for an unknown entity is ignored);
+    /// unplaced entities start at [`default_spots`].
+    pub fn new(app: &Application, settings: &Simulation) -> World {
+        let (length, width) = (settings.field_length, settings.field_width);
+        let mut physics = PhysicsWorld {
+            gravity: Vector::ZERO,
+            integration_parameters: integration_parameters(),
+            ..PhysicsWorld::default()
+        };
+        add_walls(&mut physics, length, width);
+
+        let kinds: Vec<BodyKind> = app
+            .entities
+            .iter()
+            .map(|(_, e)| match &e.kind {
+                EntityKind::Robot(_) => BodyKind::Robot,
+                EntityKind::Object { .. } => BodyKind::of_object(&e.id),
+            })
+            .collect();
+        let mut radii: Vec<f64> = kinds.iter().map(|k| k.default_radius_m()).collect();
+        let mut poses: Vec<Option<Pose>> = vec![None; kinds.len()];
+        for place in &settings.places {
+            let i = place.entity.index();
+            if i < kinds.len() && poses[i].is_none() {
+                poses[i] = Some(place.pose);
+                if let Some(r) = place.radius_m.filter(|r| r.is_finite() && *r > 0.0) {
+                    radii[i] = r;
+                }
+            }
+        }
+        let poses = default_spots(&poses, &radii, length, width);
+
+        let mut bodies = Vec::with_capacity(kinds.len());
+        for (((_, entity), kind), (pose, radius)) in app
+            .entities
+            .iter()
+            .zip(&kinds)
+            .zip(poses.iter().zip(&radii))
+        {
+            let handle = add_body(&mut physics, *kind, *pose, *radius);
+            bodies.push(Body {
+                handle,
+                kind: *kind,
+                radius_m: *radius,
+                drive: entity.robot().map(|r| r.drive.clone()),
+                command: Twist::ZERO,
+            });
+        }
+        let of_kind = |k: BodyKind| -> Vec<usize> {
+            (0..bodies.len()).filter(|&i| bodies[i].kind == k).collect()
+        };
+        World {
+            robots: of_kind(BodyKind::Robot),
+            balls: of_kind(BodyKind::Ball),
+            bodies,
+            physics,
+            field: (length, width),
+            time: Duration::ZERO,
+            ignored_commands: 0,
+        }
+    }
+
+    /// Commands a robot by wheel speeds (rad/s, in the robot's wheel order): the body moves by
+    /// the forward kinematics of these speeds ([`Drive::forward`]), so a wrong wheel
+    /// declaration shows as wrong motion. For a holonomic robot use [`World::command_twist`].
+    ///
+    /// A command that cannot apply — not a robot, a holonomic robot, the wrong number of wheel
+    /// speeds, a non-finite speed — is ignored and counted in [`World::ignored_commands`]; the
+    /// robot keeps its previous command.
+    pub fn command_wheels(&mut self, robot: EntityHandle, wheels: &[f64]) {
+        let twist = self
+            .bodies
+            .get(robot.index())
+            .and_then(|b| b.drive.as_ref())
+            .filter(|d| d.wheel_count() == wheels.len() && wheels.iter().all(|w| w.is_finite()))
+            .and_then(|d| d.forward(wheels));
+        match twist {
+            Some(t) => self.bodies[robot.index()].command = t,
+            None => self.ignored_commands += 1,
+        }
+    }
+
+    /// Commands a robot by body-frame twist (holonomic robots; also used to stop).
+    ///
+    /// A wheeled robot makes the part of the twist its wheels can produce (forward ∘ inverse
+    /// kinematics: a differential robot drops the sideways component). A non-robot or a
+    /// non-finite twist is ignored and counted.
+    pub fn command_twist(&mut self, robot: EntityHandle, body: Twist) {
+        let twist = self
+            .bodies
+            .get(robot.index())
+            .and_then(|b| b.drive.as_ref())
+            .filter(|_| body.is_finite())
+            .map(|d| match d {
+                Drive::Holonomic => body,
+                _ => d.forward(&d.inverse(body)).unwrap_or(Twist::ZERO),
+            });
+        match twist {
+            Some(t) => self.bodies[robot.index()].command = t,
+            None => self.ignored_commands += 1,
+        }
+    }
+
+    /// The body-frame twist a robot is currently commanded (zero until commanded, and for
+    /// non-robots).
+    pub fn command(&self, robot: EntityHandle) -> Twist {
+        self.bodies[robot.index()].command
+    }
+
+    /// How many commands were ignored because they could not apply.
+    pub fn ignored_commands(&self) -> u64 {
+        self.ignored_commands
+    }
+
+    /// Advances physics by `dt` (any length; longer than [`MAX_SUBSTEP`] is split in equal
+    /// sub-steps). A zero `dt` does nothing.
+    pub fn step(&mut self, dt: Duration) {
+        if dt.is_zero() {
+            return;
+        }
+        let n = dt.as_nanos().div_ceil(MAX_SUBSTEP.as_nanos()).max(1);
+        let h = dt.as_secs_f64() / n as f64;
+        for _ in 0..n {
+            self.substep(h);
+        }
+        self.time += dt;
+    }
+
+    fn substep(&mut self, h: f64) {
+        let bodies = &mut self.physics.bodies;
+        for &i in &self.robots {
+            let b = &self.bodies[i];
+            let rb = &mut bodies[b.handle];
+            let heading = rb.rotation().angle() as f64;
+            let g = b.command.to_global(heading);
+            let moving = b.command != Twist::ZERO;
+            rb.set_linvel(Vector::new(g.vx as f32, g.vy as f32), moving);
+            rb.set_angvel(g.omega as f32, moving);
+        }
+        // Rolling friction: the ball's speed drops by a·h, never below zero.
+        let dv = (BALL_ROLLING_DECEL_M_S2 * h) as f32;
+        for &i in &self.balls {
+            let rb = &mut bodies[self.bodies[i].handle];
+            let v = rb.linvel();
+            let speed = v.length();
+            if speed > 0.0 {
+                rb.set_linvel(v * ((speed - dv).max(0.0) / speed), false);
+            }
+        }
+        self.physics.integration_parameters.dt = h as f32;
+        self.physics.step();
+    }
+
+    /// Simulated time: the sum of every `dt` stepped.
+    pub fn time(&self) -> Duration {
+        self.time
+    }
+
+    /// Ground-truth pose of an entity.
+    pub fn pose(&self, entity: EntityHandle) -> Pose {
+        let rb = &self.physics.bodies[self.bodies[entity.index()].handle];
+        let t = rb.translation();
+        Pose::new(t.x as f64, t.y as f64, rb.rotation().angle() as f64)
+    }
+
+    /// Ground-truth twist of an entity, in the global frame.
+    pub fn twist(&self, entity: EntityHandle) -> Twist {
+        let rb = &self.physics.bodies[self.bodies[entity.index()].handle];
+        let v = rb.linvel();
+        Twist::new(v.x as f64, v.y as f64, rb.angvel() as f64)
+    }
+
+    /// Body radius of an entity, metres.
+    pub fn radius(&self, entity: EntityHandle) -> f64 {
+        self.bodies[entity.index()].radius_m
+    }
+
+    /// What kind of body an entity is.
+    pub fn kind(&self, entity: EntityHandle) -> BodyKind {
+        self.bodies[entity.index()].kind
+    }
+
+    /// Field length (X) and width (Y), metres.
+    pub fn field(&self) -> (f64, f64) {
+        self.field
+    }
+
+    /// Moves an entity to a pose, at rest (tests, resets). A robot keeps its command.
+    pub fn set_pose(&mut self, entity: EntityHandle, pose: Pose) {
+        let rb = &mut self.physics.bodies[self.bodies[entity.index()].handle];
+        rb.set_translation(Vector::new(pose.x as f32, pose.y as f32), true);
+        rb.set_rotation(rapier2d::math::Rotation::new(pose.theta as f32), true);
+        rb.set_linvel(Vector::ZERO, true);
+        rb.set_angvel(0.0, true);
+    }
+
+    /// Sets an entity's global-frame velocity (a kick, a throw). A robot's own command
+    /// overrides it at the next step.
+    pub fn set_twist(&mut self, entity: EntityHandle, twist: Twist) {
+        if !twist.is_finite() {
+            return;
+        }
+        let rb = &mut self.physics.bodies[self.bodies[entity.index()].handle];
+        rb.set_linvel(Vector::new(twist.vx as f32, twist.vy as f32), true);
+        rb.set_angvel(twist.omega as f32, true);
+    }
+}
+
+/// Solver settings for small, fast-stepped scenes: contacts here are few and simple (discs and
+/// walls), so two solver iterations are plenty and halve the cost of the default four.
+fn integration_parameters() -> IntegrationParameters {
+    IntegrationParameters {
+        num_solver_iterations: 2,
+        ..IntegrationParameters::default()
+    }
+}
+
+/// Four fixed cuboids whose inner faces are at ±length/2 and ±width/2.
+fn add_walls(physics: &mut PhysicsWorld, length: f64, width: f64) {
+    let (hl, hw, t) = (length / 2.0, width / 2.0, WALL_HALF_THICKNESS_M);
+    let walls = [
+        (hl + t, 0.0, t, hw + 2.0 * t),
+        (-hl - t, 0.0, t, hw + 2.0 * t),
+        (0.0, hw + t, hl + 2.0 * t, t),
+        (0.0, -hw - t, hl + 2.0 * t, t),
+    ];
+    for (x, y, hx, hy) in walls {
+        physics.colliders.insert(
+            ColliderBuilder::cuboid(hx as f32, hy as f32)
+                .translation(Vector::new(x as f32, y as f32))
+                .friction(0.2)
+                .restitution(0.0),
+        );
+    }
+}
+
+fn add_body(
+    physics: &mut PhysicsWorld,
+    kind: BodyKind,
+    pose: Pose,
+    radius: f64,
+) -> RigidBodyHandle {
+    let body = RigidBodyBuilder::dynamic()
+        .translation(Vector::new(pose.x as f32, pose.y as f32))
+        .rotation(pose.theta as f32);
+    let collider = ColliderBuilder::ball(radius as f32);
+    let (body, collider) = match kind {
+        BodyKind::Robot => (body, collider.mass(ROBOT_MASS_KG as f32).friction(0.2)),
+        BodyKind::Ball => (
+            body.linear_damping(BALL_LINEAR_DAMPING as f32)
+                .lock_rotations(),
+            collider
+                .mass(BALL_MASS_KG as f32)
+                .friction(0.1)
+                .restitution(BALL_RESTITUTION as f32)
+                .restitution_combine_rule(CoefficientCombineRule::Max),
+        ),
+        BodyKind::Obstacle => (
+            body.linear_damping(OBSTACLE_DAMPING as f32)
+                .angular_damping(OBSTACLE_DAMPING as f32),
+            collider.mass(OBSTACLE_MASS_KG as f32).friction(0.5),
+        ),
+    };
+    physics.insert(body, collider).0
+}
+
+/// Start poses: the given ones, and for every `None` the first free spot of a grid laid from
+/// the field's (−X, −Y) corner, row by row along +X, that overlaps neither a given pose nor an
+/// earlier spot (with a small gap). Deterministic. If the field is full, the remaining
+/// entities start at the centre, overlapping.
+pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: f64) -> Vec<Pose> {
+    let biggest = given
+        .iter()
+        .zip(radii)
+        .filter(|(p, _)| p.is_none())
+        .map(|(_, r)| *r)
+        .fold(0.0, f64::max);
+    let pitch = 2.0 * biggest + SPOT_GAP_M;
+    let (x0, y0) = (-length / 2.0 + pitch / 2.0, -width / 2.0 + pitch / 2.0);
+    let columns = ((length / pitch).floor() as usize).max(1);
+    let rows = ((width / pitch).floor() as usize).max(1);
+    let mut taken: Vec<(Pose, f64)> = given
+        .iter()
+        .zip(radii)
+        .filter_map(|(p, r)| p.map(|p| (p, *r)))
+        .collect();
+    let mut next = 0usize;
+    let mut out = Vec::with_capacity(given.len());
+    for (pose, radius) in given.iter().zip(radii) {
+        if let Some(p) = pose {
+            out.push(Pose::new(p.x, p.y, wrap_angle(p.theta)));
+            continue;
+        }
+        let mut spot = Pose::new(0.0, 0.0, 0.0);
+        while next < columns * rows {
+            let (c, r) = (next % columns, next / columns);
+            next += 1;
+            let cand = Pose::new(x0 + c as f64 * pitch, y0 + r as f64 * pitch, 0.0);
+            let free = taken
+                .iter()
+                .all(|(p, pr)| p.position().distance(cand.position()) >= pr + radius + SPOT_GAP_M);
+            if free {
+                spot = cand;
+                break;
+            }
+        }
+        taken.push((spot, *radius));
+        out.push(spot);
+    }
+    out
+}

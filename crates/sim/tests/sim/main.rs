@@ -1,0 +1,5 @@
+//! The simulator's integration tests, one binary organised by feature.
+
+mod common;
+mod vision;
+mod world;
