@@ -1,0 +1,358 @@
+//! Sub-loaders for `<strategy>` and the typed `<field>`s inside a potential-fields strategy.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use easyrobots_core::model::{Behaviour, Window};
+use easyrobots_core::Vec2;
+
+use super::{lookup_type, Decl};
+use crate::raw::{Element, Spanned};
+use crate::reader::{parse_number, Cx, Reader};
+use crate::values::{self, Bound};
+
+/// A strategy before linking.
+pub(crate) struct BehaviourDecl {
+    pub period: Duration,
+    pub controlled: Vec<Spanned>,
+    pub referenced: Vec<Spanned>,
+    pub kind: BehaviourDeclKind,
+}
+
+pub(crate) enum BehaviourDeclKind {
+    Hold,
+    Fields(Vec<FieldDecl>),
+    Waypoints {
+        epsilon: f64,
+        laps: u32,
+        looping: bool,
+        speed: f64,
+        waypoints: Vec<DotDecl>,
+    },
+    Java {
+        file: PathBuf,
+    },
+}
+
+/// A field before linking.
+pub(crate) enum FieldDecl {
+    Circle {
+        center: DotDecl,
+        window: Window,
+    },
+    Uniform {
+        value: Vec2,
+    },
+    SemiPlane {
+        p1: DotDecl,
+        p2: DotDecl,
+        angle: f64,
+        window: Window,
+    },
+}
+
+/// A dot or waypoint before linking.
+pub(crate) enum DotDecl {
+    Static(Vec2),
+    Entity(Spanned),
+}
+
+/// What every strategy has: `period`, `controlledRobot`s and `referencedEntity`s.
+fn common(r: &mut Reader, cx: &mut Cx, kind: Option<BehaviourDeclKind>) -> Option<Decl> {
+    let period = r.duration_or(cx, "period", Behaviour::DEFAULT_PERIOD, true);
+    let controlled = r.text_children(cx, "controlledRobot");
+    let referenced = r.text_children(cx, "referencedEntity");
+    let controlled: Option<Vec<Spanned>> = controlled.into_iter().map(|s| s.cloned()).collect();
+    let referenced: Option<Vec<Spanned>> = referenced.into_iter().map(|s| s.cloned()).collect();
+    Some(Decl::Behaviour(BehaviourDecl {
+        period: period?,
+        controlled: controlled?,
+        referenced: referenced?,
+        kind: kind?,
+    }))
+}
+
+pub(super) fn hold(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    common(r, cx, Some(BehaviourDeclKind::Hold))
+}
+
+type FieldFn = fn(&mut Reader, &mut Cx) -> Option<FieldDecl>;
+
+/// The kinds of `<field>`.
+static FIELDS: &[(&str, FieldFn)] = &[
+    ("FieldCircle", circle),
+    ("FieldUniform", uniform),
+    ("FieldSemiPlane", semi_plane),
+];
+
+pub(super) fn fields(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let elements = r.children("field");
+    if elements.is_empty() {
+        cx.warning(
+            r.here(),
+            "this potential-fields strategy has no <field>",
+            "no fields",
+        )
+        .help = Some("without fields its robots are commanded to stand still".into());
+    }
+    let mut fields = Vec::new();
+    let mut all = true;
+    for el in elements {
+        let load = lookup_type(cx, el, FIELDS);
+        let mut fr = Reader::new(el, cx);
+        match load.and_then(|load| load(&mut fr, cx)) {
+            Some(f) => fields.push(f),
+            None => all = false,
+        }
+        fr.finish(cx);
+    }
+    common(r, cx, all.then_some(BehaviourDeclKind::Fields(fields)))
+}
+
+fn window(r: &mut Reader, cx: &mut Cx) -> Option<Window> {
+    let min = r.number_or(cx, "minWidth", Bound::NonNegative, 0.0);
+    let max = r.number(cx, "maxWidth", Bound::NonNegative);
+    let pow_start = r.number(cx, "powStart", Bound::Finite);
+    let pow_end = r.number(cx, "powEnd", Bound::Finite);
+    let (min, max) = (min?, max?);
+    if min > max {
+        let min_span = r
+            .text_opt("minWidth")
+            .map(|v| v.span.clone())
+            .unwrap_or(r.here());
+        let max_span = r
+            .text_opt("maxWidth")
+            .map(|v| v.span.clone())
+            .unwrap_or(r.here());
+        let d = cx.error(
+            min_span,
+            format!("`minWidth` ({min}) is greater than `maxWidth` ({max})"),
+            "minWidth > maxWidth",
+        );
+        d.help = Some("the field acts between minWidth and maxWidth metres from its dot; minWidth must not exceed maxWidth".into());
+        d.related.push((max_span, "maxWidth is set here".into()));
+        return None;
+    }
+    Some(Window {
+        min_width: min,
+        max_width: max,
+        pow_start: pow_start?,
+        pow_end: pow_end?,
+    })
+}
+
+/// The `<dot>`s of a field, each parsed; `None` when any is invalid.
+fn dots<'e>(r: &mut Reader<'e>, cx: &mut Cx) -> (Vec<&'e Element>, Option<Vec<DotDecl>>) {
+    let elements = r.children("dot");
+    let dots: Option<Vec<DotDecl>> = elements
+        .iter()
+        .map(|d| dot(d, cx))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect();
+    (elements, dots)
+}
+
+fn circle(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
+    let window = window(r, cx);
+    let (elements, dots) = dots(r, cx);
+    if elements.is_empty() {
+        cx.error(r.here(), "a FieldCircle needs a <dot> for its centre", "no <dot>")
+            .help = Some("add <dot><id>entityId</id></dot> or <dot><position>x</position><position>y</position></dot>".into());
+        return None;
+    }
+    extra_dots(cx, &elements, 1, "FieldCircle");
+    let center = dots?.into_iter().next()?;
+    Some(FieldDecl::Circle {
+        center,
+        window: window?,
+    })
+}
+
+fn uniform(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
+    let vx = r.number(cx, "vX", Bound::Finite);
+    let vy = r.number(cx, "vY", Bound::Finite);
+    Some(FieldDecl::Uniform {
+        value: Vec2::new(vx?, vy?),
+    })
+}
+
+fn semi_plane(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
+    let angle = r.number(cx, "angle", Bound::Finite);
+    let window = window(r, cx);
+    let (elements, dots) = dots(r, cx);
+    if elements.len() < 2 {
+        let n = elements.len();
+        cx.error(
+            elements.first().map_or(r.here(), |e| e.name_span.clone()),
+            format!("a FieldSemiPlane needs two <dot>s for its line, this one has {n}"),
+            format!("{n} <dot>{}", if n == 1 { "" } else { "s" }),
+        )
+        .help = Some("the field acts on one side of the line through the first two dots".into());
+        return None;
+    }
+    extra_dots(cx, &elements, 2, "FieldSemiPlane");
+    let mut dots = dots?.into_iter();
+    let (p1, p2) = (dots.next()?, dots.next()?);
+    if let (DotDecl::Static(a), DotDecl::Static(b)) = (&p1, &p2) {
+        if a.distance(*b) < 1e-9 {
+            let d = cx.error(
+                elements[1].span.clone(),
+                format!(
+                    "the two dots of this FieldSemiPlane are the same point ({}, {})",
+                    b.x, b.y
+                ),
+                "same point as the first dot",
+            );
+            d.help = Some("two distinct points are needed to define the line".into());
+            d.related
+                .push((elements[0].span.clone(), "first dot".into()));
+            return None;
+        }
+    }
+    Some(FieldDecl::SemiPlane {
+        p1,
+        p2,
+        angle: angle?,
+        window: window?,
+    })
+}
+
+fn extra_dots(cx: &mut Cx, elements: &[&Element], used: usize, kind: &str) {
+    if let Some(extra) = elements.get(used) {
+        cx.warning(
+            extra.name_span.clone(),
+            format!(
+                "a {kind} uses only its first {used} <dot>{}; the rest are ignored",
+                if used == 1 { "" } else { "s" }
+            ),
+            "ignored",
+        );
+    }
+}
+
+/// A `<dot>` or `<waypoint>`: two `<position>`s or one `<id>`.
+fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
+    let mut r = Reader::new(el, cx);
+    let positions = r.text_children(cx, "position");
+    let ids = r.text_children(cx, "id");
+    r.finish(cx);
+    let help = format!(
+        "write <{0}><position>x</position><position>y</position></{0}> for a fixed point, or <{0}><id>entityId</id></{0}> for an entity's position",
+        el.name
+    );
+    match (positions.len(), ids.len()) {
+        (2, 0) => {
+            let xy: Vec<Option<f64>> = positions
+                .iter()
+                .map(|p| p.and_then(|p| parse_number(cx, p, "position", Bound::Finite)))
+                .collect();
+            Some(DotDecl::Static(Vec2::new(xy[0]?, xy[1]?)))
+        }
+        (0, 1) => ids[0].map(|id| DotDecl::Entity(id.clone())),
+        (p, i) => {
+            let (message, label) = match (p, i) {
+                (0, 0) => (
+                    format!("<{}> is empty", el.name),
+                    "no position or id".to_owned(),
+                ),
+                (_, 0) => (
+                    format!(
+                        "<{}> has {p} <position>s; a point needs exactly 2 (x, y)",
+                        el.name
+                    ),
+                    format!("{p} <position>{}", if p == 1 { "" } else { "s" }),
+                ),
+                (0, _) => (
+                    format!("<{}> has {i} <id>s; expected one", el.name),
+                    format!("{i} ids"),
+                ),
+                _ => (
+                    format!("<{}> mixes <position> and <id>", el.name),
+                    "either positions or an id".to_owned(),
+                ),
+            };
+            cx.error(el.name_span.clone(), message, label).help = Some(help);
+            None
+        }
+    }
+}
+
+pub(super) fn waypoints(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let epsilon = r.number(cx, "epsilon", Bound::Positive);
+    let laps = match r.text_opt("laps") {
+        None => Some(1),
+        Some(v) => match values::count(&v.value) {
+            Ok(n) => Some(n),
+            Err(bad) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `laps`: `{}`", v.value.trim()),
+                    bad.label,
+                )
+                .help = bad.help;
+                None
+            }
+        },
+    };
+    let looping = match r.text_opt("loop") {
+        None => Some(false),
+        Some(v) => match values::boolean(&v.value) {
+            Ok(b) => Some(b),
+            Err(bad) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `loop`: `{}`", v.value.trim()),
+                    bad.label,
+                )
+                .help = bad.help;
+                None
+            }
+        },
+    };
+    let speed = r.number(cx, "speed", Bound::Positive);
+    let elements = r.children("waypoint");
+    if elements.is_empty() {
+        cx.error(r.here(), "a WaypointsStrategy needs at least one <waypoint>", "no <waypoint>")
+            .help = Some("add the tour in order: <waypoint><position>x</position><position>y</position></waypoint> or <waypoint><id>entityId</id></waypoint>".into());
+    }
+    let waypoints: Vec<Option<DotDecl>> = elements.iter().map(|w| dot(w, cx)).collect();
+    let waypoints: Option<Vec<DotDecl>> = waypoints.into_iter().collect();
+    let kind = (|| {
+        Some(BehaviourDeclKind::Waypoints {
+            epsilon: epsilon?,
+            laps: laps?,
+            looping: looping?,
+            speed: speed?,
+            waypoints: waypoints.filter(|w| !w.is_empty())?,
+        })
+    })();
+    common(r, cx, kind)
+}
+
+pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let kind = r.text(cx, "filePath").and_then(|v| {
+        let given = PathBuf::from(v.value.trim());
+        let Some(base) = cx.base_dir else {
+            return Some(given);
+        };
+        let file = base.join(&given);
+        if file.is_file() {
+            Some(file)
+        } else {
+            cx.error(
+                v.span.clone(),
+                format!(
+                    "the strategy's source file `{}` does not exist",
+                    file.display()
+                ),
+                "file not found",
+            )
+            .help = Some(
+                "`filePath` is resolved relative to the directory of the application file".into(),
+            );
+            None
+        }
+    });
+    common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
+}

@@ -1,0 +1,210 @@
+//! Stage one: the file as a tree of elements that remember where they came from.
+//!
+//! The raw tree knows nothing of robots or sensors; it only keeps names, attribute values, text
+//! and their byte spans, so that every later error can point at the exact value. It is also the
+//! seam between file formats and validation: another format would build the same tree.
+
+use std::ops::Range;
+
+/// A string value with the byte range it was read from.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Spanned {
+    pub value: String,
+    pub span: Range<usize>,
+}
+
+/// One attribute.
+#[derive(Debug, Clone)]
+pub(crate) struct Attr {
+    /// Local name, as written.
+    pub name: String,
+    pub name_span: Range<usize>,
+    /// Value, entities expanded, with the span of the text between the quotes.
+    pub value: Spanned,
+}
+
+/// One element.
+#[derive(Debug, Clone)]
+pub(crate) struct Element {
+    /// Local name, as written.
+    pub name: String,
+    /// Span of the name in the start tag.
+    pub name_span: Range<usize>,
+    /// Span of the whole element.
+    pub span: Range<usize>,
+    /// The `xsi:type` attribute, if present.
+    pub xsi_type: Option<Spanned>,
+    /// Other attributes, in source order (namespace declarations and other `xsi:` attributes
+    /// excluded).
+    pub attrs: Vec<Attr>,
+    /// Child elements, in source order.
+    pub children: Vec<Element>,
+    /// The element's own text, trimmed, if it has any that is not whitespace.
+    pub text: Option<Spanned>,
+}
+
+/// The XML Schema instance namespace, where `type` lives.
+pub(crate) const XSI: &str = "http://www.w3.org/2001/XMLSchema-instance";
+
+/// Why a text did not parse as XML: a message and the byte offset where the parser stopped.
+pub(crate) struct SyntaxError {
+    pub message: String,
+    pub offset: usize,
+}
+
+/// Parses XML text into the raw tree of its root element.
+pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
+    let options = roxmltree::ParsingOptions {
+        allow_dtd: false,
+        // Far more than any application needs; bounds memory on hostile input.
+        nodes_limit: 1_000_000,
+        ..roxmltree::ParsingOptions::default()
+    };
+    match roxmltree::Document::parse_with_options(text, options) {
+        Ok(doc) => Ok(element(text, doc.root_element())),
+        Err(e) => Err(syntax_error(text, &e)),
+    }
+}
+
+fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
+    let pos = e.pos();
+    let full = e.to_string();
+    // roxmltree ends its messages with " at ROW:COL"; the diagnostic shows the place itself.
+    let suffix = format!(" at {pos}");
+    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_owned();
+    SyntaxError {
+        message,
+        offset: offset_of(text, pos.row as usize, pos.col as usize),
+    }
+}
+
+/// Byte offset of a 1-based row and character column, clamped to the text.
+fn offset_of(text: &str, row: usize, col: usize) -> usize {
+    let mut line_start = 0;
+    for _ in 1..row.max(1) {
+        match text[line_start..].find('\n') {
+            Some(i) => line_start += i + 1,
+            None => return text.len(),
+        }
+    }
+    let line = &text[line_start..];
+    let line_end = line.find('\n').unwrap_or(line.len());
+    line[..line_end]
+        .char_indices()
+        .nth(col.saturating_sub(1))
+        .map_or(line_start + line_end, |(i, _)| line_start + i)
+}
+
+fn element(text: &str, node: roxmltree::Node) -> Element {
+    let span = node.range();
+    let name = node.tag_name().name().to_owned();
+    // The name starts right after '<' and, with a prefix, after "prefix:".
+    let qname_end = text[span.start..]
+        .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+        .map_or(span.end, |i| span.start + i);
+    let name_span = (qname_end - name.len()).max(span.start)..qname_end;
+    let mut xsi_type = None;
+    let mut attrs = Vec::new();
+    for a in node.attributes() {
+        let value = Spanned {
+            value: a.value().to_owned(),
+            span: a.range_value(),
+        };
+        match a.namespace() {
+            Some(XSI) if a.name() == "type" => xsi_type = Some(value),
+            Some(XSI) => {}
+            _ => attrs.push(Attr {
+                name: a.name().to_owned(),
+                name_span: a.range_qname(),
+                value,
+            }),
+        }
+    }
+    let children = node
+        .children()
+        .filter(|c| c.is_element())
+        .map(|c| element(text, c))
+        .collect();
+    Element {
+        name,
+        name_span,
+        span,
+        xsi_type,
+        attrs,
+        children,
+        text: own_text(text, node),
+    }
+}
+
+/// The concatenated text children, trimmed, with the span from the first to the last
+/// non-blank character in the source.
+fn own_text(source: &str, node: roxmltree::Node) -> Option<Spanned> {
+    let mut value = String::new();
+    let mut span: Option<Range<usize>> = None;
+    for t in node.children().filter(|c| c.is_text()) {
+        let s = t.text().unwrap_or("");
+        value.push_str(s);
+        let r = t.range();
+        let raw = source.get(r.clone()).unwrap_or("");
+        if raw.trim().is_empty() {
+            continue;
+        }
+        let lead = raw.len() - raw.trim_start().len();
+        let trail = raw.len() - raw.trim_end().len();
+        let trimmed = r.start + lead..r.end - trail;
+        span = Some(match span {
+            Some(s) => s.start..trimmed.end,
+            None => trimmed,
+        });
+    }
+    let value = value.trim();
+    match (value.is_empty(), span) {
+        (false, Some(span)) => Some(Spanned {
+            value: value.to_owned(),
+            span,
+        }),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_spans_of_names_values_and_text() {
+        let src = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" confidence="0.7"/>
+  <x:entity xmlns:x="urn:x"><id> ball </id></x:entity>
+</application>"#;
+        let root = parse_xml(src).ok().unwrap();
+        assert_eq!(&src[root.name_span.clone()], "application");
+        let sensor = &root.children[0];
+        assert_eq!(&src[sensor.name_span.clone()], "sensor");
+        let ty = sensor.xsi_type.as_ref().unwrap();
+        assert_eq!(&src[ty.span.clone()], "GlobalPositionSensor");
+        assert_eq!(sensor.attrs.len(), 1);
+        assert_eq!(&src[sensor.attrs[0].value.span.clone()], "0.7");
+        let entity = &root.children[1];
+        assert_eq!(&src[entity.name_span.clone()], "entity");
+        let text = entity.children[0].text.as_ref().unwrap();
+        assert_eq!(text.value, "ball");
+        assert_eq!(&src[text.span.clone()], "ball");
+    }
+
+    #[test]
+    fn syntax_errors_point_where_the_parser_stopped() {
+        let src = "<application>\n  <sensor id=\"a\">\n</application>";
+        let e = parse_xml(src).err().unwrap();
+        assert!(e.message.contains("sensor"), "{}", e.message);
+        // Line 3, column 3: the name of the mismatched closing tag.
+        assert_eq!(offset_of(src, 3, 3), src.rfind("application").unwrap());
+        assert!(e.offset >= src.find("</application").unwrap());
+    }
+
+    #[test]
+    fn offsets_clamp_to_the_text() {
+        assert_eq!(offset_of("ab", 9, 9), 2);
+        assert_eq!(offset_of("ab\ncd", 2, 99), 5);
+    }
+}

@@ -1,0 +1,356 @@
+//! Reading one raw element: typed attribute and child access that records errors as it goes.
+//!
+//! Sub-loaders ask for what they need by name (case-insensitively); whatever they never asked
+//! for is reported at the end by [`Reader::finish`]: unknown attributes as warnings (an old
+//! file's extra attribute should not stop it loading), unknown child elements as errors (a
+//! misspelt `<wheel>` would silently change the robot).
+
+use std::ops::Range;
+use std::path::Path;
+use std::time::Duration;
+
+use crate::diagnostic::{Diagnostic, Severity};
+use crate::raw::{Attr, Element, Spanned};
+use crate::values::{self, Bound};
+
+/// Where diagnostics go, with what they need to be located.
+pub(crate) struct Cx<'s> {
+    pub file: &'s str,
+    pub source: &'s str,
+    pub base_dir: Option<&'s Path>,
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl<'s> Cx<'s> {
+    /// Records an error and returns it for optional help or related spans.
+    pub fn error(
+        &mut self,
+        span: Range<usize>,
+        message: impl Into<String>,
+        label: impl Into<String>,
+    ) -> &mut Diagnostic {
+        self.push(Severity::Error, span, message, label)
+    }
+
+    /// Records a warning and returns it for optional help or related spans.
+    pub fn warning(
+        &mut self,
+        span: Range<usize>,
+        message: impl Into<String>,
+        label: impl Into<String>,
+    ) -> &mut Diagnostic {
+        self.push(Severity::Warning, span, message, label)
+    }
+
+    fn push(
+        &mut self,
+        severity: Severity,
+        span: Range<usize>,
+        message: impl Into<String>,
+        label: impl Into<String>,
+    ) -> &mut Diagnostic {
+        let d = Diagnostic::new(severity, self.file, self.source, span, message, label);
+        self.diagnostics.push(d);
+        self.diagnostics.last_mut().expect("just pushed")
+    }
+
+    /// True once any error has been recorded.
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics
+            .iter()
+            .any(|d| d.severity == Severity::Error)
+    }
+}
+
+/// A help line "did you mean `x`?" or, failing a close match, the list of what is known.
+pub(crate) fn did_you_mean<'a>(
+    word: &str,
+    known: impl IntoIterator<Item = &'a str> + Clone,
+    noun: &str,
+) -> String {
+    match values::suggest(word, known.clone()) {
+        Some(s) => format!("did you mean `{s}`?"),
+        None => {
+            let list: Vec<String> = known.into_iter().map(|k| format!("`{k}`")).collect();
+            if list.is_empty() {
+                format!("there are no {noun}s")
+            } else {
+                format!("known {noun}s: {}", list.join(", "))
+            }
+        }
+    }
+}
+
+/// Typed access to one element's attributes and children.
+pub(crate) struct Reader<'e> {
+    pub el: &'e Element,
+    used: Vec<bool>,
+    children_asked: Vec<&'static str>,
+    attrs_asked: Vec<&'static str>,
+}
+
+impl<'e> Reader<'e> {
+    /// A reader over `el`; attribute names given twice (in any case) are reported here.
+    pub fn new(el: &'e Element, cx: &mut Cx) -> Reader<'e> {
+        for (i, a) in el.attrs.iter().enumerate() {
+            if let Some(first) = el.attrs[..i]
+                .iter()
+                .find(|b| b.name.eq_ignore_ascii_case(&a.name))
+            {
+                cx.error(
+                    a.name_span.clone(),
+                    format!("attribute `{}` is given twice on <{}>", a.name, el.name),
+                    "second definition",
+                )
+                .related
+                .push((first.name_span.clone(), "first given here".into()));
+            }
+        }
+        Reader {
+            el,
+            used: vec![false; el.attrs.len()],
+            children_asked: Vec::new(),
+            attrs_asked: Vec::new(),
+        }
+    }
+
+    /// Span to point at when something is missing from the element: its name.
+    pub fn here(&self) -> Range<usize> {
+        self.el.name_span.clone()
+    }
+
+    /// The attribute named `name`, in any case.
+    pub fn attr(&mut self, name: &'static str) -> Option<&'e Attr> {
+        self.attrs_asked.push(name);
+        let i = self
+            .el
+            .attrs
+            .iter()
+            .position(|a| a.name.eq_ignore_ascii_case(name))?;
+        self.used[i] = true;
+        Some(&self.el.attrs[i])
+    }
+
+    /// An optional string attribute.
+    pub fn text_opt(&mut self, name: &'static str) -> Option<&'e Spanned> {
+        self.attr(name).map(|a| &a.value)
+    }
+
+    /// A required string attribute; an error if it is absent.
+    pub fn text(&mut self, cx: &mut Cx, name: &'static str) -> Option<&'e Spanned> {
+        let v = self.text_opt(name);
+        if v.is_none() {
+            self.missing(cx, name);
+        }
+        v
+    }
+
+    /// A required, non-blank id-like attribute (an id or a reference to one).
+    pub fn id(&mut self, cx: &mut Cx, name: &'static str) -> Option<Spanned> {
+        let v = self.text(cx, name)?;
+        if v.value.trim().is_empty() {
+            cx.error(
+                v.span.clone(),
+                format!("`{name}` of <{}> is empty", self.el.name),
+                "empty id",
+            );
+            return None;
+        }
+        Some(Spanned {
+            value: v.value.trim().to_owned(),
+            span: v.span.clone(),
+        })
+    }
+
+    fn missing(&self, cx: &mut Cx, name: &str) {
+        cx.error(
+            self.here(),
+            format!(
+                "<{}> is missing the required attribute `{name}`",
+                self.el.name
+            ),
+            format!("needs `{name}`"),
+        );
+    }
+
+    /// A required number in `bound`.
+    pub fn number(&mut self, cx: &mut Cx, name: &'static str, bound: Bound) -> Option<f64> {
+        let v = self.text(cx, name)?;
+        parse_number(cx, v, name, bound)
+    }
+
+    /// An optional number in `bound`: `Some(default)` when absent, `None` when invalid.
+    pub fn number_or(
+        &mut self,
+        cx: &mut Cx,
+        name: &'static str,
+        bound: Bound,
+        default: f64,
+    ) -> Option<f64> {
+        match self.text_opt(name) {
+            None => Some(default),
+            Some(v) => parse_number(cx, v, name, bound),
+        }
+    }
+
+    /// An optional duration: `Some(default)` when absent, `None` when invalid. A bare number
+    /// under a millisecond draws a warning suggesting a unit suffix.
+    pub fn duration_or(
+        &mut self,
+        cx: &mut Cx,
+        name: &'static str,
+        default: Duration,
+        positive: bool,
+    ) -> Option<Duration> {
+        match self.text_opt(name) {
+            None => Some(default),
+            Some(v) => parse_duration(cx, v, name, positive),
+        }
+    }
+
+    /// A required duration.
+    pub fn duration(
+        &mut self,
+        cx: &mut Cx,
+        name: &'static str,
+        positive: bool,
+    ) -> Option<Duration> {
+        let v = self.text(cx, name)?;
+        parse_duration(cx, v, name, positive)
+    }
+
+    /// Child elements named `name` (any case), in order.
+    pub fn children(&mut self, name: &'static str) -> Vec<&'e Element> {
+        self.children_asked.push(name);
+        self.el
+            .children
+            .iter()
+            .filter(|c| c.name.eq_ignore_ascii_case(name))
+            .collect()
+    }
+
+    /// The text of each child element named `name`; an empty one is an error.
+    pub fn text_children(&mut self, cx: &mut Cx, name: &'static str) -> Vec<Option<&'e Spanned>> {
+        self.children(name)
+            .into_iter()
+            .map(|c| {
+                if c.text.is_none() {
+                    cx.error(
+                        c.span.clone(),
+                        format!("<{}> is empty", c.name),
+                        "expected a value between the tags",
+                    );
+                }
+                c.text.as_ref()
+            })
+            .collect()
+    }
+
+    /// Reports what was never asked for: unknown attributes (warnings) and unknown child
+    /// elements (errors).
+    pub fn finish(self, cx: &mut Cx) {
+        self.finish_with(cx, true)
+    }
+
+    /// Like [`Reader::finish`] for attributes only, for elements whose children are checked
+    /// elsewhere.
+    pub fn finish_attributes_only(self, cx: &mut Cx) {
+        self.finish_with(cx, false)
+    }
+
+    fn finish_with(self, cx: &mut Cx, children: bool) {
+        for (a, used) in self.el.attrs.iter().zip(&self.used) {
+            if *used {
+                continue;
+            }
+            let help = did_you_mean(&a.name, self.attrs_asked.iter().copied(), "attribute");
+            cx.warning(
+                a.name_span.clone(),
+                format!(
+                    "unknown attribute `{}` on <{}> is ignored",
+                    a.name, self.el.name
+                ),
+                "not used",
+            )
+            .help = Some(help);
+        }
+        for c in self.el.children.iter().filter(|_| children) {
+            if self
+                .children_asked
+                .iter()
+                .any(|k| k.eq_ignore_ascii_case(&c.name))
+            {
+                continue;
+            }
+            let help = if self.children_asked.is_empty() {
+                format!("<{}> takes no child elements here", self.el.name)
+            } else {
+                did_you_mean(
+                    &c.name,
+                    self.children_asked.iter().copied(),
+                    "child element",
+                )
+            };
+            cx.error(
+                c.name_span.clone(),
+                format!("unexpected element <{}> inside <{}>", c.name, self.el.name),
+                "not allowed here",
+            )
+            .help = Some(help);
+        }
+    }
+}
+
+/// Parses a number from a value, reporting a failure at the value.
+pub(crate) fn parse_number(cx: &mut Cx, v: &Spanned, name: &str, bound: Bound) -> Option<f64> {
+    match values::number(&v.value, bound) {
+        Ok(x) => Some(x),
+        Err(bad) => {
+            cx.error(
+                v.span.clone(),
+                format!("invalid `{name}`: `{}`", v.value.trim()),
+                bad.label,
+            )
+            .help = bad.help;
+            None
+        }
+    }
+}
+
+fn parse_duration(cx: &mut Cx, v: &Spanned, name: &str, positive: bool) -> Option<Duration> {
+    match values::duration(&v.value) {
+        Ok(p) if positive && p.duration.is_zero() => {
+            cx.error(
+                v.span.clone(),
+                format!("invalid `{name}`: `{}`", v.value.trim()),
+                "must be greater than zero",
+            )
+            .help = Some("write a positive duration such as `16` (milliseconds) or `0.1s`".into());
+            None
+        }
+        Ok(p) => {
+            if p.bare && !p.duration.is_zero() && p.duration < Duration::from_millis(1) {
+                let t = v.value.trim();
+                cx.warning(
+                    v.span.clone(),
+                    format!("`{name}` = {t} means {t} milliseconds"),
+                    "bare numbers are milliseconds",
+                )
+                .help = Some(format!(
+                    "did you mean `{t}s` ({} ms)? write `{t}ms` to keep {t} milliseconds and silence this warning",
+                    p.duration.as_nanos() as f64 / 1e3
+                ));
+            }
+            Some(p.duration)
+        }
+        Err(bad) => {
+            cx.error(
+                v.span.clone(),
+                format!("invalid `{name}`: `{}`", v.value.trim()),
+                bad.label,
+            )
+            .help = bad.help;
+            None
+        }
+    }
+}
