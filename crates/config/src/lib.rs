@@ -145,6 +145,7 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
         source: text,
         base_dir: origin.base_dir.as_deref(),
         diagnostics: Vec::new(),
+        refs: Vec::new(),
     };
     let app = match parse_tolerating_undeclared_xsi(text) {
         Ok((root, patched)) => {
@@ -163,14 +164,21 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
                 .chars()
                 .next()
                 .map_or(e.offset, |c| e.offset + c.len_utf8());
-            cx.error(
+            let d = cx.error(
                 e.offset..end,
                 format!("malformed XML: {}", e.message),
                 "the parser stopped here",
-            )
-            .help = Some(
+            );
+            d.help = Some(
                 "fix the XML syntax first; nothing else is checked until the file parses".into(),
             );
+            if let Some((open, name)) = unclosed_start_tag(text, &e.message, e.offset) {
+                d.related
+                    .push((open, format!("<{name}> opened here is never closed")));
+                d.help = Some(format!(
+                    "close it with `/>` or `</{name}>`; nothing else is checked until the file parses"
+                ));
+            }
             None
         }
     };
@@ -213,6 +221,34 @@ fn parse_tolerating_undeclared_xsi(text: &str) -> Result<(raw::Element, bool), r
         }
         Err(_) => Err(first),
     }
+}
+
+/// For a mismatched closing tag ("expected 'NAME' tag, …"), the most recent `<NAME` start tag
+/// before `offset` that is neither self-closed nor closed later: where the unclosed element
+/// began.
+fn unclosed_start_tag(
+    text: &str,
+    message: &str,
+    offset: usize,
+) -> Option<(std::ops::Range<usize>, String)> {
+    let name = message.strip_prefix("expected '")?.split('\'').next()?;
+    let before = text.get(..offset)?;
+    let open = format!("<{name}");
+    let close = format!("</{name}");
+    let mut end = before.len();
+    while let Some(i) = before[..end].rfind(&open) {
+        end = i;
+        let after = &before[i + open.len()..];
+        if !after.starts_with(|c: char| c.is_whitespace() || c == '>') {
+            continue;
+        }
+        let tag_end = after.find('>').map_or(after.len(), |j| j + 1);
+        if after[..tag_end].ends_with("/>") || after[tag_end..].contains(&close) {
+            continue;
+        }
+        return Some((i + 1..i + 1 + name.len(), name.to_owned()));
+    }
+    None
 }
 
 /// Byte offset just after the root element's name, skipping the prolog.

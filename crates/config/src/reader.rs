@@ -9,6 +9,7 @@ use std::ops::Range;
 use std::path::Path;
 use std::time::Duration;
 
+use crate::build::Want;
 use crate::diagnostic::{Diagnostic, Severity};
 use crate::raw::{Attr, Element, Spanned};
 use crate::values::{self, Bound};
@@ -19,6 +20,9 @@ pub(crate) struct Cx<'s> {
     pub source: &'s str,
     pub base_dir: Option<&'s Path>,
     pub diagnostics: Vec<Diagnostic>,
+    /// Every reference read, with what it must name, so that references inside elements that
+    /// failed to load are still checked.
+    pub refs: Vec<(Spanned, Want, &'static str)>,
 }
 
 impl<'s> Cx<'s> {
@@ -160,6 +164,27 @@ impl<'e> Reader<'e> {
             value: v.value.trim().to_owned(),
             span: v.span.clone(),
         })
+    }
+
+    /// A required attribute that names another element, recorded for linking.
+    pub fn reference(&mut self, cx: &mut Cx, name: &'static str, want: Want) -> Option<Spanned> {
+        let v = self.id(cx, name)?;
+        cx.refs.push((v.clone(), want, name));
+        Some(v)
+    }
+
+    /// The child elements named `name` that each name another element, recorded for linking.
+    pub fn reference_children(
+        &mut self,
+        cx: &mut Cx,
+        name: &'static str,
+        want: Want,
+    ) -> Vec<Option<&'e Spanned>> {
+        let refs = self.text_children(cx, name);
+        for r in refs.iter().flatten() {
+            cx.refs.push(((*r).clone(), want, name));
+        }
+        refs
     }
 
     fn missing(&self, cx: &mut Cx, name: &str) {

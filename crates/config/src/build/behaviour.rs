@@ -6,7 +6,7 @@ use std::time::Duration;
 use easyrobots_core::model::{Behaviour, Window};
 use easyrobots_core::Vec2;
 
-use super::{lookup_type, Decl};
+use super::{lookup_type, Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
 use crate::values::{self, Bound};
@@ -60,8 +60,8 @@ pub(crate) enum DotDecl {
 /// What every strategy has: `period`, `controlledRobot`s and `referencedEntity`s.
 fn common(r: &mut Reader, cx: &mut Cx, kind: Option<BehaviourDeclKind>) -> Option<Decl> {
     let period = r.duration_or(cx, "period", Behaviour::DEFAULT_PERIOD, true);
-    let controlled = r.text_children(cx, "controlledRobot");
-    let referenced = r.text_children(cx, "referencedEntity");
+    let controlled = r.reference_children(cx, "controlledRobot", Want::Robot);
+    let referenced = r.reference_children(cx, "referencedEntity", Want::Entity);
     let controlled: Option<Vec<Spanned>> = controlled.into_iter().map(|s| s.cloned()).collect();
     let referenced: Option<Vec<Spanned>> = referenced.into_iter().map(|s| s.cloned()).collect();
     Some(Decl::Behaviour(BehaviourDecl {
@@ -157,8 +157,14 @@ fn circle(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
     let window = window(r, cx);
     let (elements, dots) = dots(r, cx);
     if elements.is_empty() {
-        cx.error(r.here(), "a FieldCircle needs a <dot> for its centre", "no <dot>")
-            .help = Some("add <dot><id>entityId</id></dot> or <dot><position>x</position><position>y</position></dot>".into());
+        cx.error(
+            r.here(),
+            "a FieldCircle needs a <dot> for its centre",
+            "no <dot>",
+        )
+        .help = Some(
+            "add a <dot> with an <id> (an entity's position) or two <position>s (x, y)".into(),
+        );
         return None;
     }
     extra_dots(cx, &elements, 1, "FieldCircle");
@@ -235,7 +241,15 @@ fn extra_dots(cx: &mut Cx, elements: &[&Element], used: usize, kind: &str) {
 fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
     let mut r = Reader::new(el, cx);
     let positions = r.text_children(cx, "position");
+    let role = if el.name.eq_ignore_ascii_case("waypoint") {
+        "waypoint id"
+    } else {
+        "dot id"
+    };
     let ids = r.text_children(cx, "id");
+    for id in ids.iter().flatten() {
+        cx.refs.push(((*id).clone(), Want::Entity, role));
+    }
     r.finish(cx);
     let help = format!(
         "write <{0}><position>x</position><position>y</position></{0}> for a fixed point, or <{0}><id>entityId</id></{0}> for an entity's position",
@@ -258,8 +272,9 @@ fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
                 ),
                 (_, 0) => (
                     format!(
-                        "<{}> has {p} <position>s; a point needs exactly 2 (x, y)",
-                        el.name
+                        "<{}> has {p} <position>{}; a point needs exactly 2 (x, y)",
+                        el.name,
+                        if p == 1 { "" } else { "s" }
                     ),
                     format!("{p} <position>{}", if p == 1 { "" } else { "s" }),
                 ),

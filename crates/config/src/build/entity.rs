@@ -5,7 +5,7 @@ use easyrobots_core::kinematics::{Differential, Drive, KinematicsError, Omni, Wh
 use easyrobots_core::model::{Limits, MacAddress};
 use easyrobots_core::Twist;
 
-use super::{lookup_type, Decl};
+use super::{lookup_type, Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
 use crate::values::Bound;
@@ -38,7 +38,7 @@ pub(super) fn general(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
 }
 
 fn simple(r: &mut Reader, cx: &mut Cx, general: bool) -> Option<Decl> {
-    let position = r.id(cx, "positionId")?;
+    let position = r.reference(cx, "positionId", Want::Sensor)?;
     Some(Decl::Entity(EntityDecl {
         position,
         kind: EntityDeclKind::Object { general },
@@ -61,7 +61,7 @@ pub(super) fn omnidirectional_robot(r: &mut Reader, cx: &mut Cx) -> Option<Decl>
 }
 
 fn wheeled(r: &mut Reader, cx: &mut Cx, need: Wheels) -> Option<Decl> {
-    let position = r.id(cx, "positionId");
+    let position = r.reference(cx, "positionId", Want::Sensor);
     let limits = limits(r, cx);
     let physical = physical(r, cx);
     let wheel_elements = r.children("wheel");
@@ -143,7 +143,7 @@ fn drive(r: &Reader, cx: &mut Cx, elements: &[&Element], wheels: Vec<Wheel>) -> 
                     "wheel {} of robot `{name}` cannot drive: its rollers are parallel to its axle",
                     index + 1
                 ),
-                format!("sin(alpha) = {sin_alpha:.1e}"),
+                format!("sin(alpha) = {sin_alpha:.3}"),
             )
             .help = Some("alpha is the angle between the rollers' axis and the axle, in radians: 1.5708 (pi/2) for omni wheels, +-0.7854 (pi/4) for mecanum wheels".into());
             None
@@ -170,7 +170,7 @@ fn drive(r: &Reader, cx: &mut Cx, elements: &[&Element], wheels: Vec<Wheel>) -> 
 }
 
 pub(super) fn bi_wheeled_robot(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
-    let position = r.id(cx, "positionId");
+    let position = r.reference(cx, "positionId", Want::Sensor);
     let track = r.number(cx, "robotRadius", Bound::Positive);
     let wheel = r.number(cx, "robotWheelRadius", Bound::Positive);
     let limits = limits(r, cx);
@@ -274,7 +274,7 @@ fn nxt_robot(r: &mut Reader, cx: &mut Cx) -> Option<(MacAddress, Spanned)> {
             }
         }
     });
-    let controller = r.id(cx, "physicalControllerId");
+    let controller = r.reference(cx, "physicalControllerId", Want::Controller);
     Some((mac?, controller?))
 }
 

@@ -347,6 +347,20 @@ pub(crate) fn build(cx: &mut Cx, root: &Element) -> Option<Application> {
     let mut simulation_span: Option<Range<usize>> = None;
     for el in &root.children {
         let Some(k) = select_kind(cx, el) else {
+            // A known element of an unknown type still claims its id, so that references to
+            // it are not reported a second time.
+            let class = KINDS
+                .iter()
+                .find(|k| k.element.eq_ignore_ascii_case(&el.name))
+                .and_then(|k| k.class);
+            let id = el.attrs.iter().find(|a| a.name.eq_ignore_ascii_case("id"));
+            if let (Some(class), Some(id)) = (class, id) {
+                let id = Spanned {
+                    value: id.value.value.trim().to_owned(),
+                    span: id.value.span.clone(),
+                };
+                declare(cx, &mut symbols, &id, class, &UNKNOWN);
+            }
             continue;
         };
         let mut r = Reader::new(el, cx);
@@ -396,11 +410,19 @@ pub(crate) fn build(cx: &mut Cx, root: &Element) -> Option<Application> {
         });
     }
 
+    let refs = std::mem::take(&mut cx.refs);
     let mut linker = Linker {
         cx,
         symbols: &symbols,
+        seen: Default::default(),
     };
     let app = linker.link(decls);
+    // References inside elements that failed to load are still worth reporting.
+    for (r, want, role) in &refs {
+        if !linker.seen.contains(&r.span.start) {
+            linker.resolve(r, *want, role);
+        }
+    }
     if linker.cx.has_errors() {
         return None;
     }
@@ -451,6 +473,13 @@ fn select_kind(cx: &mut Cx, el: &Element) -> Option<&'static Kind> {
     None
 }
 
+/// Stands for an element whose type is unknown: it is whatever a reference wants.
+static UNKNOWN: Kind = Kind {
+    robot: true,
+    measuring: true,
+    ..kind("", Some("unknown type"), None, |_, _| None)
+};
+
 /// Enters an id in the table, reporting a duplicate at the second definition.
 fn declare(
     cx: &mut Cx,
@@ -463,7 +492,11 @@ fn declare(
         cx.error(
             id.span.clone(),
             format!("duplicate id `{}`", id.value),
-            format!("a {} with this id is already defined", first.class.noun()),
+            format!(
+                "{} {} with this id is already defined",
+                article(first.class.noun()),
+                first.class.noun()
+            ),
         )
         .related
         .push((first.span.clone(), "first defined here".into()));
@@ -535,11 +568,15 @@ pub(crate) const NXT_DEFAULT_PERIOD: Duration = Duration::from_millis(50);
 struct Linker<'c, 's> {
     cx: &'c mut Cx<'s>,
     symbols: &'c HashMap<String, Symbol>,
+    /// Starts of the reference spans already resolved, so each is reported at most once.
+    seen: std::collections::HashSet<usize>,
 }
 
 impl Linker<'_, '_> {
     /// The handle index `r` names, if it names something of the wanted kind that loaded.
     fn resolve(&mut self, r: &Spanned, want: Want, role: &str) -> Option<usize> {
+        self.seen.insert(r.span.start);
+        let role = describe_role(role);
         let fitting = || {
             self.symbols
                 .iter()
@@ -557,18 +594,19 @@ impl Linker<'_, '_> {
             self.cx
                 .error(
                     r.span.clone(),
-                    format!("`{role}` names `{}`, which is not defined", r.value),
+                    format!("{role} names `{}`, which is not defined", r.value),
                     format!("no {} has this id", want.noun()),
                 )
                 .help = Some(help);
             return None;
         };
         if !want.accepts(sym) {
-            let what = if sym.class == want.class() {
-                format!("a {} `{}`", sym.type_name, sym.class.noun())
-            } else {
-                format!("a {} ({})", sym.class.noun(), sym.type_name)
-            };
+            let what = format!(
+                "{} {} of type `{}`",
+                article(sym.class.noun()),
+                sym.class.noun(),
+                sym.type_name
+            );
             let mut known: Vec<&str> = fitting().collect();
             known.sort_unstable();
             let reason = match want {
@@ -576,16 +614,21 @@ impl Linker<'_, '_> {
                 Want::MeasuringSensor => {
                     "a measuring sensor (a plain sensor or a GlobalPositionSensor); fusions and predictors compute from other sensors".to_owned()
                 }
-                w => format!("a {}", w.noun()),
+                w => format!("{} {}", article(w.noun()), w.noun()),
             };
-            let mut help = format!("`{role}` must name {reason}");
+            let mut help = format!("{role} must name {reason}");
             if let Some(s) = crate::values::suggest(&r.value, known.iter().copied()) {
                 help.push_str(&format!("; did you mean `{s}`?"));
             }
             let d = self.cx.error(
                 r.span.clone(),
-                format!("`{}` is {what}, not a {}", r.value, want.noun()),
-                format!("expected a {}", want.noun()),
+                format!(
+                    "`{}` is {what}, not {} {}",
+                    r.value,
+                    article(want.noun()),
+                    want.noun()
+                ),
+                format!("expected {} {}", article(want.noun()), want.noun()),
             );
             d.help = Some(help);
             d.related
@@ -909,7 +952,7 @@ impl Linker<'_, '_> {
         let mut places = Vec::new();
         let mut placed: HashMap<usize, Range<usize>> = HashMap::new();
         for p in s.places {
-            let Some(h) = self.resolve(&p.entity, Want::Entity, "place entity") else {
+            let Some(h) = self.resolve(&p.entity, Want::Entity, "entity") else {
                 ok = false;
                 continue;
             };
@@ -935,7 +978,7 @@ impl Linker<'_, '_> {
         let mut vision = Vec::new();
         let mut seen: HashMap<usize, Range<usize>> = HashMap::new();
         for v in s.vision {
-            let Some(h) = self.resolve(&v.sensor, Want::MeasuringSensor, "vision sensor") else {
+            let Some(h) = self.resolve(&v.sensor, Want::MeasuringSensor, "sensor") else {
                 ok = false;
                 continue;
             };
@@ -972,6 +1015,28 @@ impl Linker<'_, '_> {
 
 fn handle<T>(index: usize) -> easyrobots_core::model::Handle<T> {
     easyrobots_core::model::Handle::from_index(index)
+}
+
+/// How the place a reference was written reads in a message: an attribute in backticks, a
+/// child element in angle brackets.
+fn describe_role(role: &str) -> String {
+    match role {
+        "controlledRobot" | "referencedEntity" | "fusionedSensorId" | "fusedSensorId" => {
+            format!("<{role}>")
+        }
+        "dot id" => "the <id> of a <dot>".into(),
+        "waypoint id" => "the <id> of a <waypoint>".into(),
+        _ => format!("`{role}`"),
+    }
+}
+
+/// "a" or "an" for a noun.
+fn article(noun: &str) -> &'static str {
+    if noun.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        "an"
+    } else {
+        "a"
+    }
 }
 
 fn list(ids: &[&str]) -> String {

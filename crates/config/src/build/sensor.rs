@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use easyrobots_core::model::{FusionMethod, GlobalSource};
 
-use super::Decl;
+use super::{Decl, Want};
 use crate::raw::Spanned;
 use crate::reader::{Cx, Reader};
 use crate::values::Bound;
@@ -92,9 +92,10 @@ fn fusion(
     method: Option<FusionMethod>,
     bare: bool,
 ) -> Option<SensorDeclKind> {
-    let managed = r.id(cx, "managedEntityId");
-    let mut fused: Vec<Option<&Spanned>> = r.text_children(cx, "fusionedSensorId");
-    fused.extend(r.text_children(cx, "fusedSensorId"));
+    let managed = r.reference(cx, "managedEntityId", Want::Entity);
+    let mut fused: Vec<Option<&Spanned>> =
+        r.reference_children(cx, "fusionedSensorId", Want::Sensor);
+    fused.extend(r.reference_children(cx, "fusedSensorId", Want::Sensor));
     if fused.is_empty() {
         cx.error(
             r.here(),
@@ -123,10 +124,10 @@ fn fusion(
 }
 
 pub(super) fn prediction(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
-    let managed = r.id(cx, "managedEntityId");
+    let managed = r.reference(cx, "managedEntityId", Want::Entity);
     let reference = match r.text_opt("referenceSensorId") {
         None => Some(None),
-        Some(_) => r.id(cx, "referenceSensorId").map(Some),
+        Some(_) => r.reference(cx, "referenceSensorId", Want::Sensor).map(Some),
     };
     let kind = match (managed, reference) {
         (Some(managed), Some(reference)) => Some(SensorDeclKind::Prediction { managed, reference }),

@@ -5,7 +5,7 @@ use std::time::Duration;
 use easyrobots_core::model::Simulation;
 use easyrobots_core::Pose;
 
-use super::Decl;
+use super::{Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{Cx, Reader};
 use crate::values::Bound;
@@ -75,7 +75,7 @@ pub(super) fn simulation(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
 
 fn place(el: &Element, cx: &mut Cx) -> Option<PlaceDecl> {
     let mut r = Reader::new(el, cx);
-    let entity = r.id(cx, "entity");
+    let entity = r.reference(cx, "entity", Want::Entity);
     let x = r.number(cx, "x", Bound::Finite);
     let y = r.number(cx, "y", Bound::Finite);
     let theta = r.number_or(cx, "theta", Bound::Finite, 0.0);
@@ -93,7 +93,7 @@ fn place(el: &Element, cx: &mut Cx) -> Option<PlaceDecl> {
 
 fn vision(el: &Element, cx: &mut Cx) -> Option<VisionDecl> {
     let mut r = Reader::new(el, cx);
-    let sensor = r.id(cx, "sensor");
+    let sensor = r.reference(cx, "sensor", Want::MeasuringSensor);
     let noise = r.number_or(cx, "noise", Bound::NonNegative, 0.0);
     let angle = r.number_or(cx, "angleNoise", Bound::NonNegative, 0.0);
     let latency = r.duration_or(cx, "latency", Duration::ZERO, false);

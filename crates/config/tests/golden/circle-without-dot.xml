@@ -1,0 +1,10 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<application name="broken" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="33" />
+  <entity xsi:type="AbstractRobot" id="robot1" positionId="vision" />
+  <strategy xsi:type="PotentialFieldsStrategy" id="chase">
+    <controlledRobot>robot1</controlledRobot>
+    <field xsi:type="FieldCircle" minWidth="0.1" maxWidth="5" powStart="-3" powEnd="-3">
+    </field>
+  </strategy>
+</application>
