@@ -18,8 +18,8 @@ use easyrobots_core::kinematics::Drive;
 use easyrobots_core::model::{Application, EntityHandle, EntityKind, Simulation};
 use easyrobots_core::{Pose, Twist};
 use rapier2d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, IntegrationParameters, PhysicsWorld, RigidBodyBuilder,
-    RigidBodyHandle, Vector,
+    CoefficientCombineRule, ColliderBuilder, IntegrationParameters, PhysicsWorld, Pose as Pose2,
+    RigidBodyBuilder, RigidBodyHandle, Rotation, Vector,
 };
 
 /// Body radius of a robot without a `<place radius=…>`, metres.
@@ -48,6 +48,9 @@ pub const OBSTACLE_DAMPING: f64 = 10.0;
 /// Longest physics step: a longer `dt` is split into equal sub-steps of at most this.
 pub const MAX_SUBSTEP: Duration = Duration::from_millis(20);
 
+/// Extra clearance, beyond what bodies' speeds cover in a step, below which a step runs rapier
+/// instead of free flight, metres: above rapier's contact prediction distance of 0.02 m.
+const FREE_FLIGHT_MARGIN_M: f64 = 0.05;
 /// Half thickness of the wall cuboids, metres. Thick walls cannot be tunnelled through.
 const WALL_HALF_THICKNESS_M: f64 = 0.5;
 /// Clearance between default spots, metres.
@@ -106,6 +109,11 @@ pub struct World {
     field: (f64, f64),
     time: Duration,
     ignored_commands: u64,
+    free_flight: bool,
+    physics_steps: u64,
+    free_steps: u64,
+    /// Per-body (x, y, reach) for the contact check, kept to avoid allocating every step.
+    scratch: Vec<(f64, f64, f64)>,
 }
 
 impl World {
@@ -170,6 +178,10 @@ impl World {
             field: (length, width),
             time: Duration::ZERO,
             ignored_commands: 0,
+            free_flight: true,
+            physics_steps: 0,
+            free_steps: 0,
+            scratch: Vec::new(),
         }
     }
 
@@ -244,11 +256,13 @@ impl World {
         for &i in &self.robots {
             let b = &self.bodies[i];
             let rb = &mut bodies[b.handle];
-            let heading = rb.rotation().angle() as f64;
-            let g = b.command.to_global(heading);
-            let moving = b.command != Twist::ZERO;
-            rb.set_linvel(Vector::new(g.vx as f32, g.vy as f32), moving);
-            rb.set_angvel(g.omega as f32, moving);
+            // Body → global with the heading's cosine and sine as rapier stores them.
+            let (c, s) = (rb.rotation().re as f64, rb.rotation().im as f64);
+            let t = b.command;
+            let moving = t != Twist::ZERO;
+            let v = Vector::new((c * t.vx - s * t.vy) as f32, (s * t.vx + c * t.vy) as f32);
+            rb.set_linvel(v, moving);
+            rb.set_angvel(t.omega as f32, moving);
         }
         // Rolling friction: the ball's speed drops by a·h, never below zero.
         let dv = (BALL_ROLLING_DECEL_M_S2 * h) as f32;
@@ -260,8 +274,78 @@ impl World {
                 rb.set_linvel(v * ((speed - dv).max(0.0) / speed), false);
             }
         }
-        self.physics.integration_parameters.dt = h as f32;
-        self.physics.step();
+        if self.free_flight && !self.contact_possible(h) {
+            self.fly(h as f32);
+            self.free_steps += 1;
+        } else {
+            self.physics.integration_parameters.dt = h as f32;
+            self.physics.step();
+            self.physics_steps += 1;
+        }
+    }
+
+    /// True when some body could touch another or a wall within `h` seconds: the gap between
+    /// them is less than what their speeds cover plus a margin above rapier's contact
+    /// prediction distance. O(n²), which for a team's few bodies is cheaper than one rapier step.
+    fn contact_possible(&mut self, h: f64) -> bool {
+        let bodies = &self.physics.bodies;
+        let (hl, hw) = (self.field.0 / 2.0, self.field.1 / 2.0);
+        let reach = &mut self.scratch;
+        reach.clear();
+        for b in &self.bodies {
+            let rb = &bodies[b.handle];
+            let (p, v) = (rb.translation(), rb.linvel());
+            let extent = b.radius_m + v.length() as f64 * h + FREE_FLIGHT_MARGIN_M;
+            let (x, y) = (p.x as f64, p.y as f64);
+            if x.abs() + extent >= hl || y.abs() + extent >= hw {
+                return true;
+            }
+            reach.push((x, y, extent));
+        }
+        for (i, a) in reach.iter().enumerate() {
+            for b in &reach[i + 1..] {
+                let (dx, dy, e) = (a.0 - b.0, a.1 - b.1, a.2 + b.2);
+                if dx * dx + dy * dy < e * e {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Moves every body by its velocity for `h` seconds without rapier, integrating as rapier
+    /// does for a free body: the pose along the velocity, then damping v/(1 + h·c).
+    fn fly(&mut self, h: f32) {
+        for b in &self.bodies {
+            let rb = &mut self.physics.bodies[b.handle];
+            if rb.is_sleeping() {
+                continue;
+            }
+            let (v, w) = (rb.linvel(), rb.angvel());
+            if v == Vector::ZERO && w == 0.0 {
+                continue;
+            }
+            let pose = *rb.position();
+            let next = Pose2::from_parts(
+                pose.translation + v * h,
+                Rotation::new(w * h) * pose.rotation,
+            );
+            rb.set_position(next, false);
+            let (ld, ad) = (rb.linear_damping(), rb.angular_damping());
+            rb.set_linvel(v * (1.0 / (1.0 + h * ld)), false);
+            rb.set_angvel(w * (1.0 / (1.0 + h * ad)), false);
+        }
+    }
+
+    /// Lets the world skip rapier for steps in which no contact is possible (the default).
+    /// Turning it off runs rapier at every step: for comparing the two paths.
+    pub fn set_free_flight(&mut self, enabled: bool) {
+        self.free_flight = enabled;
+    }
+
+    /// How many (sub-)steps ran rapier, and how many moved bodies in free flight.
+    pub fn step_counts(&self) -> (u64, u64) {
+        (self.physics_steps, self.free_steps)
     }
 
     /// Simulated time: the sum of every `dt` stepped.
@@ -302,7 +386,7 @@ impl World {
     pub fn set_pose(&mut self, entity: EntityHandle, pose: Pose) {
         let rb = &mut self.physics.bodies[self.bodies[entity.index()].handle];
         rb.set_translation(Vector::new(pose.x as f32, pose.y as f32), true);
-        rb.set_rotation(rapier2d::math::Rotation::new(pose.theta as f32), true);
+        rb.set_rotation(Rotation::new(pose.theta as f32), true);
         rb.set_linvel(Vector::ZERO, true);
         rb.set_angvel(0.0, true);
     }

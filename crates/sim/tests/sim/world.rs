@@ -343,3 +343,52 @@ fn same_inputs_give_bit_identical_runs() {
         .zip(&b)
         .all(|(x, y)| x.map(f64::to_bits) == y.map(f64::to_bits)));
 }
+
+#[test]
+fn free_flight_moves_bodies_as_rapier_does() {
+    // Bodies far from each other and from the walls: steps skip rapier. The same run with rapier
+    // at every step must agree.
+    let run_with = |free: bool| {
+        let mut s = Scene::new();
+        let a = s.robot("a", seed_omni(0.0), Some(Pose::new(-2.0, 0.0, 0.5)));
+        let b = s.robot("b", differential(0.1, 0.03), Some(Pose::new(2.0, 0.0, 0.0)));
+        let ball = s.object("ball", Some(Pose::new(0.0, -1.5, 0.0)));
+        let post = s.object("post", Some(Pose::new(0.0, 1.5, 0.0)));
+        let mut w = s.world();
+        w.set_free_flight(free);
+        w.command_wheels(a, &[1.0, 2.0, 3.0]);
+        w.command_wheels(b, &[5.0, 6.0]);
+        w.set_twist(ball, Twist::new(0.8, 0.3, 0.0));
+        w.set_twist(post, Twist::new(0.5, 0.0, 1.0));
+        run(&mut w, DT, 100);
+        let poses: Vec<Pose> = [a, b, ball, post].iter().map(|&h| w.pose(h)).collect();
+        (poses, w.step_counts())
+    };
+    let (fast, (rapier_steps, free_steps)) = run_with(true);
+    let (slow, (all_steps, _)) = run_with(false);
+    assert_eq!((rapier_steps, free_steps), (0, 100));
+    assert_eq!(all_steps, 100);
+    for (f, s) in fast.iter().zip(&slow) {
+        // rapier also puts the slowing post to sleep a little before it has fully stopped.
+        assert!(f.position().distance(s.position()) < 1e-4, "{f:?} vs {s:?}");
+        // rapier linearises the rotation per step (≈ 2e-7 rad per step at 1.28 rad/s); free
+        // flight composes exact rotations.
+        assert!(close(f.theta, s.theta, 2e-4), "{f:?} vs {s:?}");
+    }
+}
+
+#[test]
+fn contacts_run_rapier() {
+    let mut s = Scene::new();
+    let r = s.robot("r", Drive::Holonomic, Some(Pose::new(0.0, 0.0, 0.0)));
+    s.object("ball", Some(Pose::new(0.5, 0.0, 0.0)));
+    let mut w = s.world();
+    w.command_twist(r, Twist::new(1.0, 0.0, 0.0));
+    run(&mut w, DT, 100);
+    let (rapier_steps, free_steps) = w.step_counts();
+    // Free until the robot gets within reach of the ball, rapier while they touch.
+    assert!(
+        free_steps > 20 && rapier_steps > 20,
+        "{rapier_steps} {free_steps}"
+    );
+}
