@@ -374,24 +374,26 @@ pub(crate) fn build(cx: &mut Cx, root: &Element) -> Option<Application> {
             }
             None => None,
         };
+        if k.class.is_none() {
+            // The simulation: at most one, whether or not the first one loads.
+            if let Some(first) = &simulation_span {
+                cx.error(
+                    el.name_span.clone(),
+                    "only one <simulation> is allowed",
+                    "second <simulation>",
+                )
+                .related
+                .push((first.clone(), "first <simulation> here".into()));
+            } else {
+                simulation_span = Some(el.name_span.clone());
+            }
+        }
         let decl = (k.load)(&mut r, cx);
         r.finish(cx);
         let Some(decl) = decl else { continue };
         if let Decl::Simulation(s) = decl {
-            match &simulation_span {
-                Some(first) => {
-                    cx.error(
-                        el.name_span.clone(),
-                        "only one <simulation> is allowed",
-                        "second <simulation>",
-                    )
-                    .related
-                    .push((first.clone(), "first <simulation> here".into()));
-                }
-                None => {
-                    simulation_span = Some(el.name_span.clone());
-                    decls.simulation = Some(s);
-                }
+            if decls.simulation.is_none() && simulation_span.as_ref() == Some(&el.name_span) {
+                decls.simulation = Some(s);
             }
             continue;
         }

@@ -1,2 +1,261 @@
 //! Validation rules, one test each, asserting what a user sees: the line, the id named, the
 //! label under the value.
+
+use std::time::Duration;
+
+use easyrobots_config::{parse_str, Origin, Severity};
+use easyrobots_core::kinematics::Drive;
+use easyrobots_core::model::{BehaviourKind, ControllerKind, SensorKind};
+
+use crate::{app, err, ok};
+
+const VISION: &str = "  <sensor xsi:type=\"GlobalPositionSensor\" id=\"vision\" period=\"33\" />\n";
+
+#[test]
+fn attribute_and_text_element_names_are_case_insensitive() {
+    let l = ok(&app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" ID=\"r\" POSITIONID=\"vision\" MaxWheelRotation=\"2\">\n    <MAXSPEED>1</MAXSPEED><maxSpeed>2</maxSpeed><maxspeed>3</maxspeed>\n  </entity>\n"
+    )));
+    let r = l.app.entities[l.app.entities.find("r").unwrap()]
+        .robot()
+        .unwrap();
+    assert_eq!(r.limits.max_wheel_rim_m_s, Some(2.0));
+    assert_eq!(r.limits.max_speed.unwrap().omega, 3.0);
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+}
+
+#[test]
+fn durations_take_units_and_root_safety_attributes() {
+    let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" staleAfter=\"0.1s\" commandTimeout=\"300000us\">\n  <sensor id=\"a\" period=\"20ms\" />\n  <sensor id=\"b\" period=\"0.05s\" />\n  <strategy id=\"s\" period=\"40\" />\n</application>\n";
+    let l = ok(text);
+    assert_eq!(l.app.safety.stale_after, Duration::from_millis(100));
+    assert_eq!(l.app.safety.command_timeout, Duration::from_millis(300));
+    let s = |id: &str| l.app.sensors[l.app.sensors.find(id).unwrap()].period;
+    assert_eq!(s("a"), Duration::from_millis(20));
+    assert_eq!(s("b"), Duration::from_millis(50));
+    let b = &l.app.behaviours[l.app.behaviours.find("s").unwrap()];
+    assert_eq!(b.period, Duration::from_millis(40));
+    assert!(l.warnings.is_empty());
+}
+
+#[test]
+fn defaults_apply_when_attributes_are_absent() {
+    let l = ok(&app(
+        "  <sensor id=\"a\" />\n  <physicalController xsi:type=\"NXTController\" id=\"c\" ipServer=\"comm.local\" portServer=\"9000\" />\n",
+    ));
+    let a = &l.app.sensors[l.app.sensors.find("a").unwrap()];
+    assert_eq!(a.kind, SensorKind::Plain);
+    assert_eq!(a.confidence, 1.0);
+    assert_eq!(a.period, Duration::from_millis(33));
+    assert_eq!(l.app.safety, easyrobots_core::model::Safety::default());
+    let ControllerKind::Nxt { host, port, period } =
+        &l.app.controllers[l.app.controllers.find("c").unwrap()].kind;
+    assert_eq!(
+        (host.as_str(), *port, *period),
+        ("comm.local", 9000, Duration::from_millis(50))
+    );
+}
+
+#[test]
+fn alternating_mecanum_rollers_load() {
+    // The robot of tests/golden/mecanum-rank-deficient.xml with the signs alternated so that no
+    // roller axis passes through the centre (alpha = -, +, -, + at gamma = 45°, 135°, ...): the
+    // Jacobian rows are (1, -1, -k), (1, 1, -k), (1, -1, k), (1, 1, k) up to scale, rank 3.
+    let l = ok(&app(&format!(
+        "{VISION}  <entity xsi:type=\"OmnidirectionalRobot\" id=\"m\" positionId=\"vision\">\n\
+    <wheel alpha=\"-0.7854\" beta=\"1.5708\" gamma=\"0.7854\" d=\"0.1414\" radius=\"0.03\" />\n\
+    <wheel alpha=\"0.7854\" beta=\"1.5708\" gamma=\"2.3562\" d=\"0.1414\" radius=\"0.03\" />\n\
+    <wheel alpha=\"-0.7854\" beta=\"1.5708\" gamma=\"3.9270\" d=\"0.1414\" radius=\"0.03\" />\n\
+    <wheel alpha=\"0.7854\" beta=\"1.5708\" gamma=\"5.4978\" d=\"0.1414\" radius=\"0.03\" />\n\
+  </entity>\n"
+    )));
+    let r = l.app.entities[l.app.entities.find("m").unwrap()]
+        .robot()
+        .unwrap();
+    assert!(matches!(&r.drive, Drive::Omni(o) if o.wheels().len() == 4));
+}
+
+#[test]
+fn robots_with_one_or_two_wheels_are_rejected() {
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\">\n    <wheel alpha=\"1.5708\" beta=\"0\" gamma=\"0\" d=\"0.05\" radius=\"0.03\" />\n    <wheel alpha=\"1.5708\" beta=\"3.14\" gamma=\"3.14\" d=\"0.05\" radius=\"0.03\" />\n  </entity>\n"
+    )));
+    let d = &e.errors()[0];
+    assert_eq!(
+        d.message,
+        "robot `r` has 2 wheels; an omnidirectional robot needs at least 3"
+    );
+    assert_eq!((d.line, d.column), (4, 6));
+
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"OmnidirectionalRobot\" id=\"o\" positionId=\"vision\" />\n"
+    )));
+    assert!(
+        e.errors()[0].message.contains("robot `o` has 0 wheels"),
+        "{}",
+        e.render(false)
+    );
+}
+
+#[test]
+fn maxspeed_needs_three_values_or_none() {
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"BiWheeledRobot\" id=\"b\" positionId=\"vision\" robotRadius=\"0.1\" robotWheelRadius=\"0.03\">\n    <maxspeed>1</maxspeed>\n  </entity>\n"
+    )));
+    assert_eq!(e.errors().len(), 1);
+    assert_eq!(e.errors()[0].line, 4);
+    assert!(e.errors()[0]
+        .message
+        .starts_with("1 <maxspeed> values given"));
+}
+
+#[test]
+fn negative_maxwheelrotation_and_bad_radii_point_at_the_value() {
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"BiWheeledRobot\" id=\"b\" positionId=\"vision\" robotRadius=\"0\" robotWheelRadius=\"-1\" maxwheelrotation=\"-2\" />\n"
+    ));
+    let e = err(&text);
+    let values: Vec<&str> = e.errors().iter().map(|d| &text[d.span.clone()]).collect();
+    assert_eq!(values, vec!["0", "-1", "-2"]);
+    assert!(e.errors().iter().all(|d| d.line == 3));
+}
+
+#[test]
+fn wrong_kind_references_say_what_the_id_is() {
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"ball\" />\n  <sensor xsi:type=\"PredictionSensor\" id=\"p\" managedEntityId=\"vision\" />\n"
+    )));
+    let messages: Vec<&str> = e.errors().iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(
+        messages,
+        vec![
+            "`ball` is an entity of type `Entity`, not a sensor",
+            "`vision` is a sensor of type `GlobalPositionSensor`, not an entity",
+        ]
+    );
+    assert_eq!(e.errors()[0].related[0].1, "`ball` is defined here");
+}
+
+#[test]
+fn vision_must_name_a_measuring_sensor() {
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"f\" />\n  <sensor xsi:type=\"AverageSensorFusion\" id=\"f\" managedEntityId=\"ball\"><fusedSensorId>vision</fusedSensorId></sensor>\n  <simulation><vision sensor=\"f\" noise=\"0.01\" /></simulation>\n"
+    )));
+    assert_eq!(e.errors().len(), 1, "{}", e.render(false));
+    assert_eq!(
+        e.errors()[0].message,
+        "`f` is a sensor of type `AverageSensorFusion`, not a measuring sensor"
+    );
+    assert_eq!(e.errors()[0].line, 5);
+}
+
+#[test]
+fn the_simulation_element_loads_with_defaults() {
+    let l = ok(&app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  <simulation seed=\"7\" fieldWidth=\"4\">\n    <place entity=\"r\" x=\"1\" y=\"-0.5\" radius=\"0.09\" />\n    <vision sensor=\"vision\" noise=\"0.002\" angleNoise=\"0.005\" latency=\"10\" dropRate=\"0.1\" />\n  </simulation>\n"
+    )));
+    let s = l.app.simulation.unwrap();
+    assert_eq!((s.seed, s.field_length, s.field_width), (7, 9.0, 4.0));
+    assert_eq!(s.places[0].pose.to_array(), [1.0, -0.5, 0.0]);
+    assert_eq!(s.places[0].radius_m, Some(0.09));
+    assert_eq!(s.vision[0].latency, Duration::from_millis(10));
+    assert_eq!(s.vision[0].drop_rate, 0.1);
+}
+
+#[test]
+fn simulation_values_are_checked() {
+    let text = app(&format!(
+        "{VISION}  <simulation fieldLength=\"0\">\n    <vision sensor=\"vision\" noise=\"-1\" dropRate=\"2\" />\n  </simulation>\n  <simulation />\n"
+    ));
+    let e = err(&text);
+    let got: Vec<(usize, &str)> = e
+        .errors()
+        .iter()
+        .map(|d| (d.line, &text[d.span.clone()]))
+        .collect();
+    assert_eq!(got, vec![(3, "0"), (4, "-1"), (4, "2"), (6, "simulation")]);
+}
+
+#[test]
+fn unknown_attributes_warn_with_a_suggestion() {
+    let l = ok(&app("  <sensor id=\"a\" confidance=\"0.5\" />\n"));
+    assert_eq!(l.warnings.len(), 1);
+    let w = &l.warnings[0];
+    assert_eq!(w.severity, Severity::Warning);
+    assert_eq!((w.line, w.column), (2, 18));
+    assert_eq!(w.help.as_deref(), Some("did you mean `confidence`?"));
+}
+
+#[test]
+fn unknown_child_elements_are_errors() {
+    let e = err(&app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\">\n    <wheell alpha=\"1\" />\n  </entity>\n"
+    )));
+    let d = &e.errors()[0];
+    assert_eq!(d.message, "unexpected element <wheell> inside <entity>");
+    assert_eq!(d.help.as_deref(), Some("did you mean `wheel`?"));
+    assert_eq!(d.line, 4);
+}
+
+#[test]
+fn a_missing_java_file_is_an_error_when_the_directory_is_known() {
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  <strategy xsi:type=\"JavaStrategy\" id=\"j\" filePath=\"Missing.java\"><controlledRobot>r</controlledRobot></strategy>\n"
+    ));
+    // Without a directory the path is kept as written.
+    let l = ok(&text);
+    let b = &l.app.behaviours[l.app.behaviours.find("j").unwrap()];
+    assert_eq!(
+        b.kind,
+        BehaviourKind::Java {
+            file: "Missing.java".into()
+        }
+    );
+    let origin = Origin {
+        name: "x.xml".into(),
+        base_dir: Some(crate::data("fixtures/seed")),
+    };
+    let e = parse_str(&text, &origin).unwrap_err();
+    assert_eq!(e.errors()[0].label, "file not found");
+    assert_eq!(e.errors()[0].line, 4);
+}
+
+#[test]
+fn missing_required_attributes_name_the_attribute() {
+    let e = err(&app("  <entity xsi:type=\"Entity\" />\n"));
+    let messages: Vec<&str> = e.errors().iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(
+        messages,
+        vec![
+            "<entity> is missing the required attribute `id`",
+            "<entity> is missing the required attribute `positionId`",
+        ]
+    );
+}
+
+#[test]
+fn the_root_must_be_application() {
+    let e = err("<app/>");
+    assert_eq!(
+        e.errors()[0].message,
+        "the root element must be <application>, not <app>"
+    );
+}
+
+#[test]
+fn a_bad_host_is_rejected() {
+    let e = err(&app(
+        "  <physicalController xsi:type=\"NXTController\" id=\"c\" ipServer=\"my_host\" portServer=\"1\" />\n",
+    ));
+    assert_eq!(e.errors()[0].label, "not an IP address or host name");
+}
+
+#[test]
+fn every_error_of_a_file_is_reported_in_source_order() {
+    let e = err(&app(
+        "  <sensor id=\"a\" confidence=\"2\" />\n  <sensor id=\"b\" period=\"x\" />\n  <sensor id=\"a\" />\n",
+    ));
+    let lines: Vec<usize> = e.errors().iter().map(|d| d.line).collect();
+    assert_eq!(lines, vec![2, 3, 4]);
+    assert!(e.render(false).ends_with("3 errors\n"));
+}
