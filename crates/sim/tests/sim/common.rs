@@ -47,6 +47,11 @@ impl Scene {
         })
     }
 
+    /// Changes a sensor's period.
+    pub fn sensor_period(&mut self, sensor: SensorHandle, period: Duration) {
+        self.app.sensors.get_mut(sensor).period = period;
+    }
+
     /// Sets the simulated vision of a sensor.
     pub fn vision(&mut self, noise: VisionNoise) {
         self.sim.vision.push(noise);
