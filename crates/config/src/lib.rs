@@ -263,8 +263,8 @@ fn root_name_end(text: &str) -> Option<usize> {
             i += rest.find("?>")? + 2;
         } else if rest.starts_with("<!--") {
             i += rest.find("-->")? + 3;
-        } else if rest.starts_with('<') {
-            let name_len = rest[1..].find(|c: char| c.is_whitespace() || c == '>' || c == '/')?;
+        } else if let Some(tag) = rest.strip_prefix('<') {
+            let name_len = tag.find(|c: char| c.is_whitespace() || c == '>' || c == '/')?;
             return Some(i + 1 + name_len);
         } else {
             return None;

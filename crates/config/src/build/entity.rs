@@ -17,6 +17,8 @@ pub(crate) struct EntityDecl {
     pub kind: EntityDeclKind,
 }
 
+// A robot's drive is much larger than an object's flag; declarations are few and short-lived.
+#[allow(clippy::large_enum_variant)]
 pub(crate) enum EntityDeclKind {
     Object {
         general: bool,
@@ -87,21 +89,21 @@ fn wheeled(r: &mut Reader, cx: &mut Cx, need: Wheels) -> Option<Decl> {
 fn drive(r: &Reader, cx: &mut Cx, elements: &[&Element], wheels: Vec<Wheel>) -> Option<Drive> {
     let name = robot_name(r);
     // Reject geometry whose matrix would overflow before the rank check sees it.
-    for (w, el) in wheels.iter().zip(elements) {
+    // (Rollers along the axle are left to `Omni::new`, which names them.)
+    for (i, (w, el)) in wheels.iter().zip(elements).enumerate() {
         let k = 1.0 / (w.radius_m * w.alpha.sin());
-        if !(k.is_finite() && (k * w.d_m).is_finite() && k.abs() < 1e12 && (k * w.d_m).abs() < 1e12)
+        let tame = |x: f64| x.is_finite() && x.abs() < 1e12;
+        if !(tame(k) && tame(k * w.d_m))
+            && w.alpha.sin().abs() >= easyrobots_core::kinematics::MIN_SIN_ALPHA
         {
-            if w.alpha.sin().abs() >= easyrobots_core::kinematics::MIN_SIN_ALPHA {
-                cx.error(
-                    el.name_span.clone(),
-                    format!("wheel of robot `{name}` is out of range"),
-                    "radius too small or d too large",
-                )
-                .help = Some(
-                    "wheel radius and d are in metres, e.g. radius=\"0.032\" d=\"0.05\"".into(),
-                );
-                return None;
-            }
+            cx.error(
+                el.name_span.clone(),
+                format!("wheel {} of robot `{name}` is out of range", i + 1),
+                "radius too small or d too large",
+            )
+            .help =
+                Some("wheel radius and d are in metres, e.g. radius=\"0.032\" d=\"0.05\"".into());
+            return None;
         }
     }
     match Omni::new(wheels) {

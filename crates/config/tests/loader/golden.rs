@@ -27,7 +27,7 @@ fn rendered_diagnostics_match_the_golden_files() {
         let text = fs::read_to_string(dir.join(format!("{name}.xml"))).unwrap();
         let origin = Origin::named(format!("{name}.xml"));
         let rendered = match parse_str(&text, &origin) {
-            Ok(_) => format!("unexpectedly loaded\n"),
+            Ok(_) => "unexpectedly loaded\n".to_owned(),
             Err(e) => e.render(false),
         };
         let expected_path = dir.join(format!("{name}.txt"));

@@ -1,5 +1,8 @@
 //! Every seed example loads verbatim, with the values the seed document gives.
 
+// The seed writes pi as 3.14159; the tests compare against what the file says.
+#![allow(clippy::approx_constant)]
+
 use std::time::Duration;
 
 use easyrobots_config::{load, Severity};
