@@ -61,10 +61,17 @@ pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
         ..roxmltree::ParsingOptions::default()
     };
     match roxmltree::Document::parse_with_options(text, options) {
-        Ok(doc) => Ok(element(text, doc.root_element())),
+        Ok(doc) => element(text, doc.root_element(), 0).map_err(|offset| SyntaxError {
+            message: format!("elements are nested more than {MAX_DEPTH} levels deep"),
+            offset,
+        }),
         Err(e) => Err(syntax_error(text, &e)),
     }
 }
+
+/// Nesting deeper than this is refused, so that the recursive conversion below cannot
+/// overflow the stack; an application file needs five levels.
+const MAX_DEPTH: usize = 64;
 
 fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
     let pos = e.pos();
@@ -95,8 +102,12 @@ fn offset_of(text: &str, row: usize, col: usize) -> usize {
         .map_or(line_start + line_end, |(i, _)| line_start + i)
 }
 
-fn element(text: &str, node: roxmltree::Node) -> Element {
+/// Converts one element and its children; `Err` holds the offset of an element nested too deep.
+fn element(text: &str, node: roxmltree::Node, depth: usize) -> Result<Element, usize> {
     let span = node.range();
+    if depth > MAX_DEPTH {
+        return Err(span.start);
+    }
     let name = node.tag_name().name().to_owned();
     // The name starts right after '<' and, with a prefix, after "prefix:".
     let qname_end = text[span.start..]
@@ -123,9 +134,9 @@ fn element(text: &str, node: roxmltree::Node) -> Element {
     let children = node
         .children()
         .filter(|c| c.is_element())
-        .map(|c| element(text, c))
-        .collect();
-    Element {
+        .map(|c| element(text, c, depth + 1))
+        .collect::<Result<_, _>>()?;
+    Ok(Element {
         name,
         name_span,
         span,
@@ -133,7 +144,7 @@ fn element(text: &str, node: roxmltree::Node) -> Element {
         attrs,
         children,
         text: own_text(text, node),
-    }
+    })
 }
 
 /// The concatenated text children, trimmed, with the span from the first to the last
@@ -200,6 +211,15 @@ mod tests {
         // Line 3, column 3: the name of the mismatched closing tag.
         assert_eq!(offset_of(src, 3, 3), src.rfind("application").unwrap());
         assert!(e.offset >= src.find("</application").unwrap());
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        let depth = 200_000;
+        let src = format!("{}{}", "<a>".repeat(depth), "</a>".repeat(depth));
+        let e = parse_xml(&src).err().unwrap();
+        assert!(e.message.contains("nested"), "{}", e.message);
+        assert_eq!(e.offset, 3 * 65);
     }
 
     #[test]
