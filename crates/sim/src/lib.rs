@@ -27,6 +27,14 @@
 //! Unplaced entities start on a grid from the field's (−X, −Y) corner, skipping spots that
 //! overlap placed bodies ([`world::default_spots`]).
 //!
+//! # Speed
+//!
+//! A step in which no body can reach another body or a wall (by its speed over the step plus a
+//! 5 cm margin) skips rapier and moves every body itself, the way rapier integrates a free body
+//! ("free flight"); only steps with possible contacts pay for rapier's pipeline. Robots cruising
+//! apart thus cost well under a microsecond per step for a team, while a crowd pushing the ball
+//! pays rapier's full price. [`World::step_counts`] tells how many steps took each path.
+//!
 //! rapier2d works in `f32`; poses and twists are converted to `f64` at this crate's boundary.
 #![deny(missing_docs)]
 

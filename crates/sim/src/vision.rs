@@ -239,3 +239,22 @@ fn clamp_rate(rate: f64) -> f64 {
         rate.clamp(0.0, 1.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rates_are_probabilities() {
+        assert_eq!(clamp_rate(f64::NAN), 0.0);
+        assert_eq!(clamp_rate(-1.0), 0.0);
+        assert_eq!(clamp_rate(2.0), 1.0);
+        assert_eq!(clamp_rate(0.25), 0.25);
+    }
+
+    #[test]
+    fn no_measuring_sensor_means_nothing_due() {
+        let v = Vision::new(&Application::default(), &Simulation::default(), 0);
+        assert_eq!(v.next_due(), Duration::MAX);
+    }
+}

@@ -404,7 +404,8 @@ impl World {
 }
 
 /// Solver settings for small, fast-stepped scenes: contacts here are few and simple (discs and
-/// walls), so two solver iterations are plenty and halve the cost of the default four.
+/// walls), so two solver iterations are plenty and cost less than the default four. One is too
+/// few: robots crowding each other against a wall then sink into it.
 fn integration_parameters() -> IntegrationParameters {
     IntegrationParameters {
         num_solver_iterations: 2,
@@ -505,4 +506,36 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
         out.push(spot);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn balls_are_named_balls() {
+        assert_eq!(BodyKind::of_object("idBall"), BodyKind::Ball);
+        assert_eq!(BodyKind::of_object("BALL2"), BodyKind::Ball);
+        assert_eq!(BodyKind::of_object("obstacle1"), BodyKind::Obstacle);
+    }
+
+    #[test]
+    fn default_spots_fill_a_grid_from_the_corner() {
+        // Radius 0.1 → pitch 0.25 m; a 1 × 1 field has a 4 × 4 grid from (−0.375, −0.375).
+        let given = [None, Some(Pose::new(0.0, 0.0, 7.0)), None, None];
+        let spots = default_spots(&given, &[0.1; 4], 1.0, 1.0);
+        assert_eq!(spots[0], Pose::new(-0.375, -0.375, 0.0));
+        assert!((spots[1].theta - (7.0 - 2.0 * std::f64::consts::PI)).abs() < 1e-12);
+        assert_eq!(spots[2], Pose::new(-0.125, -0.375, 0.0));
+        // (0.125, −0.375) is 0.395 m from the placed body at the origin: free.
+        assert_eq!(spots[3], Pose::new(0.125, -0.375, 0.0));
+    }
+
+    #[test]
+    fn a_full_field_falls_back_to_the_centre() {
+        // Pitch 0.65 m: a 0.7 m field has one spot, at −0.35 + 0.325; the second body has none.
+        let spots = default_spots(&[None, None], &[0.3; 2], 0.7, 0.7);
+        assert!((spots[0].x + 0.025).abs() < 1e-12 && (spots[0].y + 0.025).abs() < 1e-12);
+        assert_eq!(spots[1], Pose::new(0.0, 0.0, 0.0));
+    }
 }
