@@ -1,0 +1,305 @@
+//! What the runtime believes of each entity, and the sensors that compute from other sensors.
+//!
+//! Every measurement is kept as the latest of its (sensor, entity) pair; an entity's believed
+//! pose is the latest measurement of the sensor named by its `positionId`. Fusions and
+//! predictors run on their own periods, read those latest measurements, and publish their
+//! result as a measurement of their own — so fusions of fusions, and entities that follow a
+//! fusion, need nothing special. Fusions run inputs-first (by depth in the sensor graph).
+//!
+//! A predicted pose keeps the measurement time of the pose it was predicted from: prediction
+//! fills the gaps between measurements, it never makes a lost sensor look alive to the safety
+//! rule.
+
+use std::time::Duration;
+
+use easyrobots_core::behaviour::Observation;
+use easyrobots_core::geometry::wrap_angle;
+use easyrobots_core::model::{
+    Application, EntityHandle, FusionMethod, Measurement, SensorHandle, SensorKind,
+};
+use easyrobots_core::{Pose, Twist};
+
+/// Nothing computes faster than this (SPEC §2).
+const MIN_PERIOD: Duration = Duration::from_millis(1);
+
+pub(crate) struct Sensing {
+    entities: usize,
+    observations: Vec<Option<Observation>>,
+    commanded: Vec<Option<Twist>>,
+    /// Latest measurement per (sensor, entity): index sensor × entities + entity.
+    latest: Vec<Option<(Pose, Duration)>>,
+    /// Fusions and predictors, inputs first.
+    computed: Vec<Computed>,
+    last_delivery: Vec<Option<Duration>>,
+    healthy: Vec<bool>,
+}
+
+struct Computed {
+    sensor: SensorHandle,
+    period: Duration,
+    next_run: Duration,
+}
+
+impl Sensing {
+    pub(crate) fn new(app: &Application) -> Sensing {
+        let n = app.entities.len();
+        let mut depth = vec![None; app.sensors.len()];
+        let mut computed: Vec<(usize, Computed)> = app
+            .sensors
+            .iter()
+            .filter(|(_, s)| !s.is_measuring())
+            .map(|(h, s)| {
+                let c = Computed {
+                    sensor: h,
+                    period: s.period.max(MIN_PERIOD),
+                    next_run: Duration::ZERO,
+                };
+                (sensor_depth(app, h, &mut depth, 0), c)
+            })
+            .collect();
+        computed.sort_by_key(|(d, c)| (*d, c.sensor));
+        Sensing {
+            entities: n,
+            observations: vec![None; n],
+            commanded: vec![None; n],
+            latest: vec![None; n * app.sensors.len()],
+            computed: computed.into_iter().map(|(_, c)| c).collect(),
+            last_delivery: vec![None; app.sensors.len()],
+            healthy: vec![false; app.sensors.len()],
+        }
+    }
+
+    pub(crate) fn observation(&self, entity: EntityHandle) -> Option<Observation> {
+        self.observations.get(entity.index()).copied().flatten()
+    }
+
+    pub(crate) fn healthy(&self, sensor: SensorHandle) -> bool {
+        self.healthy[sensor.index()]
+    }
+
+    pub(crate) fn set_commanded(&mut self, robot: EntityHandle, twist: Twist) {
+        self.commanded[robot.index()] = Some(twist);
+        if let Some(o) = self.observations[robot.index()].as_mut() {
+            o.twist = twist;
+        }
+    }
+
+    fn latest(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<(Pose, Duration)> {
+        self.latest[sensor.index() * self.entities + entity.index()]
+    }
+
+    /// Records a measurement; appends the entities whose belief changed.
+    pub(crate) fn measure(
+        &mut self,
+        app: &Application,
+        m: Measurement,
+        now: Duration,
+        changed: &mut Vec<(EntityHandle, Observation)>,
+    ) {
+        let (s, e) = (m.sensor.index(), m.entity.index());
+        if s >= app.sensors.len() || e >= self.entities || !pose_is_finite(m.pose) {
+            return;
+        }
+        let slot = &mut self.latest[s * self.entities + e];
+        if slot.is_some_and(|(_, t)| t > m.measured_at) {
+            return; // older than what we have: late delivery
+        }
+        *slot = Some((m.pose, m.measured_at));
+        self.last_delivery[s] = Some(now);
+        if app.entities[m.entity].sensor != m.sensor {
+            return;
+        }
+        let previous = self.observations[e];
+        let estimated = match previous {
+            Some(p) if m.measured_at > p.measured_at => {
+                let dt = (m.measured_at - p.measured_at).as_secs_f64();
+                Twist::new(
+                    (m.pose.x - p.pose.x) / dt,
+                    (m.pose.y - p.pose.y) / dt,
+                    wrap_angle(m.pose.theta - p.pose.theta) / dt,
+                )
+            }
+            Some(p) => p.twist,
+            None => Twist::ZERO,
+        };
+        let twist = self.commanded[e].unwrap_or(estimated);
+        let obs = Observation {
+            pose: m.pose,
+            twist,
+            measured_at: m.measured_at,
+        };
+        self.observations[e] = Some(obs);
+        changed.push((m.entity, obs));
+    }
+
+    pub(crate) fn next_due(&self) -> Option<Duration> {
+        self.computed.iter().map(|c| c.next_run).min()
+    }
+
+    /// Runs every fusion and predictor due at `t`, inputs first.
+    pub(crate) fn run_due(
+        &mut self,
+        app: &Application,
+        t: Duration,
+        changed: &mut Vec<(EntityHandle, Observation)>,
+    ) {
+        for i in 0..self.computed.len() {
+            if self.computed[i].next_run > t {
+                continue;
+            }
+            let c = &mut self.computed[i];
+            c.next_run += c.period;
+            if c.next_run <= t {
+                c.next_run = t + c.period;
+            }
+            let sensor = c.sensor;
+            if let Some(m) = self.compute(app, sensor, t) {
+                self.measure(app, m, t, changed);
+            }
+        }
+    }
+
+    fn compute(&self, app: &Application, sensor: SensorHandle, t: Duration) -> Option<Measurement> {
+        match &app.sensors[sensor].kind {
+            SensorKind::Fusion(f) => {
+                let inputs = f.fused.iter().filter_map(|&s| {
+                    self.latest(s, f.managed)
+                        .map(|(p, at)| (p, at, app.sensors[s].confidence))
+                });
+                let (pose, measured_at) = match f.method {
+                    FusionMethod::Fashion { check_threshold } => {
+                        inputs
+                            .map(|(p, at, _)| (p, at))
+                            .find(|(_, at)| t.saturating_sub(*at) < check_threshold)?
+                    }
+                    FusionMethod::Average => {
+                        let fresh: Vec<(Pose, Duration, f64)> = inputs
+                            .filter(|(_, at, _)| t.saturating_sub(*at) <= app.safety.stale_after)
+                            .collect();
+                        average(&fresh)?
+                    }
+                };
+                Some(Measurement {
+                    sensor,
+                    entity: f.managed,
+                    pose,
+                    measured_at,
+                })
+            }
+            SensorKind::Prediction(p) => {
+                let (base, at) = match p.reference {
+                    Some(r) => self.latest(r, p.managed)?,
+                    None => self
+                        .observation(p.managed)
+                        .map(|o| (o.pose, o.measured_at))?,
+                };
+                let twist = self.commanded[p.managed.index()]
+                    .or_else(|| self.observation(p.managed).map(|o| o.twist))
+                    .unwrap_or(Twist::ZERO);
+                let dt = t.saturating_sub(at).as_secs_f64();
+                let pose = Pose::new(
+                    base.x + twist.vx * dt,
+                    base.y + twist.vy * dt,
+                    wrap_angle(base.theta + twist.omega * dt),
+                );
+                Some(Measurement {
+                    sensor,
+                    entity: p.managed,
+                    pose,
+                    measured_at: at,
+                })
+            }
+            SensorKind::Plain | SensorKind::Global(_) => None,
+        }
+    }
+
+    /// Updates each sensor's health at `now`; returns the sensors whose health changed.
+    pub(crate) fn update_health(
+        &mut self,
+        app: &Application,
+        now: Duration,
+    ) -> Vec<(SensorHandle, bool)> {
+        let mut changes = Vec::new();
+        for (h, _) in app.sensors.iter() {
+            let healthy = self.last_delivery[h.index()]
+                .is_some_and(|at| now.saturating_sub(at) <= app.safety.stale_after);
+            if healthy != self.healthy[h.index()] {
+                self.healthy[h.index()] = healthy;
+                changes.push((h, healthy));
+            }
+        }
+        changes
+    }
+}
+
+fn pose_is_finite(p: Pose) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
+}
+
+/// Confidence-weighted mean of poses (headings averaged on the circle); the result's time is
+/// that of the oldest input, so the fused pose is never younger than what it is made of.
+pub(crate) fn average(inputs: &[(Pose, Duration, f64)]) -> Option<(Pose, Duration)> {
+    let total: f64 = inputs.iter().map(|i| i.2).sum();
+    if inputs.is_empty() || total <= 0.0 {
+        return None;
+    }
+    let (mut x, mut y, mut s, mut c) = (0.0, 0.0, 0.0, 0.0);
+    for (p, _, w) in inputs {
+        x += w * p.x;
+        y += w * p.y;
+        s += w * p.theta.sin();
+        c += w * p.theta.cos();
+    }
+    let oldest = inputs.iter().map(|i| i.1).min()?;
+    Some((Pose::new(x / total, y / total, s.atan2(c)), oldest))
+}
+
+/// Longest chain of computed sensors below `h` (0 for measuring sensors). The loader has
+/// rejected cycles; `guard` bounds the recursion anyway.
+fn sensor_depth(
+    app: &Application,
+    h: SensorHandle,
+    memo: &mut Vec<Option<usize>>,
+    guard: usize,
+) -> usize {
+    if let Some(d) = memo[h.index()] {
+        return d;
+    }
+    if guard > app.sensors.len() {
+        return guard;
+    }
+    let inputs: Vec<SensorHandle> = match &app.sensors[h].kind {
+        SensorKind::Fusion(f) => f.fused.clone(),
+        SensorKind::Prediction(p) => p.reference.into_iter().collect(),
+        SensorKind::Plain | SensorKind::Global(_) => Vec::new(),
+    };
+    let d = inputs
+        .iter()
+        .map(|&i| 1 + sensor_depth(app, i, memo, guard + 1))
+        .max()
+        .unwrap_or(0);
+    memo[h.index()] = Some(d);
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn average_weights_by_confidence_and_averages_headings_on_the_circle() {
+        let t1 = Duration::from_millis(10);
+        let t2 = Duration::from_millis(20);
+        // Weights 0.75 and 0.25: x = 0.75·0 + 0.25·4 = 1.
+        let (p, at) = average(&[
+            (Pose::new(0.0, 0.0, 3.0), t2, 0.75),
+            (Pose::new(4.0, 8.0, -3.0), t1, 0.25),
+        ])
+        .unwrap();
+        assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12);
+        // 3 and −3 rad straddle ±π: their mean is near π, not 0.
+        assert!(p.theta.abs() > 3.0, "{}", p.theta);
+        assert_eq!(at, t1);
+        assert_eq!(average(&[]), None);
+    }
+}

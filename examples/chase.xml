@@ -1,0 +1,56 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- A three-wheel omnidirectional robot chases the ball; the four walls push it back.
+     Run it:  easyrobots sim examples/chase.xml -->
+<application name="chase" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+             staleAfter="250ms" commandTimeout="500ms">
+
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+
+  <!-- Wheels 120 degrees apart, axles along their radius (beta = gamma), rollers across (alpha = pi/2). -->
+  <entity xsi:type="OmnidirectionalRobot" id="striker" positionId="vision" maxwheelrotation="2.0">
+    <maxspeed>1.5</maxspeed>
+    <maxspeed>1.5</maxspeed>
+    <maxspeed>3.0</maxspeed>
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+
+  <strategy xsi:type="PotentialFieldsStrategy" id="chaseBall" period="16ms">
+    <controlledRobot>striker</controlledRobot>
+    <referencedEntity>ball</referencedEntity>
+    <!-- Far from the ball: full speed towards it. -->
+    <field xsi:type="FieldCircle" minWidth="1.0" maxWidth="20" powStart="-1.2" powEnd="-1.2">
+      <dot><id>ball</id></dot>
+    </field>
+    <!-- Close to it: slow down, and stop 0.15 m from its centre (just short of touching). -->
+    <field xsi:type="FieldCircle" minWidth="0.15" maxWidth="0.999" powStart="-0.1" powEnd="-1.2">
+      <dot><id>ball</id></dot>
+    </field>
+    <!-- Walls (9 m x 6 m field): each line runs with the field on its left; angle pi/2 pushes inwards. -->
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.4" powStart="1.5" powEnd="0">
+      <dot><position>-4.5</position><position>-3</position></dot>
+      <dot><position>4.5</position><position>-3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.4" powStart="1.5" powEnd="0">
+      <dot><position>4.5</position><position>-3</position></dot>
+      <dot><position>4.5</position><position>3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.4" powStart="1.5" powEnd="0">
+      <dot><position>4.5</position><position>3</position></dot>
+      <dot><position>-4.5</position><position>3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.4" powStart="1.5" powEnd="0">
+      <dot><position>-4.5</position><position>3</position></dot>
+      <dot><position>-4.5</position><position>-3</position></dot>
+    </field>
+  </strategy>
+
+  <simulation seed="7" fieldLength="9" fieldWidth="6">
+    <place entity="striker" x="-3" y="-2" theta="0.5" />
+    <place entity="ball" x="2" y="1.5" />
+    <vision sensor="vision" noise="0.002" angleNoise="0.005" latency="10" dropRate="0.02" />
+  </simulation>
+</application>

@@ -1,0 +1,23 @@
+//! EasyRobots: control teams of mobile robots — omnidirectional ones first — from one
+//! application file.
+//!
+//! This crate is the umbrella: it re-exports the parts and holds what the `easyrobots` command
+//! needs around them — a simulated [`session`], the run [`trace`], the trajectory [`plot`] and
+//! the printed [`report`]s. The parts:
+//!
+//! - [`core`]: the model, geometry, kinematics, potential fields, waypoint tours, the behaviour
+//!   trait — pure, no I/O;
+//! - [`config`]: the application file loader and its diagnostics;
+//! - [`runtime`]: the controller facade, behaviour runners, safety and events;
+//! - [`sim`]: the built-in simulator.
+#![deny(missing_docs)]
+
+pub use easyrobots_config as config;
+pub use easyrobots_core as core;
+pub use easyrobots_runtime as runtime;
+pub use easyrobots_sim as sim;
+
+pub mod plot;
+pub mod report;
+pub mod session;
+pub mod trace;
