@@ -24,7 +24,7 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
+    RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),

@@ -25,6 +25,15 @@ pub fn suggest<'a>(wanted: &str, candidates: impl Iterator<Item = &'a str>) -> S
         .unwrap_or_default()
 }
 
+/// "1 robot", "3 robots".
+fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 fn ms(d: Duration) -> String {
     let v = d.as_secs_f64() * 1e3;
     if v >= 1.0 && v.fract() == 0.0 {
@@ -62,7 +71,7 @@ fn sensor_kind(s: &Sensor) -> &'static str {
 fn behaviour_kind(b: &Behaviour) -> String {
     match &b.kind {
         BehaviourKind::Hold => "Strategy (holds still)".to_owned(),
-        BehaviourKind::Fields(f) => format!("PotentialFieldsStrategy, {} fields", f.len()),
+        BehaviourKind::Fields(f) => format!("PotentialFieldsStrategy, {}", count(f.len(), "field")),
         BehaviourKind::Waypoints(w) => format!(
             "WaypointsStrategy, {} waypoints at {} m/s, {}",
             w.waypoints.len(),
@@ -91,12 +100,17 @@ pub fn summary(app: &Application, file: &Path) -> String {
     let name = app.name.as_deref().unwrap_or("(unnamed)");
     let _ = writeln!(
         s,
-        "{name} ({}): ok — {} entities ({robots} robots), {} sensors, {} behaviours, {} controllers",
+        "{name} ({}): ok — {} ({}), {}, {}, {}",
         file.display(),
-        app.entities.len(),
-        app.sensors.len(),
-        app.behaviours.len(),
-        app.controllers.len()
+        if app.entities.len() == 1 {
+            "1 entity".to_owned()
+        } else {
+            format!("{} entities", app.entities.len())
+        },
+        count(robots, "robot"),
+        count(app.sensors.len(), "sensor"),
+        count(app.behaviours.len(), "behaviour"),
+        count(app.controllers.len(), "controller")
     );
     let width = app
         .entities

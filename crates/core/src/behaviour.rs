@@ -249,6 +249,7 @@ impl BehaviourLogic for Tour {
             .progress
             .iter()
             .map(|p| match (p.finished, self.spec.looping) {
+                (true, _) if p.laps_done == 1 => "done (1 lap)".to_owned(),
                 (true, _) => format!("done ({} laps)", p.laps_done),
                 (false, true) => format!(
                     "looping, lap {}, to waypoint {}/{n}",
