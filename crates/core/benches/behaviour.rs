@@ -78,7 +78,7 @@ fn three_wheel() -> Drive {
 fn tick_6x10(c: &mut Criterion) {
     let mut rng = Lcg(1);
     let robots: Vec<EntityHandle> = (0..6).map(EntityHandle::from_index).collect();
-    let mut world = Snapshot::new(Duration::ZERO, 6);
+    let mut world = Snapshot::new(Duration::ZERO, 7);
     for &r in &robots {
         let pose = Pose::new(
             rng.range(-4.0, 4.0),
@@ -94,7 +94,24 @@ fn tick_6x10(c: &mut Criterion) {
             }),
         );
     }
-    let mut behaviour = PotentialFields::new(fields(10, 5, &mut rng));
+    // Two fields follow the ball (entity 6), as a chasing behaviour's do: re-resolved each tick.
+    let ball = EntityHandle::from_index(6);
+    let pose = Pose::new(0.5, 0.5, 0.0);
+    world.set(
+        ball,
+        Some(Observation {
+            pose,
+            twist: Twist::ZERO,
+            measured_at: Duration::ZERO,
+        }),
+    );
+    let mut fs = fields(10, 5, &mut rng);
+    for f in fs.iter_mut().take(2) {
+        if let Field::Circle { center, .. } = f {
+            *center = Dot::Entity(ball);
+        }
+    }
+    let mut behaviour = PotentialFields::new(fs);
     let drive = three_wheel();
     let limits = Limits {
         max_speed: Some(Twist::new(1.5, 1.5, 3.0)),

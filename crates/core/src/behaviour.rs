@@ -154,7 +154,9 @@ impl BehaviourLogic for Hold {
 #[derive(Debug, Clone)]
 pub struct PotentialFields {
     fields: Vec<Field>,
-    batch: FieldBatch,
+    /// Fields with an entity dot: the only ones re-resolved each tick.
+    dynamic: Vec<usize>,
+    batch: Option<FieldBatch>,
     xs: Vec<f64>,
     ys: Vec<f64>,
     vx: Vec<f64>,
@@ -165,9 +167,16 @@ pub struct PotentialFields {
 impl PotentialFields {
     /// The behaviour for these fields.
     pub fn new(fields: Vec<Field>) -> Self {
+        let dynamic = fields
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.dots().any(|d| d.entity().is_some()))
+            .map(|(i, _)| i)
+            .collect();
         PotentialFields {
             fields,
-            batch: FieldBatch::default(),
+            dynamic,
+            batch: None,
             xs: Vec::new(),
             ys: Vec::new(),
             vx: Vec::new(),
@@ -180,8 +189,14 @@ impl PotentialFields {
 impl BehaviourLogic for PotentialFields {
     fn tick(&mut self, tick: &Tick<'_>, out: &mut Commands) -> Result<(), BehaviourError> {
         let world = tick.world;
-        self.batch
-            .fill(&self.fields, dot_resolver(|h| world.position(h)));
+        let dot_at = dot_resolver(|h| world.position(h));
+        let batch = match &mut self.batch {
+            Some(b) => {
+                b.refresh(&self.fields, &self.dynamic, dot_at);
+                b
+            }
+            None => self.batch.insert(FieldBatch::new(&self.fields, dot_at)),
+        };
         self.xs.clear();
         self.ys.clear();
         self.robots.clear();
@@ -194,8 +209,7 @@ impl BehaviourLogic for PotentialFields {
         }
         self.vx.resize(self.xs.len(), 0.0);
         self.vy.resize(self.xs.len(), 0.0);
-        self.batch
-            .eval(&self.xs, &self.ys, &mut self.vx, &mut self.vy);
+        batch.eval(&self.xs, &self.ys, &mut self.vx, &mut self.vy);
         for (i, &r) in self.robots.iter().enumerate() {
             out.push((r, Twist::new(self.vx[i], self.vy[i], 0.0)));
         }

@@ -83,9 +83,15 @@ fn semi_plane(p1: Vec2, p2: Vec2, angle: f64, window: &Window, p: Vec2) -> Vec2 
 }
 
 /// Fields with resolved dots, laid out for evaluation at many points at once.
+///
+/// Each field has a fixed slot, so a behaviour builds the batch once and, every tick,
+/// [`refresh`](FieldBatch::refresh)es only the slots of fields whose dots are entities. A field
+/// whose entity has no position yet keeps its slot but does not act.
 #[derive(Debug, Clone, Default)]
 pub struct FieldBatch {
     uniform: Vec2,
+    /// Slot of each field, in field order.
+    slots: Vec<Slot>,
     circles: Ramps,
     /// Circle centres.
     cx: Vec<f64>,
@@ -102,6 +108,13 @@ pub struct FieldBatch {
     uy: Vec<f64>,
 }
 
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    Uniform,
+    Circle(usize),
+    Semi(usize),
+}
+
 /// Window parameters, one entry per field.
 #[derive(Debug, Clone, Default)]
 struct Ramps {
@@ -112,76 +125,110 @@ struct Ramps {
 }
 
 impl Ramps {
-    fn push(&mut self, w: &Window) {
-        self.min.push(w.min_width);
-        self.max.push(w.max_width);
-        self.start.push(w.pow_start);
-        self.slope.push(w.slope());
+    fn push(&mut self) -> usize {
+        self.min.push(f64::INFINITY);
+        self.max.push(f64::NEG_INFINITY);
+        self.start.push(0.0);
+        self.slope.push(0.0);
+        self.min.len() - 1
     }
 
-    fn clear(&mut self) {
-        self.min.clear();
-        self.max.clear();
-        self.start.clear();
-        self.slope.clear();
+    fn set(&mut self, k: usize, w: &Window) {
+        self.min[k] = w.min_width;
+        self.max[k] = w.max_width;
+        self.start[k] = w.pow_start;
+        self.slope[k] = w.slope();
+    }
+
+    /// An empty window: no distance satisfies min ≤ d ≤ max.
+    fn disable(&mut self, k: usize) {
+        self.min[k] = f64::INFINITY;
+        self.max[k] = f64::NEG_INFINITY;
     }
 }
 
 impl FieldBatch {
-    /// Re-fills the batch from `fields`, resolving dots with `dot_at`; reuses its allocations,
-    /// so a behaviour can keep one batch and refill it every tick.
-    pub fn fill(&mut self, fields: &[Field], dot_at: impl Fn(&Dot) -> Option<Vec2>) {
-        self.uniform = Vec2::ZERO;
-        self.circles.clear();
-        self.semis.clear();
-        for v in [&mut self.cx, &mut self.cy, &mut self.px, &mut self.py] {
-            v.clear();
-        }
-        for v in [&mut self.nx, &mut self.ny, &mut self.ux, &mut self.uy] {
-            v.clear();
-        }
+    /// Builds a batch from fields whose dots resolve with `dot_at`.
+    pub fn new(fields: &[Field], dot_at: impl Fn(&Dot) -> Option<Vec2>) -> Self {
+        let mut b = FieldBatch::default();
         for field in fields {
-            match field {
-                Field::Uniform { value } => self.uniform += *value,
-                Field::Circle { center, window } => {
-                    if let Some(c) = dot_at(center) {
-                        self.circles.push(window);
-                        self.cx.push(c.x);
-                        self.cy.push(c.y);
-                    }
+            let slot = match field {
+                Field::Uniform { value } => {
+                    b.uniform += *value;
+                    Slot::Uniform
                 }
+                Field::Circle { .. } => {
+                    b.cx.push(0.0);
+                    b.cy.push(0.0);
+                    Slot::Circle(b.circles.push())
+                }
+                Field::SemiPlane { .. } => {
+                    for v in [
+                        &mut b.px, &mut b.py, &mut b.nx, &mut b.ny, &mut b.ux, &mut b.uy,
+                    ] {
+                        v.push(0.0);
+                    }
+                    Slot::Semi(b.semis.push())
+                }
+            };
+            b.slots.push(slot);
+        }
+        for (i, field) in fields.iter().enumerate() {
+            b.set(i, field, &dot_at);
+        }
+        b
+    }
+
+    /// Re-resolves the dots of the fields at `indices` (those with entity dots). `fields` must
+    /// be the fields the batch was built from.
+    pub fn refresh(
+        &mut self,
+        fields: &[Field],
+        indices: &[usize],
+        dot_at: impl Fn(&Dot) -> Option<Vec2>,
+    ) {
+        for &i in indices {
+            self.set(i, &fields[i], &dot_at);
+        }
+    }
+
+    fn set(&mut self, i: usize, field: &Field, dot_at: &impl Fn(&Dot) -> Option<Vec2>) {
+        match (self.slots[i], field) {
+            (Slot::Circle(k), Field::Circle { center, window }) => match dot_at(center) {
+                Some(c) => {
+                    self.cx[k] = c.x;
+                    self.cy[k] = c.y;
+                    self.circles.set(k, window);
+                }
+                None => self.circles.disable(k),
+            },
+            (
+                Slot::Semi(k),
                 Field::SemiPlane {
                     p1,
                     p2,
                     angle,
                     window,
-                } => {
-                    let (Some(a), Some(b)) = (dot_at(p1), dot_at(p2)) else {
-                        continue;
-                    };
-                    let line = b - a;
-                    if line.norm() == 0.0 {
-                        continue;
-                    }
-                    let t = line.normalized();
-                    let u = t.rotated(*angle);
-                    self.semis.push(window);
-                    self.px.push(a.x);
-                    self.py.push(a.y);
-                    self.nx.push(-t.y);
-                    self.ny.push(t.x);
-                    self.ux.push(u.x);
-                    self.uy.push(u.y);
-                }
+                },
+            ) => {
+                let line = match (dot_at(p1), dot_at(p2)) {
+                    (Some(a), Some(b)) if b != a => Some((a, (b - a).normalized())),
+                    _ => None,
+                };
+                let Some((a, t)) = line else {
+                    return self.semis.disable(k);
+                };
+                let u = t.rotated(*angle);
+                self.px[k] = a.x;
+                self.py[k] = a.y;
+                self.nx[k] = -t.y;
+                self.ny[k] = t.x;
+                self.ux[k] = u.x;
+                self.uy[k] = u.y;
+                self.semis.set(k, window);
             }
+            _ => {}
         }
-    }
-
-    /// Builds a batch from fields whose dots resolve with `dot_at`.
-    pub fn new(fields: &[Field], dot_at: impl Fn(&Dot) -> Option<Vec2>) -> Self {
-        let mut b = FieldBatch::default();
-        b.fill(fields, dot_at);
-        b
     }
 
     /// The sum of all fields at each point (`xs[i]`, `ys[i]`), written to `out_x`, `out_y`.

@@ -229,6 +229,23 @@ impl Drive {
         }
     }
 
+    /// The largest rim speed |φ̇|·r among wheel speeds `speeds`, m/s.
+    pub fn fastest_rim(&self, speeds: &[f64]) -> f64 {
+        let rim = |(s, r): (&f64, f64)| (s * r).abs();
+        match self {
+            Drive::Holonomic => 0.0,
+            Drive::Omni(o) => speeds
+                .iter()
+                .zip(o.wheels.iter().map(|w| w.radius_m))
+                .map(rim)
+                .fold(0.0, f64::max),
+            Drive::Differential(d) => speeds
+                .iter()
+                .map(|s| (s * d.wheel_radius_m).abs())
+                .fold(0.0, f64::max),
+        }
+    }
+
     /// The body twist this drive can actually make for a requested one: the request itself,
     /// except for a differential robot (see [`Differential::achievable`]).
     pub fn achievable(&self, requested: Twist) -> Twist {
@@ -264,13 +281,11 @@ impl Drive {
         // Wheel speeds are linear in the twist, so the rim limit is checked on the wheel speeds
         // already scaled by the speed limit, and the two factors multiply.
         let speed = speed_scale(body, limits.max_speed);
-        let scale = speed
-            * rim_scale(
-                &wheels,
-                speed,
-                &self.wheel_radii(),
-                limits.max_wheel_rim_m_s,
-            );
+        let rim = match limits.max_wheel_rim_m_s {
+            Some(max) => limit_factor(self.fastest_rim(&wheels) * speed, max),
+            None => 1.0,
+        };
+        let scale = speed * rim;
         let limited = wheels.iter().map(|w| w * scale).collect();
         WheelCommand {
             body: body.scaled(scale),
@@ -288,17 +303,6 @@ fn speed_scale(t: Twist, max: Option<Twist>) -> f64 {
         .into_iter()
         .map(|(v, m)| limit_factor(v.abs(), m))
         .fold(1.0, f64::min)
-}
-
-/// The factor that brings the fastest wheel rim within `max_rim`.
-fn rim_scale(wheels: &[f64], pre_scale: f64, radii: &[f64], max_rim: Option<f64>) -> f64 {
-    let Some(max_rim) = max_rim else { return 1.0 };
-    let worst = wheels
-        .iter()
-        .zip(radii)
-        .map(|(w, r)| (w * pre_scale * r).abs())
-        .fold(0.0, f64::max);
-    limit_factor(worst, max_rim)
 }
 
 fn limit_factor(value: f64, max: f64) -> f64 {
