@@ -56,6 +56,9 @@ const WALL_HALF_THICKNESS_M: f64 = 0.5;
 /// Clearance between default spots, metres.
 const SPOT_GAP_M: f64 = 0.05;
 
+/// Smallest spacing of the default start spots, metres: unplaced bodies start well apart.
+pub const SPOT_PITCH_M: f64 = 0.6;
+
 /// What kind of physical body an entity is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BodyKind {
@@ -462,10 +465,10 @@ fn add_body(
     physics.insert(body, collider).0
 }
 
-/// Start poses: the given ones, and for every `None` the first free spot of a grid laid from
-/// the field's (−X, −Y) corner, row by row along +X, that overlaps neither a given pose nor an
-/// earlier spot (with a small gap). Deterministic. If the field is full, the remaining
-/// entities start at the centre, overlapping.
+/// Start poses: the given ones, and for every `None` the free spot nearest the field's centre
+/// on a grid of [`SPOT_PITCH_M`] spacing, or closer if the field needs it (nearest first, ties row by row from −Y,
+/// then along +X), that overlaps neither a given pose nor an earlier spot. Deterministic. If the
+/// field is full, the remaining entities start at the centre, overlapping.
 pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: f64) -> Vec<Pose> {
     let biggest = given
         .iter()
@@ -473,10 +476,34 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
         .filter(|(p, _)| p.is_none())
         .map(|(_, r)| *r)
         .fold(0.0, f64::max);
-    let pitch = 2.0 * biggest + SPOT_GAP_M;
-    let (x0, y0) = (-length / 2.0 + pitch / 2.0, -width / 2.0 + pitch / 2.0);
-    let columns = ((length / pitch).floor() as usize).max(1);
-    let rows = ((width / pitch).floor() as usize).max(1);
+    // Roomy spacing when the field has cells enough for everyone, the tightest otherwise.
+    let cells_at = |pitch: f64| {
+        let columns = ((length / pitch).floor() as usize).max(1);
+        let rows = ((width / pitch).floor() as usize).max(1);
+        (pitch, columns, rows)
+    };
+    let tight = 2.0 * biggest + SPOT_GAP_M;
+    let (pitch, columns, rows) = match cells_at(tight.max(SPOT_PITCH_M)) {
+        roomy @ (_, c, r) if c * r >= given.len() => roomy,
+        _ => cells_at(tight),
+    };
+    let (x0, y0) = (
+        -((columns - 1) as f64) * pitch / 2.0,
+        -((rows - 1) as f64) * pitch / 2.0,
+    );
+    // Nearest the centre first, measured in exact grid units (twice the offset from the
+    // centre cell), so that equally near cells keep their row-by-row order.
+    let mut grid: Vec<(usize, usize)> = (0..rows)
+        .flat_map(|r| (0..columns).map(move |c| (r, c)))
+        .collect();
+    grid.sort_by_key(|&(r, c)| {
+        let (dx, dy) = ((2 * c).abs_diff(columns - 1), (2 * r).abs_diff(rows - 1));
+        dx * dx + dy * dy
+    });
+    let cells: Vec<Pose> = grid
+        .into_iter()
+        .map(|(r, c)| Pose::new(x0 + c as f64 * pitch, y0 + r as f64 * pitch, 0.0))
+        .collect();
     let mut taken: Vec<(Pose, f64)> = given
         .iter()
         .zip(radii)
@@ -490,10 +517,9 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
             continue;
         }
         let mut spot = Pose::new(0.0, 0.0, 0.0);
-        while next < columns * rows {
-            let (c, r) = (next % columns, next / columns);
+        while next < cells.len() {
+            let cand = cells[next];
             next += 1;
-            let cand = Pose::new(x0 + c as f64 * pitch, y0 + r as f64 * pitch, 0.0);
             let free = taken
                 .iter()
                 .all(|(p, pr)| p.position().distance(cand.position()) >= pr + radius + SPOT_GAP_M);
@@ -519,23 +545,28 @@ mod tests {
         assert_eq!(BodyKind::of_object("obstacle1"), BodyKind::Obstacle);
     }
 
+    fn near(p: Pose, x: f64, y: f64) -> bool {
+        (p.x - x).abs() < 1e-12 && (p.y - y).abs() < 1e-12 && p.theta == 0.0
+    }
+
     #[test]
-    fn default_spots_fill_a_grid_from_the_corner() {
-        // Radius 0.1 → pitch 0.25 m; a 1 × 1 field has a 4 × 4 grid from (−0.375, −0.375).
+    fn default_spots_start_near_the_centre_and_well_apart() {
+        // Radius 0.1 → pitch 0.6 m; a 3 × 3 field has a 5 × 5 grid at −1.2, −0.6, 0, 0.6, 1.2.
+        // The centre is taken by the placed body; the four cells 0.6 m away come row by row.
         let given = [None, Some(Pose::new(0.0, 0.0, 7.0)), None, None];
-        let spots = default_spots(&given, &[0.1; 4], 1.0, 1.0);
-        assert_eq!(spots[0], Pose::new(-0.375, -0.375, 0.0));
+        let spots = default_spots(&given, &[0.1; 4], 3.0, 3.0);
+        assert!(near(spots[0], 0.0, -0.6), "{:?}", spots[0]);
         assert!((spots[1].theta - (7.0 - 2.0 * std::f64::consts::PI)).abs() < 1e-12);
-        assert_eq!(spots[2], Pose::new(-0.125, -0.375, 0.0));
-        // (0.125, −0.375) is 0.395 m from the placed body at the origin: free.
-        assert_eq!(spots[3], Pose::new(0.125, -0.375, 0.0));
+        assert!(near(spots[2], -0.6, 0.0), "{:?}", spots[2]);
+        assert!(near(spots[3], 0.6, 0.0), "{:?}", spots[3]);
     }
 
     #[test]
     fn a_full_field_falls_back_to_the_centre() {
-        // Pitch 0.65 m: a 0.7 m field has one spot, at −0.35 + 0.325; the second body has none.
+        // Pitch 0.65 m: a 0.7 m field has one spot, the centre; the second body has none left
+        // and starts at the centre too.
         let spots = default_spots(&[None, None], &[0.3; 2], 0.7, 0.7);
-        assert!((spots[0].x + 0.025).abs() < 1e-12 && (spots[0].y + 0.025).abs() < 1e-12);
+        assert!(near(spots[0], 0.0, 0.0));
         assert_eq!(spots[1], Pose::new(0.0, 0.0, 0.0));
     }
 }
