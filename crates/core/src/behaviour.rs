@@ -42,6 +42,13 @@ impl Snapshot {
         }
     }
 
+    /// Forgets everything and moves to `now`, keeping the allocation, for reuse every tick.
+    pub fn reset(&mut self, now: Duration, entities: usize) {
+        self.now = now;
+        self.entries.clear();
+        self.entries.resize(entities, None);
+    }
+
     /// Records what is known of an entity.
     pub fn set(&mut self, entity: EntityHandle, observation: Option<Observation>) {
         let i = entity.index();

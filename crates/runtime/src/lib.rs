@@ -241,7 +241,12 @@ impl Runtime {
                 .app
                 .behaviours
                 .iter()
-                .map(|(_, b)| (strsim::normalized_damerau_levenshtein(id, &b.id), b.id.clone()))
+                .map(|(_, b)| {
+                    (
+                        strsim::normalized_damerau_levenshtein(id, &b.id),
+                        b.id.clone(),
+                    )
+                })
                 .filter(|(score, _)| *score >= 0.6)
                 .max_by(|a, b| a.0.total_cmp(&b.0))
                 .map(|(_, id)| id);
@@ -530,7 +535,7 @@ impl Runtime {
             runner.next_tick = now + period;
         }
         runner.ticks += 1;
-        self.snapshot = Snapshot::new(now, app.entities.len());
+        self.snapshot.reset(now, app.entities.len());
         for &e in &runner.needed {
             self.snapshot.set(e, self.sensing.observation(e));
         }
