@@ -86,7 +86,7 @@ fn behaviour_kind(b: &Behaviour) -> String {
     }
 }
 
-fn ids<'a>(app: &'a Application, hs: &[EntityHandle]) -> String {
+fn ids(app: &Application, hs: &[EntityHandle]) -> String {
     hs.iter()
         .map(|&h| app.entities[h].id.as_str())
         .collect::<Vec<_>>()

@@ -340,7 +340,7 @@ mod tests {
         ));
         assert!(near(
             f.value_at(Vec2::new(1.0, 3.5), statics),
-            Vec2::new(0.0, 3.0 * -1.0)
+            Vec2::new(0.0, -3.0)
         ));
         // Outside the window: nothing.
         assert_eq!(f.value_at(Vec2::new(1.0, 1.4), statics), Vec2::ZERO);
