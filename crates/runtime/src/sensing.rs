@@ -285,6 +285,7 @@ fn sensor_depth(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn average_weights_by_confidence_and_averages_headings_on_the_circle() {
@@ -301,5 +302,38 @@ mod tests {
         assert!(p.theta.abs() > 3.0, "{}", p.theta);
         assert_eq!(at, t1);
         assert_eq!(average(&[]), None);
+    }
+
+    fn input() -> impl Strategy<Value = (Pose, Duration, f64)> {
+        (
+            -10.0..10.0f64,
+            -10.0..10.0f64,
+            -3.2..3.2f64,
+            0..1_000u64,
+            0.0..1.0f64,
+        )
+            .prop_map(|(x, y, theta, ms, w)| (Pose::new(x, y, theta), Duration::from_millis(ms), w))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        /// A fused pose lies within its inputs: each coordinate of the weighted mean is between
+        /// the smallest and the largest input, and it is as old as the oldest input.
+        #[test]
+        fn average_lies_within_its_inputs(inputs in prop::collection::vec(input(), 1..8)) {
+            let total: f64 = inputs.iter().map(|i| i.2).sum();
+            prop_assume!(total > 0.0);
+            let (p, at) = average(&inputs).unwrap();
+            let slack = 1e-12;
+            for (value, pick) in [(p.x, 0), (p.y, 1)] {
+                let coord = |i: &(Pose, Duration, f64)| if pick == 0 { i.0.x } else { i.0.y };
+                let lo = inputs.iter().map(coord).fold(f64::INFINITY, f64::min);
+                let hi = inputs.iter().map(coord).fold(f64::NEG_INFINITY, f64::max);
+                prop_assert!(value >= lo - slack && value <= hi + slack, "{value} outside [{lo}, {hi}]");
+            }
+            prop_assert!(p.theta.abs() <= std::f64::consts::PI);
+            prop_assert_eq!(Some(at), inputs.iter().map(|i| i.1).min());
+        }
     }
 }
