@@ -1,0 +1,250 @@
+//! The `easyrobots` command: `check`, `wheels`, `sim --plot`, `sim --trace`.
+
+use serde_json::Value;
+
+use crate::util::*;
+
+fn examples() -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join("examples"))
+        .expect("examples/")
+        .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "xml"))
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn check_accepts_every_example() {
+    let files = examples();
+    assert!(files.len() >= 5, "examples: {files:?}");
+    for f in files {
+        let out = easyrobots(["check".as_ref(), f.as_os_str()]);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}: {}",
+            f.display(),
+            describe(&out)
+        );
+    }
+}
+
+/// An unknown sensor id on line 4: the error names the file, line 4 and the column where the
+/// value starts (counted here from the text), with a did-you-mean.
+#[test]
+fn check_points_at_the_error_in_a_broken_file() {
+    let text = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="Entity" id="puck" positionId="visoin" />
+</application>
+"#;
+    let line4 = text.lines().nth(3).unwrap();
+    let column = line4.find("visoin").unwrap() + 1;
+    let file = TempFile::with("broken.xml", text);
+    let out = easyrobots(["check".as_ref(), file.path().as_os_str()]);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let location = format!("{}:4:{column}", file.path().display());
+    assert!(
+        stderr.contains(&location),
+        "no {location} in\n{}",
+        describe(&out)
+    );
+    assert!(stderr.contains("visoin"), "{}", describe(&out));
+    assert!(
+        stderr.contains("\"vision\""),
+        "no did-you-mean: {}",
+        describe(&out)
+    );
+}
+
+#[test]
+fn check_on_a_missing_file_is_a_usage_error() {
+    let missing = temp_path("does-not-exist.xml");
+    let out = easyrobots(["check".as_ref(), missing.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(!out.stderr.is_empty());
+}
+
+/// φ̇ = [vx·cos(β−α) + vy·sin(β−α) + d·ω·sin(β−α−γ)] / (r·sin α) (SPEC §4), with the wheels of
+/// examples/mecanum.xml as declared: every β = 1.5707963, α = −0.7853982 (wheels 1 and 3) or
+/// +0.7853982 (wheels 2 and 4), r = 0.03, maxwheelrotation 1.5 m/s. The file's 7-decimal
+/// values are used on purpose, not π/2 and π/4.
+#[allow(clippy::approx_constant)]
+fn mecanum_wheel(vx: f64, vy: f64, omega: f64, gamma: f64, alpha: f64) -> f64 {
+    let (beta, d, r) = (1.5707963, 0.1414214, 0.03);
+    (vx * (beta - alpha).cos()
+        + vy * (beta - alpha).sin()
+        + d * omega * (beta - alpha - gamma).sin())
+        / (r * alpha.sin())
+}
+
+/// (γ, α) of each wheel, as declared.
+#[allow(clippy::approx_constant)]
+const MECANUM: [(f64, f64); 4] = [
+    (0.7853982, -0.7853982),
+    (-0.7853982, 0.7853982),
+    (-2.3561945, -0.7853982),
+    (2.3561945, 0.7853982),
+];
+
+fn wheels_json(vx: &str, vy: &str, omega: &str) -> Value {
+    let file = example("mecanum.xml");
+    let out = easyrobots([
+        "wheels".as_ref(),
+        file.as_os_str(),
+        "mecanum".as_ref(),
+        vx.as_ref(),
+        vy.as_ref(),
+        omega.as_ref(),
+        "--json".as_ref(),
+    ] as [&std::ffi::OsStr; 7]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", describe(&out)))
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("not an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
+fn assert_close(got: &[f64], want: &[f64], tolerance: f64, what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}: {got:?} vs {want:?}");
+    for (g, w) in got.iter().zip(want) {
+        assert!(
+            (g - w).abs() < tolerance,
+            "{what}: {got:?}, expected {want:?}"
+        );
+    }
+}
+
+/// Forward at 1 m/s: cos(β−α)/sin α = cos(3π/4)/sin(−π/4) = cos(π/4)/sin(π/4) = 1 for every
+/// wheel, so each turns at 1/r = 33.33 rad/s; rim speed 1 m/s is within 1.5 m/s: scale 1.
+#[test]
+fn wheels_json_gives_the_hand_computed_mecanum_speeds() {
+    let v = wheels_json("1", "0", "0");
+    let keys: Vec<&str> = v
+        .as_object()
+        .expect("an object")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let mut sorted = keys.clone();
+    sorted.sort_unstable();
+    assert_eq!(
+        sorted,
+        ["limited", "robot", "scale", "twist", "wheels"],
+        "keys {keys:?}"
+    );
+    assert_eq!(v["robot"], "mecanum");
+    assert_close(&numbers(&v["twist"]), &[1.0, 0.0, 0.0], 1e-12, "twist");
+    let want: Vec<f64> = MECANUM
+        .iter()
+        .map(|&(g, a)| mecanum_wheel(1.0, 0.0, 0.0, g, a))
+        .collect();
+    assert_close(&want, &[100.0 / 3.0; 4], 1e-4, "hand formula");
+    assert_close(&numbers(&v["wheels"]), &want, 1e-6, "wheels");
+    assert_close(&numbers(&v["limited"]), &want, 1e-6, "limited");
+    assert!((v["scale"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+}
+
+/// Sideways at 2 m/s and turning at 1 rad/s: wheel speeds from the formula; the fastest rim
+/// speed is over 1.5 m/s, so every wheel is scaled by 1.5 / (max |φ̇|·r).
+#[test]
+fn wheels_json_scales_every_wheel_by_one_factor_at_the_rim_limit() {
+    let v = wheels_json("0", "2", "1");
+    let want: Vec<f64> = MECANUM
+        .iter()
+        .map(|&(g, a)| mecanum_wheel(0.0, 2.0, 1.0, g, a))
+        .collect();
+    // By hand: ±66.67 from vy (sin(3π/4)/sin(−π/4) = −1 for wheels 1, 3; +1 for 2, 4) and
+    // d/(r sin α)·sin(β−α−γ) = ∓6.667 from ω (sin = 1 for wheels 1, 2; −1 for 3, 4).
+    assert_close(
+        &want,
+        &[
+            -200.0 / 3.0 - 20.0 / 3.0,
+            200.0 / 3.0 + 20.0 / 3.0,
+            -200.0 / 3.0 + 20.0 / 3.0,
+            200.0 / 3.0 - 20.0 / 3.0,
+        ],
+        1e-4,
+        "hand formula",
+    );
+    assert_close(&numbers(&v["wheels"]), &want, 1e-6, "wheels");
+    let scale = 1.5 / (220.0 / 3.0 * 0.03);
+    assert!(
+        (v["scale"].as_f64().unwrap() - scale).abs() < 1e-5,
+        "scale {}",
+        v["scale"]
+    );
+    let limited: Vec<f64> = want.iter().map(|w| w * scale).collect();
+    assert_close(&numbers(&v["limited"]), &limited, 1e-4, "limited");
+}
+
+#[test]
+fn sim_draws_a_plot() {
+    let svg = TempFile::new("chase.svg");
+    let chase = example("chase.xml");
+    let out = easyrobots([
+        "sim".as_ref(),
+        chase.as_os_str(),
+        "--for".as_ref(),
+        "2s".as_ref(),
+        "--plot".as_ref(),
+        svg.path().as_os_str(),
+    ] as [&std::ffi::OsStr; 6]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = std::fs::read_to_string(svg.path()).expect("the plot was written");
+    assert!(text.contains("<svg"), "not an SVG: {:.200}", text);
+    assert!(text.trim_end().ends_with("</svg>"));
+}
+
+/// Every line of the trace is a JSON object with the keys SPEC §12 lists; every entity has a
+/// true pose, the robot a command, and the active behaviour is chase.xml's only one.
+#[test]
+fn sim_trace_lines_are_json_frames() {
+    let trace = TempFile::new("chase.jsonl");
+    let chase = example("chase.xml");
+    let out = easyrobots([
+        "sim".as_ref(),
+        chase.as_os_str(),
+        "--for".as_ref(),
+        "1s".as_ref(),
+        "--trace".as_ref(),
+        trace.path().as_os_str(),
+    ] as [&std::ffi::OsStr; 6]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = std::fs::read_to_string(trace.path()).expect("the trace was written");
+    let mut last_t = -1.0;
+    let mut lines = 0;
+    for (i, line) in text.lines().enumerate() {
+        let v: Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("line {}: {e}", i + 1));
+        for key in ["t", "truth", "believed", "commanded", "wheels", "active"] {
+            assert!(
+                v.get(key).is_some(),
+                "line {} has no {key:?}: {line}",
+                i + 1
+            );
+        }
+        let t = v["t"].as_f64().expect("t is a number");
+        assert!(t > last_t, "time goes backwards at line {}", i + 1);
+        last_t = t;
+        for id in ["ball", "striker"] {
+            assert_eq!(
+                numbers(&v["truth"][id]).len(),
+                3,
+                "truth of {id} at line {}",
+                i + 1
+            );
+        }
+        assert_eq!(v["active"], serde_json::json!(["chaseBall"]));
+        lines += 1;
+    }
+    assert!(lines >= 100, "{lines} frames in 1 s");
+    assert!((last_t - 1.0).abs() < 1e-9, "ends at {last_t}");
+}

@@ -1,0 +1,13 @@
+//! End-to-end tests: applications written as XML, loaded with the config crate, run in the
+//! built-in simulator through `easyrobots::session::Session` or the `easyrobots` binary, and
+//! checked against ground truth and numbers worked out by hand.
+
+mod chase;
+mod cli;
+mod conflict;
+mod determinism;
+mod differential;
+mod tour;
+mod util;
+mod vision_loss;
+mod wheel_declaration;
