@@ -91,23 +91,19 @@ impl Session {
     }
 
     /// Advances to the next instant at which something happens, at most `MAX_STEP` and never
-    /// past `limit`; returns the new time.
+    /// past `limit`; returns the new time. Commands made through the facade since the last step
+    /// (a deactivation, a stop) reach the simulated motors before the world moves.
     pub fn step(&mut self, limit: Duration) -> Duration {
+        self.runtime
+            .advance(self.now, &mut Actuators(&mut self.world));
         let mut next = (self.now + MAX_STEP).min(self.vision.next_due()).min(limit);
         if let Some(due) = self.runtime.next_due() {
             next = next.min(due);
         }
+        // Everything due now has just run, so this only guards against a source that keeps
+        // reporting the present as due.
         if next <= self.now {
-            // Something is due now (it was queued by a facade call): run it without moving.
-            self.runtime
-                .advance(self.now, &mut Actuators(&mut self.world));
-            next = (self.now + MAX_STEP).min(self.vision.next_due()).min(limit);
-            if let Some(due) = self.runtime.next_due() {
-                next = next.min(due);
-            }
-            if next <= self.now {
-                next = self.now + Duration::from_micros(100);
-            }
+            next = self.now + Duration::from_micros(100);
         }
         self.world.step(next - self.now);
         self.now = next;

@@ -78,10 +78,9 @@ fn the_command_line_refuses_two_behaviours_on_one_robot() {
 }
 
 /// The robot drives left at 1 m/s; at t = 1 s its behaviour is deactivated. Its commanded
-/// twist is zero at once, and the simulator has it at rest no later than one behaviour period
-/// (16 ms) plus one physics step (10 ms) later. (The zero command reaches the simulated motors
-/// at the next step: at most one more step of 10 ms at 1 m/s, 1 cm.) Once released, the
-/// robot can be given to the other behaviour.
+/// twist is zero at once, and the zero command reaches the simulated motors before the world
+/// moves again: after one physics step it is at rest and has not coasted (ideal motors). Once
+/// released, the robot can be given to the other behaviour.
 #[test]
 fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     let mut s = session(XML);
@@ -102,6 +101,12 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     assert_eq!(s.runtime.robot(robot).expect("a robot").twist, Twist::ZERO);
     assert_eq!(s.runtime.active().count(), 0);
 
+    s.step(t_off + MAX_STEP);
+    let v = s.world.twist(robot);
+    assert!(
+        speed(v) < 1e-3 && v.omega.abs() < 1e-3,
+        "still moving at {v:?} after one step"
+    );
     let deadline = t_off + PERIOD + MAX_STEP;
     s.run_until(deadline, |_| {});
     let v = s.world.twist(robot);
@@ -112,7 +117,7 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     );
     let p_stopped = s.world.pose(robot);
     assert!(
-        dist(p_off, p_stopped) <= 1.0 * MAX_STEP.as_secs_f64() + 1e-3,
+        dist(p_off, p_stopped) < 1e-3,
         "coasted {:.4} m",
         dist(p_off, p_stopped)
     );
