@@ -4,6 +4,9 @@
 //!   ball under potential fields while repelling each other, three on a looping waypoint tour —
 //!   run for 600 simulated seconds by [`Session::run_until`], vision, runtime and physics
 //!   included. Target: ≥ 2,000× real time (< 300 ms per run). The real-time factor is printed.
+//! - `session/scrum_600s`: the same team without the attackers' wall fields
+//!   (`benches/data/scrum.xml`): they pin the ball in a corner, so contacts are resolved by
+//!   rapier at nearly every step — the expensive case.
 //! - `world/step_10_omni_commanded`: ten omni robots cruising apart at dt = 10 ms with their
 //!   wheel speeds recomputed and sent every step, as the runtime does. Target: ≥ 2.6 M
 //!   robot-steps/s (criterion reports elements/s; one element is one robot-step). The sim
@@ -23,7 +26,11 @@ use easyrobots::sim::World;
 const SIMULATED: Duration = Duration::from_secs(600);
 
 fn team() -> Application {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/team.xml");
+    app("examples/team.xml")
+}
+
+fn app(file: &str) -> Application {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     load(&path)
         .unwrap_or_else(|e| panic!("{}", e.render(false)))
         .app
@@ -38,17 +45,16 @@ fn run_team(app: &Application) -> Session {
     s
 }
 
-fn session(c: &mut Criterion) {
-    let app = team();
-    // A few timed runs outside criterion, for the real-time factor and the step mix.
+/// A few timed runs outside criterion, for the real-time factor and the step mix.
+fn report(name: &str, app: &Application) {
     let mut walls: Vec<Duration> = (0..5)
         .map(|_| {
             let start = Instant::now();
-            let s = black_box(run_team(&app));
+            let s = black_box(run_team(app));
             let wall = start.elapsed();
             let (rapier, free) = s.world.step_counts();
             eprintln!(
-                "team 600 s: {:.1} ms wall, {:.0}x real time; {} session steps ({rapier} rapier, {free} free flight)",
+                "{name} 600 s: {:.1} ms wall, {:.0}x real time; {} session steps ({rapier} rapier, {free} free flight)",
                 wall.as_secs_f64() * 1e3,
                 SIMULATED.as_secs_f64() / wall.as_secs_f64(),
                 s.steps(),
@@ -58,14 +64,24 @@ fn session(c: &mut Criterion) {
         .collect();
     walls.sort();
     eprintln!(
-        "team 600 s: median {:.1} ms, {:.0}x real time",
+        "{name} 600 s: median {:.1} ms, {:.0}x real time",
         walls[2].as_secs_f64() * 1e3,
         SIMULATED.as_secs_f64() / walls[2].as_secs_f64()
     );
+}
+
+fn session(c: &mut Criterion) {
+    let team = team();
+    let scrum = app("benches/data/scrum.xml");
+    report("team", &team);
+    report("scrum", &scrum);
     let mut g = c.benchmark_group("session");
     g.sample_size(10);
     g.measurement_time(Duration::from_secs(8));
-    g.bench_function("team_600s", |b| b.iter(|| black_box(run_team(&app)).now()));
+    g.bench_function("team_600s", |b| b.iter(|| black_box(run_team(&team)).now()));
+    g.bench_function("scrum_600s", |b| {
+        b.iter(|| black_box(run_team(&scrum)).now())
+    });
     g.finish();
 }
 

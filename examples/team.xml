@@ -59,6 +59,23 @@
     <field xsi:type="FieldCircle" minWidth="0.01" maxWidth="0.6" powStart="1.2" powEnd="0">
       <dot><id>attacker3</id></dot>
     </field>
+    <!-- The walls (9 m x 6 m) push the attackers back, so they do not pin the ball in a corner. -->
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.5" powStart="1.5" powEnd="0">
+      <dot><position>-4.5</position><position>-3</position></dot>
+      <dot><position>4.5</position><position>-3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.5" powStart="1.5" powEnd="0">
+      <dot><position>4.5</position><position>-3</position></dot>
+      <dot><position>4.5</position><position>3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.5" powStart="1.5" powEnd="0">
+      <dot><position>4.5</position><position>3</position></dot>
+      <dot><position>-4.5</position><position>3</position></dot>
+    </field>
+    <field xsi:type="FieldSemiPlane" angle="1.5707963" minWidth="0" maxWidth="0.5" powStart="1.5" powEnd="0">
+      <dot><position>-4.5</position><position>3</position></dot>
+      <dot><position>-4.5</position><position>-3</position></dot>
+    </field>
   </strategy>
 
   <strategy xsi:type="WaypointsStrategy" id="patrol" epsilon="0.1" loop="true" speed="0.7">

@@ -16,8 +16,10 @@ use easyrobots_core::model::{Application, EntityHandle, Measurement, Simulation}
 use easyrobots_runtime::{Runtime, WheelSink};
 use easyrobots_sim::{Vision, World};
 
-/// The longest physics step a session takes, even when nothing is due sooner.
-pub const MAX_STEP: Duration = Duration::from_millis(10);
+/// The longest physics step a session takes, even when nothing is due sooner. Robots change
+/// their commands only at behaviour ticks (16 ms by default), so steps are usually that long:
+/// the rate of common robot simulators (60 Hz).
+pub const MAX_STEP: Duration = Duration::from_millis(20);
 
 /// The simulated actuators: every physical controller replaced by the simulated world.
 struct Actuators<'a>(&'a mut World);
@@ -65,7 +67,7 @@ impl Session {
             now: Duration::ZERO,
             steps: 0,
         };
-        s.deliver();
+        s.deliver_at(Duration::ZERO);
         s
     }
 
@@ -79,36 +81,48 @@ impl Session {
         self.steps
     }
 
-    /// Delivers the measurements that have arrived by now and runs what is due.
-    fn deliver(&mut self) {
+    /// Delivers the measurements that have arrived by `t` and runs what is due; the world must
+    /// already be at `t` if anything can be captured or commanded then.
+    fn deliver_at(&mut self, t: Duration) {
         self.inbox.clear();
-        self.vision.poll(&self.world, self.now, &mut self.inbox);
+        self.vision.poll(&self.world, t, &mut self.inbox);
         for m in self.inbox.drain(..) {
             self.runtime.measure(m);
         }
-        self.runtime
-            .advance(self.now, &mut Actuators(&mut self.world));
+        self.runtime.advance(t, &mut Actuators(&mut self.world));
     }
 
-    /// Advances to the next instant at which something happens, at most `MAX_STEP` and never
-    /// past `limit`; returns the new time. Commands made through the facade since the last step
-    /// (a deactivation, a stop) reach the simulated motors before the world moves.
+    /// Advances the world to the next instant at which it matters — a behaviour tick or other
+    /// runtime work (which may command robots), a vision capture (which needs the true poses),
+    /// at most `MAX_STEP` after the last and never past `limit` — and returns the new time.
+    /// Measurements that only *arrive* in between are delivered on the way without moving the
+    /// world: nothing can be commanded then. Commands made through the facade since the last
+    /// step (a deactivation, a stop) reach the simulated motors before the world moves.
     pub fn step(&mut self, limit: Duration) -> Duration {
         self.runtime
             .advance(self.now, &mut Actuators(&mut self.world));
-        let mut next = (self.now + MAX_STEP).min(self.vision.next_due()).min(limit);
-        if let Some(due) = self.runtime.next_due() {
-            next = next.min(due);
-        }
+        let horizon = (self.now + MAX_STEP).min(limit);
+        let next = loop {
+            let runtime_due = self.runtime.next_due().unwrap_or(Duration::MAX);
+            let world_due = horizon.min(runtime_due).min(self.vision.next_capture_at());
+            let delivery = self.vision.next_due();
+            if delivery >= world_due {
+                break world_due;
+            }
+            // Only a delivery before the world needs to move: take it in where we are.
+            self.deliver_at(delivery.max(self.runtime.now()));
+        };
         // Everything due now has just run, so this only guards against a source that keeps
         // reporting the present as due.
-        if next <= self.now {
-            next = self.now + Duration::from_micros(100);
-        }
+        let next = if next <= self.now {
+            self.now + Duration::from_micros(100)
+        } else {
+            next
+        };
         self.world.step(next - self.now);
         self.now = next;
         self.steps += 1;
-        self.deliver();
+        self.deliver_at(next);
         self.now
     }
 

@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots_core::behaviour::{self, BehaviourLogic, Commands, Observation, Snapshot, Tick};
-use easyrobots_core::kinematics::{WheelCommand, WheelSpeeds};
+use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
     Application, BehaviourHandle, EntityHandle, Measurement, SensorHandle, SensorKind,
 };
@@ -144,7 +144,8 @@ pub struct Runtime {
     robots: Vec<Option<RobotState>>,
     bus: events::Bus,
     now: Duration,
-    pending: Vec<(EntityHandle, WheelCommand)>,
+    /// Robots commanded since the last flush; their latest command goes to the sink.
+    pending: Vec<EntityHandle>,
     commands: Commands,
     snapshot: Snapshot,
 }
@@ -515,9 +516,16 @@ impl Runtime {
         }
     }
 
-    fn flush(&mut self, sink: &mut dyn WheelSink) {
-        for (robot, command) in self.pending.drain(..) {
-            sink.send(robot, &command, self.now);
+    /// Hands the commands made by facade calls since the last advance (deactivations, stops)
+    /// to `sink` now, without running anything.
+    pub fn flush(&mut self, sink: &mut dyn WheelSink) {
+        for robot in self.pending.drain(..) {
+            if let Some(command) = self.robots[robot.index()]
+                .as_ref()
+                .and_then(|r| r.command.as_ref())
+            {
+                sink.send(robot, command, self.now);
+            }
         }
     }
 
@@ -620,39 +628,41 @@ impl Runtime {
             .map_or(0.0, |o| o.pose.theta);
         let cmd = spec.drive.command(global.to_body(heading), &spec.limits);
         let twist = cmd.body.to_global(heading);
-        let wheels: WheelSpeeds = cmd.limited.clone();
+        if self.bus.has_subscribers() {
+            let wheels = cmd.limited.clone();
+            self.publish(EventKind::Command {
+                robot,
+                twist,
+                wheels,
+                reason,
+            });
+        }
         let now = self.now;
         if let Some(r) = self.robots[robot.index()].as_mut() {
             r.twist = twist;
             r.commanded_at = Some(now);
-            r.command = Some(cmd.clone());
+            r.command = Some(cmd);
         }
         self.sensing.set_commanded(robot, twist);
-        self.pending.push((robot, cmd));
-        self.publish(EventKind::Command {
-            robot,
-            twist,
-            wheels,
-            reason,
-        });
+        self.pending.push(robot);
     }
 
     fn check_timeouts(&mut self) {
         let timeout = self.app.safety.command_timeout;
         let now = self.now;
-        let late: Vec<EntityHandle> = self
-            .robots
-            .iter()
-            .enumerate()
-            .filter_map(|(i, r)| {
-                let r = r.as_ref()?;
-                let at = r.commanded_at?;
-                (r.twist != Twist::ZERO && now.saturating_sub(at) >= timeout)
-                    .then_some(EntityHandle::from_index(i))
-            })
-            .collect();
-        for robot in late {
-            self.command(robot, Twist::ZERO, CommandReason::Timeout);
+        for i in 0..self.robots.len() {
+            let late = self.robots[i].as_ref().is_some_and(|r| {
+                r.twist != Twist::ZERO
+                    && r.commanded_at
+                        .is_some_and(|at| now.saturating_sub(at) >= timeout)
+            });
+            if late {
+                self.command(
+                    EntityHandle::from_index(i),
+                    Twist::ZERO,
+                    CommandReason::Timeout,
+                );
+            }
         }
     }
 

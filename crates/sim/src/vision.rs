@@ -106,16 +106,21 @@ impl Vision {
         }
     }
 
-    /// Time of the next capture or delivery, for the driver's event scheduling;
+    /// Time of the next capture: the next time the world's true poses are needed;
     /// `Duration::MAX` when there is nothing to see.
-    pub fn next_due(&self) -> Duration {
-        let capture = self
-            .cameras
+    pub fn next_capture_at(&self) -> Duration {
+        self.cameras
             .iter()
             .filter(|c| !c.entities.is_empty())
             .map(|c| c.next_capture)
             .min()
-            .unwrap_or(Duration::MAX);
+            .unwrap_or(Duration::MAX)
+    }
+
+    /// Time of the next capture or delivery, for the driver's event scheduling;
+    /// `Duration::MAX` when there is nothing to see.
+    pub fn next_due(&self) -> Duration {
+        let capture = self.next_capture_at();
         let delivery = self.pending.front().map_or(Duration::MAX, |p| p.deliver_at);
         capture.min(delivery)
     }

@@ -50,7 +50,7 @@ pub const MAX_SUBSTEP: Duration = Duration::from_millis(20);
 
 /// Extra clearance, beyond what bodies' speeds cover in a step, below which a step runs rapier
 /// instead of free flight, metres: above rapier's contact prediction distance of 0.02 m.
-const FREE_FLIGHT_MARGIN_M: f64 = 0.05;
+const FREE_FLIGHT_MARGIN_M: f64 = 0.025;
 /// Half thickness of the wall cuboids, metres. Thick walls cannot be tunnelled through.
 const WALL_HALF_THICKNESS_M: f64 = 0.5;
 /// Clearance between default spots, metres.
@@ -298,16 +298,17 @@ impl World {
         for b in &self.bodies {
             let rb = &bodies[b.handle];
             let (p, v) = (rb.translation(), rb.linvel());
-            let extent = b.radius_m + v.length() as f64 * h + FREE_FLIGHT_MARGIN_M;
+            let extent = b.radius_m + v.length() as f64 * h;
             let (x, y) = (p.x as f64, p.y as f64);
-            if x.abs() + extent >= hl || y.abs() + extent >= hw {
+            let wall_reach = extent + FREE_FLIGHT_MARGIN_M;
+            if x.abs() + wall_reach >= hl || y.abs() + wall_reach >= hw {
                 return true;
             }
             reach.push((x, y, extent));
         }
         for (i, a) in reach.iter().enumerate() {
             for b in &reach[i + 1..] {
-                let (dx, dy, e) = (a.0 - b.0, a.1 - b.1, a.2 + b.2);
+                let (dx, dy, e) = (a.0 - b.0, a.1 - b.1, a.2 + b.2 + FREE_FLIGHT_MARGIN_M);
                 if dx * dx + dy * dy < e * e {
                     return true;
                 }

@@ -381,14 +381,17 @@ fn free_flight_moves_bodies_as_rapier_does() {
 fn contacts_run_rapier() {
     let mut s = Scene::new();
     let r = s.robot("r", Drive::Holonomic, Some(Pose::new(0.0, 0.0, 0.0)));
-    s.object("ball", Some(Pose::new(0.5, 0.0, 0.0)));
+    let ball = s.object("ball", Some(Pose::new(0.5, 0.0, 0.0)));
     let mut w = s.world();
     w.command_twist(r, Twist::new(1.0, 0.0, 0.0));
     run(&mut w, DT, 100);
     let (rapier_steps, free_steps) = w.step_counts();
-    // Free until the robot gets within reach of the ball, rapier while they touch.
+    // Free until the robot gets within reach of the ball (0.5 − 0.1115 m at 1 m/s: about 38
+    // steps), rapier while they are close, free again whenever the pushed ball runs ahead.
     assert!(
-        free_steps > 20 && rapier_steps > 20,
+        free_steps >= 38 && rapier_steps >= 10,
         "{rapier_steps} {free_steps}"
     );
+    // And the contact happened: the ball was pushed along +X.
+    assert!(w.pose(ball).x > 0.6);
 }
