@@ -38,10 +38,13 @@ enum Command {
         /// The robot's id.
         robot: String,
         /// Body-frame forward velocity, m/s.
+        #[arg(value_parser = parse_finite)]
         vx: f64,
         /// Body-frame leftward velocity, m/s.
+        #[arg(value_parser = parse_finite)]
         vy: f64,
         /// Angular velocity, rad/s counter-clockwise.
+        #[arg(value_parser = parse_finite)]
         omega: f64,
         /// Print the result as JSON.
         #[arg(long)]
@@ -111,6 +114,14 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(code) => ExitCode::from(code),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("{s:?} is not a finite number")),
+        Err(_) => Err(format!("{s:?} is not a number")),
     }
 }
 

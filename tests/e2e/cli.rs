@@ -68,6 +68,47 @@ fn check_on_a_missing_file_is_a_usage_error() {
     assert!(!out.stderr.is_empty());
 }
 
+#[test]
+fn wheels_refuses_a_twist_that_is_not_a_finite_number() {
+    let file = example("chase.xml");
+    for bad in ["NaN", "inf", "fast"] {
+        let out = easyrobots([
+            "wheels".as_ref(),
+            file.as_os_str(),
+            "striker".as_ref(),
+            bad.as_ref(),
+            "0".as_ref(),
+            "0".as_ref(),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {}", describe(&out));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains(bad) && stderr.contains("number"),
+            "{bad}: {stderr}"
+        );
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn wheels_on_an_unknown_robot_suggests_the_close_one() {
+    let file = example("chase.xml");
+    let out = easyrobots([
+        "wheels".as_ref(),
+        file.as_os_str(),
+        "striekr".as_ref(),
+        "1".as_ref(),
+        "0".as_ref(),
+        "0".as_ref(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("\"striekr\"") && stderr.contains("did you mean \"striker\""),
+        "{stderr}"
+    );
+}
+
 /// φ̇ = [vx·cos(β−α) + vy·sin(β−α) + d·ω·sin(β−α−γ)] / (r·sin α) (SPEC §4), with the wheels of
 /// examples/mecanum.xml as declared: every β = 1.5707963, α = −0.7853982 (wheels 1 and 3) or
 /// +0.7853982 (wheels 2 and 4), r = 0.03, maxwheelrotation 1.5 m/s. The file's 7-decimal
