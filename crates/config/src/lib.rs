@@ -127,13 +127,47 @@ pub fn load(path: &Path) -> Result<Loaded, LoadError> {
                 .collect(),
         });
     };
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut loaded = format.parse(&text, &Origin::file(path))?;
+    let origin = Origin::file(path);
+    let text = match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => return Err(not_utf8(&origin.name, e)),
+    };
+    let mut loaded = format.parse(&text, &origin)?;
     loaded.app.origin = Some(path.to_path_buf());
     Ok(loaded)
+}
+
+/// A file that is not UTF-8: located at the first byte that is not, like any other error.
+fn not_utf8(file: &str, e: std::string::FromUtf8Error) -> LoadError {
+    let at = e.utf8_error().valid_up_to();
+    let bad = e.utf8_error().error_len().unwrap_or(1);
+    let source_text = String::from_utf8_lossy(e.as_bytes()).into_owned();
+    // The lossy text agrees with the bytes up to `at`; the bad bytes became one U+FFFD.
+    let span = at..at + '\u{FFFD}'.len_utf8();
+    let mut d = Diagnostic::new(
+        Severity::Error,
+        file,
+        &source_text,
+        span,
+        format!(
+            "the file is not UTF-8 text: byte 0x{:02X} at offset {at}",
+            e.as_bytes()[at]
+        ),
+        format!("{bad} invalid byte{}", if bad == 1 { "" } else { "s" }),
+    );
+    d.help = Some(
+        "save the file as UTF-8 (the encoding XML files use unless they declare another)".into(),
+    );
+    LoadError::Invalid {
+        file: file.to_owned(),
+        source_text,
+        errors: vec![d],
+        warnings: Vec::new(),
+    }
 }
 
 /// Parses and validates the text of an XML application file.

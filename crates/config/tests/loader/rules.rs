@@ -259,3 +259,24 @@ fn every_error_of_a_file_is_reported_in_source_order() {
     assert_eq!(lines, vec![2, 3, 4]);
     assert!(e.render(false).ends_with("3 errors\n"));
 }
+
+#[test]
+fn a_file_that_is_not_utf8_is_located_like_any_error() {
+    // "café" written in Latin-1: 0xE9 on line 2, column 18, after 85 valid bytes.
+    let dir = std::env::temp_dir().join(format!("easyrobots-latin1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("latin1.xml");
+    let mut bytes = b"<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity id=\"caf".to_vec();
+    assert_eq!(bytes.len(), 85);
+    bytes.extend_from_slice(b"\xe9\" />\n</application>\n");
+    std::fs::write(&path, &bytes).unwrap();
+    let err = easyrobots_config::load(&path).unwrap_err();
+    std::fs::remove_dir_all(&dir).ok();
+    let easyrobots_config::LoadError::Invalid { errors, .. } = &err else {
+        panic!("{err}")
+    };
+    assert_eq!(errors.len(), 1);
+    assert_eq!((errors[0].line, errors[0].column), (2, 18));
+    assert!(errors[0].message.contains("0xE9"), "{}", errors[0].message);
+    assert!(err.render(false).contains("latin1.xml:2:18"));
+}
