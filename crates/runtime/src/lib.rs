@@ -193,26 +193,31 @@ impl Runtime {
         }
     }
 
-    /// Loads an application file and replaces the current application with it (everything is
-    /// stopped first). Returns the loader's warnings, rendered.
-    pub fn load_application(&mut self, path: &Path) -> Result<Vec<String>, RuntimeError> {
+    /// Loads an application file and replaces the current application with it: everything is
+    /// stopped first, and the old robots' zero commands go to `sink` (the old application's
+    /// actuators) before the new application takes over. A file that does not load changes
+    /// nothing. Returns the loader's warnings.
+    pub fn load_application(
+        &mut self,
+        path: &Path,
+        sink: &mut dyn WheelSink,
+    ) -> Result<Vec<String>, RuntimeError> {
         let loaded =
             easyrobots_config::load(path).map_err(|e| RuntimeError::Load(e.render(false)))?;
-        self.replace_application(loaded.app);
+        self.replace_application(loaded.app, sink);
         Ok(loaded.warnings.iter().map(|w| w.message.clone()).collect())
     }
 
     /// Replaces the application: every behaviour is stopped and every robot commanded to zero
-    /// first; observers stay subscribed and time goes on.
-    pub fn replace_application(&mut self, app: Application) {
+    /// through `sink` first; observers stay subscribed and time goes on.
+    pub fn replace_application(&mut self, app: Application, sink: &mut dyn WheelSink) {
         self.stop_all();
+        self.flush(sink);
         let bus = std::mem::take(&mut self.bus);
-        let pending = std::mem::take(&mut self.pending);
         let now = self.now;
         *self = Runtime::new(app);
         self.bus = bus;
         self.now = now;
-        self.pending = pending;
     }
 
     /// The application.

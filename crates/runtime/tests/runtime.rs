@@ -370,3 +370,94 @@ struct NoSinkRecorder;
 impl WheelSink for NoSinkRecorder {
     fn send(&mut self, _: EntityHandle, _: &WheelCommand, _: Duration) {}
 }
+
+#[test]
+fn stop_all_deactivates_everything_and_stops_every_robot() {
+    let mut rt = Runtime::new(app());
+    let mut sink = Recorder::default();
+    see(&mut rt, "r1", 0.0, 0.0);
+    see(&mut rt, "r2", 0.0, 0.0);
+    see(&mut rt, "ball", 1.0, 0.0);
+    rt.activate_strategy("chase").unwrap();
+    rt.activate_strategy("solo").unwrap();
+    rt.advance(ms(30), &mut sink);
+    assert!(sink.0.iter().any(|c| c.1 != Twist::ZERO));
+    rt.stop_all();
+    sink.0.clear();
+    rt.advance(ms(30), &mut sink);
+    // Both robots got a zero command, nothing is active or scheduled, and nothing moves later.
+    let mut stopped: Vec<EntityHandle> = sink.0.iter().map(|c| c.0).collect();
+    stopped.sort();
+    stopped.dedup();
+    assert_eq!(stopped, vec![R1, R2]);
+    assert!(sink.0.iter().all(|c| c.1 == Twist::ZERO));
+    assert_eq!(rt.active().count(), 0);
+    assert_eq!(rt.next_due(), None);
+    sink.0.clear();
+    rt.advance(ms(1000), &mut sink);
+    assert!(sink.0.is_empty());
+    // And the robots are free: "hold" (r1 and r2) can now be activated.
+    rt.activate_strategy("hold").unwrap();
+}
+
+#[test]
+fn load_application_replaces_the_app_and_keeps_observers() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut rt = Runtime::new(app());
+    let events = rt.subscribe(1024);
+    see(&mut rt, "r2", 0.0, 0.0);
+    rt.activate_strategy("solo").unwrap();
+    rt.advance(ms(10), &mut NoSinkRecorder);
+
+    // A broken file is refused with the loader's located message; the running app stays.
+    let dir = std::env::temp_dir().join(format!("easyrobots-rt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let broken = dir.join("broken.xml");
+    std::fs::write(
+        &broken,
+        "<application>\n  <entity id=\"x\" positionId=\"nowhere\"/>\n",
+    )
+    .unwrap();
+    let mut sink = Recorder::default();
+    let err = rt.load_application(&broken, &mut sink).unwrap_err();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        matches!(&err, RuntimeError::Load(text) if text.contains("broken.xml:")),
+        "{err}"
+    );
+    assert_eq!(rt.behaviours()[2].state, BehaviourState::Active);
+
+    assert!(sink.0.is_empty());
+
+    // A good one replaces it: the old behaviour is stopped and its robots commanded to zero
+    // through the old sink, the new file's behaviours are there, inactive, and the observer
+    // hears about it all.
+    rt.load_application(&root.join("examples/chase.xml"), &mut sink)
+        .unwrap();
+    let zeroed: Vec<(EntityHandle, Twist)> = sink.0.iter().map(|c| (c.0, c.1)).collect();
+    assert!(
+        zeroed.contains(&(R1, Twist::ZERO)) && zeroed.contains(&(R2, Twist::ZERO)),
+        "{zeroed:?}"
+    );
+    assert!(zeroed.iter().all(|c| c.1 == Twist::ZERO));
+    // Nothing of the old application is left to send to the new one.
+    sink.0.clear();
+    rt.advance(ms(20), &mut sink);
+    assert!(sink.0.is_empty());
+    let ids: Vec<String> = rt.behaviours().into_iter().map(|b| b.id).collect();
+    assert_eq!(ids, vec!["chaseBall".to_owned()]);
+    assert_eq!(rt.active().count(), 0);
+    let seen = events.drain();
+    assert!(seen.iter().any(|e| matches!(
+        &e.kind,
+        EventKind::Command { robot, twist, reason: CommandReason::Stopped, .. } if *robot == R2 && *twist == Twist::ZERO
+    )));
+    rt.activate_strategy("chaseBall").unwrap();
+    assert!(events.drain().iter().any(|e| matches!(
+        e.kind,
+        EventKind::Behaviour {
+            state: BehaviourState::Active,
+            ..
+        }
+    )));
+}
