@@ -91,7 +91,12 @@ fn a_robot_without_vision_is_stopped_in_time_and_resumes_when_vision_returns() {
         stopped_at <= deadline,
         "stopped at {stopped_at:?}, after {deadline:?}"
     );
-    assert_eq!(stopped_at, ms(1248), "first stale tick");
+    // The last frame before the cut was captured at 992 ms; its pose is older than staleAfter
+    // just after 992 + 250 = 1242 ms, and the robot is stopped then, not at the next tick.
+    assert!(
+        stopped_at > ms(1242) && stopped_at < ms(1242) + Duration::from_micros(1),
+        "stopped at {stopped_at:?}, expected just after 1242 ms"
+    );
     let resting_by = resting_by.expect("at rest by T + staleAfter + period + one step");
     assert!(resting_by <= deadline + MAX_STEP);
     assert!(s.runtime.robot(robot).unwrap().stale);

@@ -33,6 +33,12 @@ use easyrobots_core::{Pose, Twist};
 pub use events::{BehaviourState, CommandReason, Event, EventKind, Events};
 use sensing::Sensing;
 
+/// Nothing runs faster than this (SPEC §2): a behaviour period under 1 ms runs at 1 kHz.
+pub const MIN_PERIOD: Duration = Duration::from_millis(1);
+
+/// A pose is stale once it is *older* than `staleAfter`: the check runs this much later.
+const STALE_EPSILON: Duration = Duration::from_nanos(1);
+
 /// Where wheel speeds go: the simulator's actuators, or a physical controller's link.
 pub trait WheelSink {
     /// Sends one robot's command. `command.limited` are the wheel speeds to apply (rad/s, in the
@@ -354,12 +360,18 @@ impl Runtime {
         runner.state = state.clone();
         let app = self.app.clone();
         for &robot in &app.behaviours[h].controlled {
-            if let Some(r) = self.robots[robot.index()].as_mut() {
-                if r.owner == Some(h) {
+            // Only the robots it still owns: a failed behaviour released its robots when it
+            // failed, and another behaviour may have taken them since.
+            let owned = self.robots[robot.index()].as_mut().is_some_and(|r| {
+                let owned = r.owner == Some(h);
+                if owned {
                     r.owner = None;
                 }
+                owned
+            });
+            if owned {
+                self.command(robot, Twist::ZERO, CommandReason::Stopped);
             }
-            self.command(robot, Twist::ZERO, CommandReason::Stopped);
         }
         self.publish(EventKind::Behaviour {
             behaviour: h,
@@ -467,11 +479,29 @@ impl Runtime {
             .iter()
             .filter(|r| r.logic.is_some())
             .map(|r| r.next_tick);
+        let safety = self.app.safety;
         let timeouts = self.robots.iter().flatten().filter_map(|r| {
             let at = r.commanded_at?;
-            (r.twist != Twist::ZERO).then_some(at + self.app.safety.command_timeout)
+            (r.twist != Twist::ZERO).then_some(at + safety.command_timeout)
         });
-        ticks.chain(timeouts).chain(self.sensing.next_due()).min()
+        // A moving robot must be stopped the moment its own pose goes stale, not at its
+        // behaviour's next tick.
+        let stale = self.robots.iter().enumerate().filter_map(|(i, r)| {
+            let r = r.as_ref()?;
+            if r.twist == Twist::ZERO {
+                return None;
+            }
+            let seen = self
+                .sensing
+                .observation(EntityHandle::from_index(i))?
+                .measured_at;
+            Some(seen + safety.stale_after + STALE_EPSILON)
+        });
+        ticks
+            .chain(timeouts)
+            .chain(stale)
+            .chain(self.sensing.next_due())
+            .min()
     }
 
     /// Moves the runtime to `now`: runs, in time order, every sensor computation and behaviour
@@ -503,6 +533,7 @@ impl Runtime {
             }
         }
         self.now = now;
+        self.check_stale();
         self.check_timeouts();
         self.update_health();
         self.flush(sink);
@@ -539,7 +570,7 @@ impl Runtime {
         let app = self.app.clone();
         let spec = &app.behaviours[h];
         let now = self.now;
-        let period = spec.period;
+        let period = spec.period.max(MIN_PERIOD);
         let runner = &mut self.runners[h.index()];
         // Keep the schedule: the next tick is one period after this one was due, skipping
         // ticks that a late driver missed rather than bunching them up.
@@ -650,6 +681,25 @@ impl Runtime {
         }
         self.sensing.set_commanded(robot, twist);
         self.pending.push(robot);
+    }
+
+    /// Stops every moving robot whose own pose has gone stale since its last command.
+    fn check_stale(&mut self) {
+        let stale_after = self.app.safety.stale_after;
+        for i in 0..self.robots.len() {
+            let robot = EntityHandle::from_index(i);
+            let moving = self.robots[i]
+                .as_ref()
+                .is_some_and(|r| r.twist != Twist::ZERO);
+            let fresh = self
+                .sensing
+                .observation(robot)
+                .is_some_and(|o| self.now.saturating_sub(o.measured_at) <= stale_after);
+            if moving && !fresh {
+                self.set_stale(robot, true);
+                self.command(robot, Twist::ZERO, CommandReason::Stale);
+            }
+        }
     }
 
     fn check_timeouts(&mut self) {

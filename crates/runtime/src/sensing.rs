@@ -19,8 +19,7 @@ use easyrobots_core::model::{
 };
 use easyrobots_core::{Pose, Twist};
 
-/// Nothing computes faster than this (SPEC §2).
-const MIN_PERIOD: Duration = Duration::from_millis(1);
+use crate::MIN_PERIOD;
 
 pub(crate) struct Sensing {
     entities: usize,

@@ -331,6 +331,8 @@ fn command_timeout_stops_a_robot_whose_commands_stopped() {
     // A behaviour with a period longer than the timeout: between its ticks the robot is stopped.
     let mut a = app();
     a.behaviours.get_mut(BehaviourHandle::from_index(2)).period = ms(2000);
+    // Poses stay fresh here: this is about the timeout, not the stale rule.
+    a.safety.stale_after = ms(10_000);
     let mut rt = Runtime::new(a);
     let mut sink = Recorder::default();
     see(&mut rt, "r2", 0.0, 0.0);
@@ -341,6 +343,65 @@ fn command_timeout_stops_a_robot_whose_commands_stopped() {
     rt.advance(ms(500), &mut sink);
     let last = sink.0.last().unwrap();
     assert_eq!((last.1, last.2), (Twist::ZERO, ms(500)));
+}
+
+#[test]
+fn a_moving_robot_is_stopped_the_moment_its_pose_goes_stale() {
+    // Ticks every 400 ms, staleAfter 50 ms: the stop must not wait for the next tick.
+    let mut a = app();
+    a.behaviours.get_mut(BehaviourHandle::from_index(2)).period = ms(400);
+    a.safety.stale_after = ms(50);
+    let mut rt = Runtime::new(a);
+    let mut sink = Recorder::default();
+    see(&mut rt, "r2", 0.0, 0.0);
+    rt.activate_strategy("solo").unwrap();
+    rt.advance(ms(0), &mut sink);
+    assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
+    // The pose measured at 0 is stale just after 50 ms: that is when the runtime wants to run.
+    let due = rt.next_due().unwrap();
+    assert!(due > ms(50) && due < ms(51), "{due:?}");
+    rt.advance(due, &mut sink);
+    let (robot, twist, at) = *sink.0.last().unwrap();
+    assert_eq!((robot, twist, at), (R2, Twist::ZERO, due));
+    assert!(rt.robot(R2).unwrap().stale);
+}
+
+#[test]
+fn a_behaviour_period_under_a_millisecond_runs_at_1_khz() {
+    let mut a = app();
+    a.behaviours.get_mut(BehaviourHandle::from_index(2)).period = Duration::from_micros(30);
+    let mut rt = Runtime::new(a);
+    see(&mut rt, "r2", 0.0, 0.0);
+    rt.activate_strategy("solo").unwrap();
+    rt.advance(ms(10), &mut NoSinkRecorder);
+    // Ticks at 0, 1, …, 10 ms.
+    assert_eq!(rt.behaviours()[2].ticks, 11);
+}
+
+#[test]
+fn deactivating_a_failed_behaviour_leaves_the_robot_of_its_successor_alone() {
+    let mut rt = Runtime::new(app());
+    let mut sink = Recorder::default();
+    see(&mut rt, "r1", 0.0, 0.0);
+    see(&mut rt, "r2", 0.0, 0.0);
+    // "solo" fails on r2 and releases it; "hold" (r1 and r2) takes r2 over, moving it.
+    rt.activate_with("solo", Box::new(Erring)).unwrap();
+    rt.advance(ms(0), &mut sink);
+    assert!(matches!(
+        rt.behaviours()[2].state,
+        BehaviourState::Failed(_)
+    ));
+    rt.activate_with("hold", Box::new(Panicky { after: 100 }))
+        .unwrap();
+    rt.advance(ms(10), &mut sink);
+    assert_eq!(sink.0.last().unwrap().1, Twist::new(0.1, 0.0, 0.0));
+    sink.0.clear();
+    // Deactivating the failed "solo" must not stop r2, which is "hold"'s now.
+    rt.deactivate_strategy("solo").unwrap();
+    rt.advance(ms(10), &mut sink);
+    assert!(sink.0.is_empty(), "{:?}", sink.0);
+    assert_eq!(rt.behaviours()[2].state, BehaviourState::Inactive);
+    assert_eq!(rt.robot(R2).unwrap().twist, Twist::new(0.1, 0.0, 0.0));
 }
 
 #[test]
