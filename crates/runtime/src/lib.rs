@@ -224,6 +224,7 @@ impl Runtime {
         *self = Runtime::new(app);
         self.bus = bus;
         self.now = now;
+        self.sensing.start_at(now);
     }
 
     /// The application.
@@ -621,6 +622,7 @@ impl Runtime {
             });
         }
         let commands = std::mem::take(&mut self.commands);
+        let mut overflow = None;
         for &robot in &spec.controlled {
             if self.robots[robot.index()].as_ref().and_then(|r| r.owner) != Some(h) {
                 continue;
@@ -638,9 +640,19 @@ impl Runtime {
                 .iter()
                 .find(|(r, _)| *r == robot)
                 .map_or(Twist::ZERO, |c| c.1);
-            self.command(robot, twist, CommandReason::Behaviour(h));
+            if !self.command(robot, twist, CommandReason::Behaviour(h)) && overflow.is_none() {
+                overflow = Some(robot);
+            }
         }
         self.commands = commands;
+        if let Some(robot) = overflow {
+            self.runners[h.index()].failures += 1;
+            let why = format!(
+                "its twist for robot {:?} gives wheel speeds that are not finite",
+                app.entities[robot].id
+            );
+            self.stop(h, BehaviourState::Failed(why));
+        }
     }
 
     fn set_stale(&mut self, robot: EntityHandle, stale: bool) {
@@ -653,16 +665,22 @@ impl Runtime {
         }
     }
 
-    /// Limits and kinematics for one robot, then queues the command for the sink.
-    fn command(&mut self, robot: EntityHandle, global: Twist, reason: CommandReason) {
+    /// Limits and kinematics for one robot, then queues the command for the sink. Returns
+    /// false when the kinematics overflowed and the robot was commanded to zero instead.
+    fn command(&mut self, robot: EntityHandle, global: Twist, reason: CommandReason) -> bool {
         let Some(spec) = self.app.entities[robot].robot() else {
-            return;
+            return true;
         };
         let heading = self
             .sensing
             .observation(robot)
             .map_or(0.0, |o| o.pose.theta);
-        let cmd = spec.drive.command(global.to_body(heading), &spec.limits);
+        let mut cmd = spec.drive.command(global.to_body(heading), &spec.limits);
+        let finite = cmd.body.is_finite() && cmd.limited.iter().all(|w| w.is_finite());
+        if !finite {
+            // A finite twist so large that the kinematics overflow: never send it.
+            cmd = spec.drive.command(Twist::ZERO, &spec.limits);
+        }
         let twist = cmd.body.to_global(heading);
         if self.bus.has_subscribers() {
             let wheels = cmd.limited.clone();
@@ -681,6 +699,7 @@ impl Runtime {
         }
         self.sensing.set_commanded(robot, twist);
         self.pending.push(robot);
+        finite
     }
 
     /// Stops every moving robot whose own pose has gone stale since its last command.

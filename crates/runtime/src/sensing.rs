@@ -68,6 +68,14 @@ impl Sensing {
         }
     }
 
+    /// Schedules every fusion and predictor to run first at `t` (a runtime that starts late,
+    /// after a new application was loaded, does not replay the past).
+    pub(crate) fn start_at(&mut self, t: Duration) {
+        for c in &mut self.computed {
+            c.next_run = t;
+        }
+    }
+
     pub(crate) fn observation(&self, entity: EntityHandle) -> Option<Observation> {
         self.observations.get(entity.index()).copied().flatten()
     }

@@ -405,6 +405,39 @@ fn deactivating_a_failed_behaviour_leaves_the_robot_of_its_successor_alone() {
 }
 
 #[test]
+fn a_finite_twist_that_overflows_the_kinematics_fails_the_behaviour() {
+    struct Huge;
+    impl BehaviourLogic for Huge {
+        fn tick(&mut self, tick: &Tick<'_>, out: &mut Commands) -> Result<(), BehaviourError> {
+            out.push((tick.controlled[0], Twist::new(1.5e308, 1.5e308, 0.0)));
+            Ok(())
+        }
+    }
+    let mut rt = Runtime::new(app());
+    // Heading π/4: the body-frame vx is (1.5e308 + 1.5e308)·cos(π/4) ≈ 2.1e308, past f64::MAX.
+    rt.push_pose(
+        "vision",
+        "r2",
+        Pose::new(0.0, 0.0, std::f64::consts::FRAC_PI_4),
+    )
+    .unwrap();
+    rt.activate_with("solo", Box::new(Huge)).unwrap();
+    let mut sink = Recorder::default();
+    rt.advance(ms(0), &mut sink);
+    let state = &rt.behaviours()[2].state;
+    assert!(
+        matches!(state, BehaviourState::Failed(m) if m.contains("not finite") && m.contains("r2")),
+        "{state:?}"
+    );
+    assert!(!sink.0.is_empty());
+    assert!(
+        sink.0.iter().all(|c| c.0 == R2 && c.1 == Twist::ZERO),
+        "{:?}",
+        sink.0
+    );
+}
+
+#[test]
 fn events_report_commands_with_their_reason() {
     let mut rt = Runtime::new(app());
     let events = rt.subscribe(64);
