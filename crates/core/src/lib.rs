@@ -14,6 +14,7 @@ pub mod fields;
 pub mod geometry;
 pub mod kinematics;
 pub mod model;
+pub mod text;
 pub mod waypoints;
 
 pub use geometry::{Pose, Twist, Vec2};
