@@ -37,7 +37,11 @@ impl WheelSink for Stopwatch {
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; a filter that names another bench means "not me".
+    // `cargo bench` passes `--bench`; without it (`cargo test --all-targets`) this is a smoke
+    // test of the harness: a few iterations, no figures. A filter naming another bench means
+    // "not me".
+    let bench = std::env::args().any(|a| a == "--bench");
+    let (warm_up, iterations) = if bench { (WARM_UP, ITERATIONS) } else { (10, 100) };
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with("--"))
@@ -56,8 +60,8 @@ fn main() {
     rt.activate_strategy("chaseBall").unwrap();
     let mut sink = Stopwatch::default();
 
-    let mut samples = Vec::with_capacity(ITERATIONS);
-    for i in 0..WARM_UP + ITERATIONS {
+    let mut samples = Vec::with_capacity(iterations);
+    for i in 0..warm_up + iterations {
         let t = rt.next_due().expect("the behaviour is scheduled");
         // The ball's pose arrives outside the timed part: only the robot's is "the" measurement.
         rt.measure(Measurement {
@@ -78,7 +82,7 @@ fn main() {
         rt.measure(m);
         rt.advance(t, &mut sink);
         let sent = sink.sent_at.expect("a tick sends the robot's wheel speeds");
-        if i >= WARM_UP {
+        if i >= warm_up {
             samples.push(sent - start);
         }
     }
@@ -89,7 +93,7 @@ fn main() {
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     let mean = samples.iter().sum::<Duration>() / samples.len() as u32;
     println!(
-        "latency measure -> send, {ITERATIONS} iterations (1 robot, 6 fields): \
+        "latency measure -> send, {iterations} iterations (1 robot, 6 fields): \
          p50 {:.2} µs, p90 {:.2} µs, p99 {:.2} µs, p99.9 {:.2} µs, max {:.2} µs, mean {:.2} µs",
         us(pct(0.5)),
         us(pct(0.9)),
