@@ -5,6 +5,12 @@
 //! observer receives is an [`EventKind::Lagged`] notice with the count. A slow or stuck observer
 //! (a GUI that froze, a log on a slow disk) therefore loses events and is told so, and the
 //! control loop never waits for it.
+//!
+//! An observer learns which application it is watching from the events too: its first event is
+//! [`EventKind::Application`] with the application running when it subscribed, and another one
+//! follows every replacement. Handles in later events belong to that application, so an observer
+//! never keeps a copy of its own that could fall out of step (a dashboard in another thread
+//! cannot ask the runtime).
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
@@ -12,8 +18,45 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots_core::kinematics::WheelSpeeds;
-use easyrobots_core::model::{BehaviourHandle, EntityHandle, SensorHandle};
+use easyrobots_core::model::{Application, BehaviourHandle, EntityHandle, SensorHandle};
 use easyrobots_core::{Pose, Twist};
+
+/// Which application a runtime is running: a new generation with every replacement, never
+/// reused in a process. Handles are plain indices into their application, so whatever holds
+/// handles across a replacement (a vision client's track table, a message in a channel) says
+/// which generation they came from, and the runtime refuses the ones of another.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Generation(u64);
+
+impl Generation {
+    /// A generation no application of this process has had yet.
+    pub(crate) fn fresh() -> Generation {
+        static NEXT: AtomicU64 = AtomicU64::new(1);
+        Generation(NEXT.fetch_add(1, Ordering::Relaxed))
+    }
+}
+
+impl std::fmt::Display for Generation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "generation {}", self.0)
+    }
+}
+
+/// An application as a runtime runs it, shared with observers: the model and its generation.
+/// Two are equal when they are the same generation.
+#[derive(Debug, Clone)]
+pub struct Running {
+    /// Its generation.
+    pub generation: Generation,
+    /// The application.
+    pub app: Arc<Application>,
+}
+
+impl PartialEq for Running {
+    fn eq(&self, o: &Self) -> bool {
+        self.generation == o.generation
+    }
+}
 
 /// Something that happened at a time.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +107,9 @@ impl std::fmt::Display for BehaviourState {
 /// What happened.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
+    /// The application observers are watching from now on: the first event of every observer,
+    /// and the event that follows every replacement. Handles in later events are its handles.
+    Application(Running),
     /// An entity's believed pose changed.
     Pose {
         /// The entity.
@@ -105,6 +151,17 @@ pub enum EventKind {
         /// Whether it is delivering.
         healthy: bool,
     },
+    /// A measurement was stamped later than the time it arrived (a source whose clock runs
+    /// ahead of ours, or a bad timestamp): it was taken as measured at its arrival, and counted
+    /// in the sensor's [`SensorStats`](crate::SensorStats).
+    FutureStamp {
+        /// The sensor it came from.
+        sensor: SensorHandle,
+        /// The entity measured.
+        entity: EntityHandle,
+        /// How far ahead of its arrival it was stamped.
+        ahead: Duration,
+    },
     /// This observer's queue overflowed and it missed this many events.
     Lagged {
         /// Number of events missed.
@@ -112,9 +169,13 @@ pub enum EventKind {
     },
 }
 
+/// Which events an observer wants (see [`Bus::subscribe_filtered`]).
+pub type Filter = fn(&EventKind) -> bool;
+
 struct Subscriber {
     tx: SyncSender<Event>,
     missed: Arc<AtomicU64>,
+    filter: Option<Filter>,
 }
 
 /// The publishing side: owned by the runtime.
@@ -130,13 +191,27 @@ impl std::fmt::Debug for Bus {
 }
 
 impl Bus {
-    /// A new observer with a queue of `capacity` events (at least 1).
-    pub fn subscribe(&mut self, capacity: usize) -> Events {
+    /// A new observer with a queue of `capacity` events (at least 1), and `first` already in
+    /// it.
+    pub fn subscribe(&mut self, capacity: usize, first: Event) -> Events {
+        self.add(capacity, None, first)
+    }
+
+    /// A new observer of only the events `filter` accepts (a trace that needs only
+    /// [`EventKind::Application`] does not pay for every pose), with `first` already queued.
+    pub fn subscribe_filtered(&mut self, capacity: usize, filter: Filter, first: Event) -> Events {
+        self.add(capacity, Some(filter), first)
+    }
+
+    fn add(&mut self, capacity: usize, filter: Option<Filter>, first: Event) -> Events {
         let (tx, rx) = mpsc::sync_channel(capacity.max(1));
+        // The queue is new and holds at least one event: this cannot fail.
+        let _ = tx.try_send(first);
         let missed = Arc::new(AtomicU64::new(0));
         self.subscribers.push(Subscriber {
             tx,
             missed: missed.clone(),
+            filter,
         });
         Events { rx, missed }
     }
@@ -149,15 +224,19 @@ impl Bus {
     /// Sends an event to every observer without waiting; full queues count a miss, observers
     /// that went away are forgotten.
     pub fn publish(&mut self, event: Event) {
-        self.subscribers
-            .retain(|s| match s.tx.try_send(event.clone()) {
+        self.subscribers.retain(|s| {
+            if s.filter.is_some_and(|wants| !wants(&event.kind)) {
+                return true;
+            }
+            match s.tx.try_send(event.clone()) {
                 Ok(()) => true,
                 Err(TrySendError::Full(_)) => {
                     s.missed.fetch_add(1, Ordering::Relaxed);
                     true
                 }
                 Err(TrySendError::Disconnected(_)) => false,
-            });
+            }
+        });
     }
 }
 
@@ -211,8 +290,11 @@ mod tests {
     #[test]
     fn a_full_queue_loses_events_and_says_how_many() {
         let mut bus = Bus::default();
-        let slow = bus.subscribe(2);
-        let fast = bus.subscribe(100);
+        let slow = bus.subscribe(2, ev(0));
+        let fast = bus.subscribe(100, ev(0));
+        // Each starts with its first event.
+        assert_eq!(slow.try_next(), Some(ev(0)));
+        assert_eq!(fast.try_next(), Some(ev(0)));
         for i in 0..10 {
             bus.publish(ev(i));
         }
@@ -230,9 +312,27 @@ mod tests {
     #[test]
     fn dropped_observers_are_forgotten() {
         let mut bus = Bus::default();
-        let e = bus.subscribe(1);
+        let e = bus.subscribe(1, ev(0));
         drop(e);
         bus.publish(ev(0));
         assert!(!bus.has_subscribers());
+    }
+
+    #[test]
+    fn a_filtered_observer_gets_only_what_it_asked_for() {
+        let mut bus = Bus::default();
+        let lagged_only: Filter = |k| matches!(k, EventKind::Lagged { missed } if *missed > 0);
+        let picky = bus.subscribe_filtered(1, lagged_only, ev(0));
+        assert_eq!(picky.try_next(), Some(ev(0)));
+        // A thousand unwanted events neither reach it nor fill its queue of one.
+        for i in 0..1000 {
+            bus.publish(ev(i));
+        }
+        let wanted = Event {
+            t: Duration::from_millis(5),
+            kind: EventKind::Lagged { missed: 1 },
+        };
+        bus.publish(wanted.clone());
+        assert_eq!(picky.drain(), vec![wanted]);
     }
 }

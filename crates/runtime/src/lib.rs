@@ -1,13 +1,20 @@
 //! EasyRobots' runtime: the controller facade, behaviour runners, sensors, safety and events.
 //!
 //! The runtime is a deterministic discrete-event core. It owns the application and the state of
-//! everything in it, and it never reads a clock or touches a socket: whoever drives it — the
-//! simulator, a real-time loop on hardware, a test — hands it measurements with
-//! [`Runtime::measure`] and moves it through time with [`Runtime::advance`], which runs every
-//! behaviour tick that has come due, in time order, and hands the resulting wheel speeds to a
-//! [`WheelSink`]. [`Runtime::next_due`] tells the driver when the next tick is, so a simulation
-//! can jump straight to it and run far faster than real time, and the same seed gives the same
-//! run, byte for byte.
+//! everything in it, and it never reads a clock, a file or a socket: whoever drives it — the
+//! simulator's session, a real-time loop on hardware, a test — hands it applications
+//! ([`Runtime::new`], [`Runtime::replace_application`]), hands it measurements with the time
+//! they arrived ([`Runtime::measure`]) and moves it through time with [`Runtime::advance`],
+//! which runs every behaviour tick that has come due, in time order, and hands the resulting
+//! wheel speeds to a [`WheelSink`]. [`Runtime::next_due`] tells the driver when the next tick
+//! is, so a simulation can jump straight to it and run far faster than real time, and the same
+//! seed gives the same run, byte for byte.
+//!
+//! The ports are the driver's arguments, not the runtime's fields: every call that can command
+//! a robot — [`advance`](Runtime::advance), [`deactivate`](Runtime::deactivate),
+//! [`stop_all`](Runtime::stop_all), [`replace_application`](Runtime::replace_application) —
+//! takes the sink and has handed it every command before it returns. One owner (a control
+//! thread, or the simulated session) holds the runtime and its sinks side by side.
 //!
 //! The seed's one-thread-per-behaviour (`AppRunner`) becomes one schedule entry per active
 //! behaviour, each on its own `period`: the same timing, without locks in the control path.
@@ -19,7 +26,6 @@ pub mod events;
 mod sensing;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -28,10 +34,12 @@ use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
     Application, BehaviourHandle, EntityHandle, Measurement, SensorHandle, SensorKind,
 };
+use easyrobots_core::text;
 use easyrobots_core::{Pose, Twist};
 
-pub use events::{BehaviourState, CommandReason, Event, EventKind, Events};
+pub use events::{BehaviourState, CommandReason, Event, EventKind, Events, Generation, Running};
 use sensing::Sensing;
+pub use sensing::SensorStats;
 
 /// Nothing runs faster than this (SPEC §2): a behaviour period under 1 ms runs at 1 kHz.
 pub const MIN_PERIOD: Duration = Duration::from_millis(1);
@@ -40,9 +48,14 @@ pub const MIN_PERIOD: Duration = Duration::from_millis(1);
 const STALE_EPSILON: Duration = Duration::from_nanos(1);
 
 /// Where wheel speeds go: the simulator's actuators, or a physical controller's link.
+///
+/// Called on the runtime owner's thread, in the middle of the control loop: an implementation
+/// must not block. A hardware one hands the command to its controller's own thread (a channel,
+/// or a latest-value slot, so a slow link drops old commands instead of queueing them).
 pub trait WheelSink {
     /// Sends one robot's command. `command.limited` are the wheel speeds to apply (rad/s, in the
-    /// robot's wheel order; empty for a holonomic robot, which takes `command.body`).
+    /// robot's wheel order; empty for a holonomic robot, which takes `command.body`). Handles
+    /// belong to the application the runtime was running when it called.
     fn send(&mut self, robot: EntityHandle, command: &WheelCommand, now: Duration);
 }
 
@@ -57,21 +70,23 @@ impl WheelSink for NoSink {
 /// Why the facade refused a request.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RuntimeError {
-    /// No behaviour has this id.
-    #[error("there is no behaviour {id:?}{}", did_you_mean(.suggestion))]
-    UnknownBehaviour {
-        /// The id asked for.
-        id: String,
-        /// A close existing id.
-        suggestion: Option<String>,
-    },
-    /// No sensor or entity has this id.
-    #[error("there is no {kind} {id:?}")]
+    /// No behaviour, sensor or entity has this id.
+    #[error("there is no {kind} {id:?} ({help})")]
     Unknown {
-        /// "sensor" or "entity".
+        /// "behaviour", "sensor" or "entity".
         kind: &'static str,
         /// The id asked for.
         id: String,
+        /// A close id ("did you mean `chase`?"), or the valid ones when none is close.
+        help: String,
+    },
+    /// The handles came from an application this runtime no longer runs.
+    #[error("a measurement for {got} was given to the runtime of {current}; its handles would address other entities")]
+    OtherApplication {
+        /// The generation the handles came from.
+        got: Generation,
+        /// The generation running now.
+        current: Generation,
     },
     /// Another active behaviour already controls one of the robots.
     #[error("cannot activate {wanted:?}: robot {robot:?} is already controlled by active behaviour {holder:?}")]
@@ -91,15 +106,22 @@ pub enum RuntimeError {
         "sensor {0:?} computes its positions itself; poses can be pushed only to plain sensors"
     )]
     NotPushable(String),
-    /// Loading an application failed.
-    #[error("{0}")]
-    Load(String),
 }
 
-fn did_you_mean(s: &Option<String>) -> String {
-    s.as_ref()
-        .map(|s| format!(" (did you mean {s:?}?)"))
-        .unwrap_or_default()
+/// Resolves an id in a set, or says what exists instead.
+fn lookup<T: easyrobots_core::model::Named>(
+    set: &easyrobots_core::model::Set<T>,
+    kind: &'static str,
+    id: &str,
+) -> Result<easyrobots_core::model::Handle<T>, RuntimeError> {
+    set.find(id).ok_or_else(|| {
+        let known: Vec<&str> = set.iter().map(|(_, t)| t.id()).collect();
+        RuntimeError::Unknown {
+            kind,
+            id: id.to_owned(),
+            help: text::did_you_mean(id, known.iter().copied(), kind),
+        }
+    })
 }
 
 /// A behaviour's slot in the runtime.
@@ -145,13 +167,16 @@ pub struct BehaviourReport {
 /// The runtime: one loaded application and the state of everything in it.
 pub struct Runtime {
     app: Arc<Application>,
+    generation: Generation,
     sensing: Sensing,
     runners: Vec<Runner>,
     robots: Vec<Option<RobotState>>,
     bus: events::Bus,
     now: Duration,
-    /// Robots commanded since the last flush; their latest command goes to the sink.
+    /// Robots commanded since the last flush, each once; their latest command goes to the sink.
     pending: Vec<EntityHandle>,
+    /// Per entity: whether it is in `pending`.
+    queued: Vec<bool>,
     commands: Commands,
     snapshot: Snapshot,
 }
@@ -159,6 +184,7 @@ pub struct Runtime {
 impl std::fmt::Debug for Runtime {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Runtime")
+            .field("generation", &self.generation)
             .field("now", &self.now)
             .field("bus", &self.bus)
             .finish()
@@ -193,38 +219,31 @@ impl Runtime {
             bus: events::Bus::default(),
             now: Duration::ZERO,
             pending: Vec::new(),
+            queued: vec![false; app.entities.len()],
             commands: Commands::new(),
             snapshot: Snapshot::new(Duration::ZERO, app.entities.len()),
+            generation: Generation::fresh(),
             app,
         }
     }
 
-    /// Loads an application file and replaces the current application with it: everything is
-    /// stopped first, and the old robots' zero commands go to `sink` (the old application's
-    /// actuators) before the new application takes over. A file that does not load changes
-    /// nothing. Returns the loader's warnings.
-    pub fn load_application(
-        &mut self,
-        path: &Path,
-        sink: &mut dyn WheelSink,
-    ) -> Result<Vec<String>, RuntimeError> {
-        let loaded =
-            easyrobots_config::load(path).map_err(|e| RuntimeError::Load(e.render(false)))?;
-        self.replace_application(loaded.app, sink);
-        Ok(loaded.warnings.iter().map(|w| w.message.clone()).collect())
-    }
-
-    /// Replaces the application: every behaviour is stopped and every robot commanded to zero
-    /// through `sink` first; observers stay subscribed and time goes on.
+    /// Replaces the application with another one (loaded by the driver: the runtime reads no
+    /// files). Every behaviour is stopped and every robot of the old application is commanded
+    /// to zero through `sink` — the old application's actuators — before the new one takes
+    /// over, so no robot is left running on a command nobody owns. Observers stay subscribed
+    /// and are sent [`EventKind::Application`] with the new application; time goes on. The new
+    /// application has a new [`generation`](Runtime::generation): measurements made for the
+    /// old one are refused.
     pub fn replace_application(&mut self, app: Application, sink: &mut dyn WheelSink) {
-        self.stop_all();
-        self.flush(sink);
+        self.stop_all(sink);
         let bus = std::mem::take(&mut self.bus);
         let now = self.now;
         *self = Runtime::new(app);
         self.bus = bus;
         self.now = now;
         self.sensing.start_at(now);
+        let running = self.running();
+        self.publish(EventKind::Application(running));
     }
 
     /// The application.
@@ -232,48 +251,65 @@ impl Runtime {
         &self.app
     }
 
+    /// The generation of the application running now.
+    pub fn generation(&self) -> Generation {
+        self.generation
+    }
+
+    /// The application running now, with its generation, as observers are sent it.
+    pub fn running(&self) -> Running {
+        Running {
+            generation: self.generation,
+            app: self.app.clone(),
+        }
+    }
+
     /// The runtime's current time: that of the last [`advance`](Runtime::advance).
     pub fn now(&self) -> Duration {
         self.now
     }
 
-    /// A new observer of events with a queue of `capacity`.
+    /// A new observer of every event, with a queue of `capacity`. Its first event is
+    /// [`EventKind::Application`] with the application running now.
     pub fn subscribe(&mut self, capacity: usize) -> Events {
-        self.bus.subscribe(capacity)
+        let first = self.application_event();
+        self.bus.subscribe(capacity, first)
+    }
+
+    /// A new observer of the events `filter` accepts, with a queue of `capacity`. Its first
+    /// event is [`EventKind::Application`] with the application running now, whatever the
+    /// filter.
+    pub fn subscribe_filtered(&mut self, capacity: usize, filter: events::Filter) -> Events {
+        let first = self.application_event();
+        self.bus.subscribe_filtered(capacity, filter, first)
+    }
+
+    fn application_event(&self) -> Event {
+        Event {
+            t: self.now,
+            kind: EventKind::Application(self.running()),
+        }
     }
 
     fn publish(&mut self, kind: EventKind) {
+        self.publish_at(self.now, kind);
+    }
+
+    fn publish_at(&mut self, t: Duration, kind: EventKind) {
         if self.bus.has_subscribers() {
-            self.bus.publish(Event { t: self.now, kind });
+            self.bus.publish(Event { t, kind });
         }
     }
 
     fn behaviour_by_id(&self, id: &str) -> Result<BehaviourHandle, RuntimeError> {
-        self.app.behaviours.find(id).ok_or_else(|| {
-            let best = self
-                .app
-                .behaviours
-                .iter()
-                .map(|(_, b)| {
-                    (
-                        strsim::normalized_damerau_levenshtein(id, &b.id),
-                        b.id.clone(),
-                    )
-                })
-                .filter(|(score, _)| *score >= 0.6)
-                .max_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|(_, id)| id);
-            RuntimeError::UnknownBehaviour {
-                id: id.to_owned(),
-                suggestion: best,
-            }
-        })
+        lookup(&self.app.behaviours, "behaviour", id)
     }
 
-    /// Starts a behaviour. Refused when another active behaviour controls one of its robots
-    /// (the error names both), or when its kind cannot run in this build. Activating an active
-    /// behaviour does nothing. Its first tick is at the current time.
-    pub fn activate_strategy(&mut self, id: &str) -> Result<(), RuntimeError> {
+    /// Starts a behaviour (a `strategy` of the file). Refused when another active behaviour
+    /// controls one of its robots (the error names both), or when its kind cannot run in this
+    /// build. Activating an active behaviour does nothing. Its first tick is at the current
+    /// time, run by the next [`advance`](Runtime::advance): activating commands nothing itself.
+    pub fn activate(&mut self, id: &str) -> Result<(), RuntimeError> {
         let h = self.behaviour_by_id(id)?;
         if self.runners[h.index()].logic.is_some() {
             return Ok(());
@@ -334,102 +370,144 @@ impl Runtime {
         });
     }
 
-    /// Stops a behaviour and commands its robots to zero. Deactivating an inactive behaviour
-    /// does nothing.
-    pub fn deactivate_strategy(&mut self, id: &str) -> Result<(), RuntimeError> {
+    /// Stops a behaviour and commands its robots to zero through `sink` before returning.
+    /// Deactivating an inactive behaviour does nothing.
+    pub fn deactivate(&mut self, id: &str, sink: &mut dyn WheelSink) -> Result<(), RuntimeError> {
         let h = self.behaviour_by_id(id)?;
         self.stop(h, BehaviourState::Inactive);
+        self.flush(sink);
         Ok(())
     }
 
-    /// Stops every behaviour and commands every robot to zero.
-    pub fn stop_all(&mut self) {
+    /// Stops every behaviour and commands every robot to zero, each exactly once, through
+    /// `sink` before returning.
+    pub fn stop_all(&mut self, sink: &mut dyn WheelSink) {
         for h in self.app.clone().behaviours.handles() {
-            self.stop(h, BehaviourState::Inactive);
+            self.release(h, BehaviourState::Inactive);
         }
         let app = self.app.clone();
         for (robot, _, _) in app.robots() {
             self.command(robot, Twist::ZERO, CommandReason::Stopped);
         }
+        self.flush(sink);
     }
 
+    /// Stops a behaviour and commands the robots it still owned to zero (queued for the sink).
     fn stop(&mut self, h: BehaviourHandle, state: BehaviourState) {
+        for robot in self.release(h, state) {
+            self.command(robot, Twist::ZERO, CommandReason::Stopped);
+        }
+    }
+
+    /// Takes a behaviour out of the schedule and publishes its new state; returns the robots it
+    /// still owned, now free (none when it was inactive already).
+    fn release(&mut self, h: BehaviourHandle, state: BehaviourState) -> Vec<EntityHandle> {
         let runner = &mut self.runners[h.index()];
         if runner.logic.take().is_none() && runner.state == BehaviourState::Inactive {
-            return;
+            return Vec::new();
         }
         runner.state = state.clone();
         let app = self.app.clone();
-        for &robot in &app.behaviours[h].controlled {
-            // Only the robots it still owns: a failed behaviour released its robots when it
-            // failed, and another behaviour may have taken them since.
-            let owned = self.robots[robot.index()].as_mut().is_some_and(|r| {
-                let owned = r.owner == Some(h);
-                if owned {
-                    r.owner = None;
-                }
-                owned
-            });
-            if owned {
-                self.command(robot, Twist::ZERO, CommandReason::Stopped);
-            }
-        }
+        // Only the robots it still owns: a failed behaviour released its robots when it
+        // failed, and another behaviour may have taken them since.
+        let released = app.behaviours[h]
+            .controlled
+            .iter()
+            .copied()
+            .filter(|robot| {
+                self.robots[robot.index()].as_mut().is_some_and(|r| {
+                    let owned = r.owner == Some(h);
+                    if owned {
+                        r.owner = None;
+                    }
+                    owned
+                })
+            })
+            .collect();
         self.publish(EventKind::Behaviour {
             behaviour: h,
             state,
         });
+        released
     }
 
-    /// Takes a measurement from a position source.
-    pub fn measure(&mut self, m: Measurement) {
-        let now = self.now;
-        let mut changed = Vec::new();
-        self.sensing.measure(&self.app, m, now, &mut changed);
-        for (entity, obs) in changed {
-            self.publish(EventKind::Pose {
-                entity,
-                pose: obs.pose,
-                measured_at: obs.measured_at,
+    /// Takes a measurement from a position source, which made it for the application of
+    /// `generation` and which arrived at `now` (the driver's time when it came in; never
+    /// earlier than [`now`](Runtime::now)). Measuring runs nothing: the next
+    /// [`advance`](Runtime::advance) acts on it.
+    ///
+    /// A measurement stamped later than its arrival is taken as measured at its arrival,
+    /// counted in the sensor's [`SensorStats::future_stamped`] and reported with
+    /// [`EventKind::FutureStamp`]: a clock that runs ahead must not make a pose look fresh after
+    /// its source went quiet. One made for another application is refused, so handles of a
+    /// replaced application never address the entities of the new one.
+    pub fn measure(
+        &mut self,
+        generation: Generation,
+        m: Measurement,
+        now: Duration,
+    ) -> Result<(), RuntimeError> {
+        if generation != self.generation {
+            return Err(RuntimeError::OtherApplication {
+                got: generation,
+                current: self.generation,
             });
         }
+        let arrived = now.max(self.now);
+        let mut changed = Vec::new();
+        let taken = self.sensing.measure(&self.app, m, arrived, &mut changed);
+        if let Some(ahead) = taken.ahead {
+            self.publish_at(
+                arrived,
+                EventKind::FutureStamp {
+                    sensor: m.sensor,
+                    entity: m.entity,
+                    ahead,
+                },
+            );
+        }
+        for (entity, obs) in changed {
+            self.publish_at(
+                arrived,
+                EventKind::Pose {
+                    entity,
+                    pose: obs.pose,
+                    measured_at: obs.measured_at,
+                },
+            );
+        }
+        Ok(())
     }
 
-    /// Pushes a pose to a plain sensor by ids, measured now (the API's and dashboard's way).
+    /// Pushes a pose to a plain sensor by ids, measured at `now` — the time of the call on the
+    /// driver's clock, not the last [`advance`](Runtime::advance)'s (the API's and dashboard's
+    /// way; ids cannot outlive their application as handles can).
     pub fn push_pose(
         &mut self,
         sensor: &str,
         entity: &str,
         pose: Pose,
+        now: Duration,
     ) -> Result<(), RuntimeError> {
-        let s = self
-            .app
-            .sensors
-            .find(sensor)
-            .ok_or_else(|| RuntimeError::Unknown {
-                kind: "sensor",
-                id: sensor.to_owned(),
-            })?;
+        let s = lookup(&self.app.sensors, "sensor", sensor)?;
         if !matches!(
             self.app.sensors[s].kind,
             SensorKind::Plain | SensorKind::Global(_)
         ) {
             return Err(RuntimeError::NotPushable(sensor.to_owned()));
         }
-        let e = self
-            .app
-            .entities
-            .find(entity)
-            .ok_or_else(|| RuntimeError::Unknown {
-                kind: "entity",
-                id: entity.to_owned(),
-            })?;
-        self.measure(Measurement {
-            sensor: s,
-            entity: e,
-            pose,
-            measured_at: self.now,
-        });
-        Ok(())
+        let e = lookup(&self.app.entities, "entity", entity)?;
+        let measured_at = now.max(self.now);
+        self.measure(
+            self.generation,
+            Measurement {
+                sensor: s,
+                entity: e,
+                pose,
+                measured_at,
+            },
+            measured_at,
+        )
     }
 
     /// What is believed of an entity now.
@@ -472,6 +550,12 @@ impl Runtime {
         self.sensing.healthy(sensor)
     }
 
+    /// What a sensor has delivered, and what was wrong with it (`None` for a handle that fits
+    /// no sensor).
+    pub fn sensor_stats(&self, sensor: SensorHandle) -> Option<SensorStats> {
+        self.sensing.stats(sensor)
+    }
+
     /// The earliest time at which [`advance`](Runtime::advance) has work: the next behaviour
     /// tick or sensor computation, or a pending safety check. `None` when nothing is scheduled.
     pub fn next_due(&self) -> Option<Duration> {
@@ -506,10 +590,9 @@ impl Runtime {
     }
 
     /// Moves the runtime to `now`: runs, in time order, every sensor computation and behaviour
-    /// tick due at or before it, applies the safety rules, and hands every command — including
-    /// those made by facade calls since the last advance — to `sink`.
+    /// tick due at or before it, applies the safety rules, and hands every command to `sink` as
+    /// it is made. A `now` earlier than [`now`](Runtime::now) does nothing.
     pub fn advance(&mut self, now: Duration, sink: &mut dyn WheelSink) {
-        self.flush(sink);
         if now < self.now {
             return;
         }
@@ -553,10 +636,10 @@ impl Runtime {
         }
     }
 
-    /// Hands the commands made by facade calls since the last advance (deactivations, stops)
-    /// to `sink` now, without running anything.
-    pub fn flush(&mut self, sink: &mut dyn WheelSink) {
+    /// Hands every queued command to `sink`: the latest of each robot, once.
+    fn flush(&mut self, sink: &mut dyn WheelSink) {
         for robot in self.pending.drain(..) {
+            self.queued[robot.index()] = false;
             if let Some(command) = self.robots[robot.index()]
                 .as_ref()
                 .and_then(|r| r.command.as_ref())
@@ -698,7 +781,9 @@ impl Runtime {
             r.command = Some(cmd);
         }
         self.sensing.set_commanded(robot, twist);
-        self.pending.push(robot);
+        if !std::mem::replace(&mut self.queued[robot.index()], true) {
+            self.pending.push(robot);
+        }
         finite
     }
 

@@ -9,6 +9,13 @@
 //! A predicted pose keeps the measurement time of the pose it was predicted from: prediction
 //! fills the gaps between measurements, it never makes a lost sensor look alive to the safety
 //! rule.
+//!
+//! A measurement's time is the source's claim; the runtime's own time is when it arrived. A
+//! measurement stamped later than its arrival is taken as measured at its arrival and counted:
+//! a network camera's clock is another machine's, and a pose dated in the future would look
+//! fresh for as long as that clock is ahead, keeping a robot driving on it after the camera
+//! went dark. Clamping rather than refusing keeps a source whose clock runs slightly ahead
+//! usable, and no pose ever looks younger than the moment we got it.
 
 use std::time::Duration;
 
@@ -21,6 +28,28 @@ use easyrobots_core::{Pose, Twist};
 
 use crate::MIN_PERIOD;
 
+/// What a sensor has delivered: a sensor's health, in numbers.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SensorStats {
+    /// Measurements taken in.
+    pub delivered: u64,
+    /// Of those, how many were stamped later than they arrived and were taken as measured at
+    /// their arrival instead.
+    pub future_stamped: u64,
+    /// Measurements ignored because a later one of the same entity had already arrived.
+    pub out_of_order: u64,
+    /// Measurements refused because their pose was not finite.
+    pub non_finite: u64,
+    /// When the last measurement was taken in.
+    pub last_delivery: Option<Duration>,
+}
+
+/// What became of one measurement.
+pub(crate) struct Taken {
+    /// By how much its stamp was ahead of its arrival, if it was.
+    pub(crate) ahead: Option<Duration>,
+}
+
 pub(crate) struct Sensing {
     entities: usize,
     observations: Vec<Option<Observation>>,
@@ -29,7 +58,7 @@ pub(crate) struct Sensing {
     latest: Vec<Option<(Pose, Duration)>>,
     /// Fusions and predictors, inputs first.
     computed: Vec<Computed>,
-    last_delivery: Vec<Option<Duration>>,
+    stats: Vec<SensorStats>,
     healthy: Vec<bool>,
 }
 
@@ -63,7 +92,7 @@ impl Sensing {
             commanded: vec![None; n],
             latest: vec![None; n * app.sensors.len()],
             computed: computed.into_iter().map(|(_, c)| c).collect(),
-            last_delivery: vec![None; app.sensors.len()],
+            stats: vec![SensorStats::default(); app.sensors.len()],
             healthy: vec![false; app.sensors.len()],
         }
     }
@@ -81,7 +110,11 @@ impl Sensing {
     }
 
     pub(crate) fn healthy(&self, sensor: SensorHandle) -> bool {
-        self.healthy[sensor.index()]
+        self.healthy.get(sensor.index()).copied().unwrap_or(false)
+    }
+
+    pub(crate) fn stats(&self, sensor: SensorHandle) -> Option<SensorStats> {
+        self.stats.get(sensor.index()).copied()
     }
 
     pub(crate) fn set_commanded(&mut self, robot: EntityHandle, twist: Twist) {
@@ -95,26 +128,40 @@ impl Sensing {
         self.latest[sensor.index() * self.entities + entity.index()]
     }
 
-    /// Records a measurement; appends the entities whose belief changed.
+    /// Records a measurement that arrived at `arrived`; appends the entities whose belief
+    /// changed. The caller has checked that its handles belong to `app`.
     pub(crate) fn measure(
         &mut self,
         app: &Application,
-        m: Measurement,
-        now: Duration,
+        mut m: Measurement,
+        arrived: Duration,
         changed: &mut Vec<(EntityHandle, Observation)>,
-    ) {
+    ) -> Taken {
         let (s, e) = (m.sensor.index(), m.entity.index());
-        if s >= app.sensors.len() || e >= self.entities || !pose_is_finite(m.pose) {
-            return;
+        let mut taken = Taken { ahead: None };
+        if s >= app.sensors.len() || e >= self.entities {
+            return taken;
+        }
+        let stats = &mut self.stats[s];
+        if !pose_is_finite(m.pose) {
+            stats.non_finite += 1;
+            return taken;
+        }
+        if m.measured_at > arrived {
+            taken.ahead = Some(m.measured_at - arrived);
+            stats.future_stamped += 1;
+            m.measured_at = arrived;
         }
         let slot = &mut self.latest[s * self.entities + e];
         if slot.is_some_and(|(_, t)| t > m.measured_at) {
-            return; // older than what we have: late delivery
+            stats.out_of_order += 1;
+            return taken;
         }
         *slot = Some((m.pose, m.measured_at));
-        self.last_delivery[s] = Some(now);
+        stats.delivered += 1;
+        stats.last_delivery = Some(arrived);
         if app.entities[m.entity].sensor != m.sensor {
-            return;
+            return taken;
         }
         let previous = self.observations[e];
         let estimated = match previous {
@@ -137,6 +184,7 @@ impl Sensing {
         };
         self.observations[e] = Some(obs);
         changed.push((m.entity, obs));
+        taken
     }
 
     pub(crate) fn next_due(&self) -> Option<Duration> {
@@ -161,6 +209,7 @@ impl Sensing {
             }
             let sensor = c.sensor;
             if let Some(m) = self.compute(app, sensor, t) {
+                // Computed from measurements already clamped to their arrival: never ahead.
                 self.measure(app, m, t, changed);
             }
         }
@@ -228,7 +277,8 @@ impl Sensing {
     ) -> Vec<(SensorHandle, bool)> {
         let mut changes = Vec::new();
         for (h, _) in app.sensors.iter() {
-            let healthy = self.last_delivery[h.index()]
+            let healthy = self.stats[h.index()]
+                .last_delivery
                 .is_some_and(|at| now.saturating_sub(at) <= app.safety.stale_after);
             if healthy != self.healthy[h.index()] {
                 self.healthy[h.index()] = healthy;

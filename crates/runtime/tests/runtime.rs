@@ -8,7 +8,7 @@ use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
 use easyrobots_core::{Pose, Twist, Vec2};
 use easyrobots_runtime::{
-    BehaviourState, CommandReason, EventKind, Runtime, RuntimeError, WheelSink,
+    BehaviourState, CommandReason, EventKind, Runtime, RuntimeError, SensorStats, WheelSink,
 };
 
 fn ms(n: u64) -> Duration {
@@ -86,8 +86,10 @@ impl WheelSink for Recorder {
     }
 }
 
+/// A pose of `entity` pushed to the plain sensor at the runtime's current time.
 fn see(rt: &mut Runtime, entity: &str, x: f64, y: f64) {
-    rt.push_pose("vision", entity, Pose::new(x, y, 0.0))
+    let now = rt.now();
+    rt.push_pose("vision", entity, Pose::new(x, y, 0.0), now)
         .unwrap();
 }
 
@@ -97,8 +99,8 @@ const R2: EntityHandle = EntityHandle::from_index(1);
 #[test]
 fn a_second_behaviour_on_the_same_robot_is_refused_naming_both() {
     let mut rt = Runtime::new(app());
-    rt.activate_strategy("chase").unwrap();
-    let err = rt.activate_strategy("hold").unwrap_err();
+    rt.activate("chase").unwrap();
+    let err = rt.activate("hold").unwrap_err();
     assert_eq!(
         err,
         RuntimeError::Conflict {
@@ -109,11 +111,11 @@ fn a_second_behaviour_on_the_same_robot_is_refused_naming_both() {
     );
     assert!(err.to_string().contains("\"hold\"") && err.to_string().contains("\"chase\""));
     // A behaviour on other robots is fine.
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     // After deactivating chase, hold still conflicts with solo over r2.
-    rt.deactivate_strategy("chase").unwrap();
+    rt.deactivate("chase", &mut NoSinkRecorder).unwrap();
     assert!(matches!(
-        rt.activate_strategy("hold"),
+        rt.activate("hold"),
         Err(RuntimeError::Conflict { .. })
     ));
 }
@@ -121,11 +123,65 @@ fn a_second_behaviour_on_the_same_robot_is_refused_naming_both() {
 #[test]
 fn unknown_behaviour_suggests_a_close_id() {
     let mut rt = Runtime::new(app());
-    let err = rt.activate_strategy("chsae").unwrap_err();
+    let err = rt.activate("chsae").unwrap_err();
     assert_eq!(
         err.to_string(),
-        "there is no behaviour \"chsae\" (did you mean \"chase\"?)"
+        "there is no behaviour \"chsae\" (did you mean `chase`?)"
     );
+    let err = rt.deactivate("chsae", &mut NoSinkRecorder).unwrap_err();
+    assert!(matches!(err, RuntimeError::Unknown { kind: "behaviour", .. }));
+}
+
+#[test]
+fn an_unknown_id_with_nothing_close_lists_the_valid_ones() {
+    let mut rt = Runtime::new(app());
+    let err = rt.activate("attack").unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "there is no behaviour \"attack\" (known behaviours: `chase`, `hold`, `solo`)"
+    );
+    let err = rt
+        .push_pose("camera", "r1", Pose::new(0.0, 0.0, 0.0), ms(0))
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "there is no sensor \"camera\" (known sensors: `vision`)"
+    );
+    let err = rt
+        .push_pose("vision", "goalie", Pose::new(0.0, 0.0, 0.0), ms(0))
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "there is no entity \"goalie\" (known entities: `r1`, `r2`, `ball`)"
+    );
+    // A close one is suggested instead.
+    let err = rt
+        .push_pose("vision", "bal", Pose::new(0.0, 0.0, 0.0), ms(0))
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "there is no entity \"bal\" (did you mean `ball`?)"
+    );
+}
+
+#[test]
+fn poses_cannot_be_pushed_to_a_sensor_that_computes_its_own() {
+    let mut a = app();
+    a.sensors.insert(Sensor {
+        id: "guess".into(),
+        confidence: 1.0,
+        period: ms(16),
+        kind: SensorKind::Prediction(Prediction {
+            managed: R1,
+            reference: None,
+        }),
+    });
+    let mut rt = Runtime::new(a);
+    let err = rt
+        .push_pose("guess", "r1", Pose::new(0.0, 0.0, 0.0), ms(0))
+        .unwrap_err();
+    assert_eq!(err, RuntimeError::NotPushable("guess".into()));
+    assert!(rt.observation(R1).is_none());
 }
 
 #[test]
@@ -134,7 +190,7 @@ fn ticks_follow_the_period_and_command_through_limits() {
     let mut sink = Recorder::default();
     see(&mut rt, "r1", 0.0, 0.0);
     see(&mut rt, "ball", 3.0, 4.0);
-    rt.activate_strategy("chase").unwrap();
+    rt.activate("chase").unwrap();
     rt.advance(ms(95), &mut sink);
     // Ticks at 0, 10, …, 90 ms: ten.
     assert_eq!(rt.behaviours()[0].ticks, 10);
@@ -149,21 +205,26 @@ fn ticks_follow_the_period_and_command_through_limits() {
 }
 
 #[test]
-fn deactivation_commands_zero_at_once() {
+fn deactivation_reaches_the_actuators_before_the_call_returns() {
     let mut rt = Runtime::new(app());
     let mut sink = Recorder::default();
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(20), &mut sink);
     assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
-    rt.deactivate_strategy("solo").unwrap();
     let before = sink.0.len();
+    rt.deactivate("solo", &mut sink).unwrap();
+    // One zero for r2, sent by the call itself, stamped with the runtime's time.
+    assert_eq!(sink.0.len(), before + 1);
+    assert_eq!(*sink.0.last().unwrap(), (R2, Twist::ZERO, ms(20)));
+    // Nothing is left for the next advance to send.
     rt.advance(ms(20), &mut sink);
     assert_eq!(sink.0.len(), before + 1);
-    assert_eq!(sink.0.last().unwrap().0, R2);
-    assert_eq!(sink.0.last().unwrap().1, Twist::ZERO);
     assert_eq!(rt.behaviours()[2].state, BehaviourState::Inactive);
     assert_eq!(rt.next_due(), None);
+    // Deactivating it again sends nothing.
+    rt.deactivate("solo", &mut sink).unwrap();
+    assert_eq!(sink.0.len(), before + 1);
 }
 
 #[test]
@@ -172,7 +233,7 @@ fn a_stale_robot_is_held_at_zero_until_fresh_data_returns() {
     let mut sink = Recorder::default();
     let events = rt.subscribe(1024);
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     // staleAfter defaults to 250 ms: the tick at 250 ms still moves, the one at 260 ms does not.
     rt.advance(ms(250), &mut sink);
     assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
@@ -236,7 +297,7 @@ fn a_failing_behaviour_is_stopped_and_reported_while_the_rest_runs_on() {
     see(&mut rt, "r2", 0.0, 0.0);
     rt.activate_with("chase", Box::new(Panicky { after: 2 }))
         .unwrap();
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(100), &mut sink);
     let reports = rt.behaviours();
     assert_eq!(
@@ -298,7 +359,7 @@ fn a_stuck_observer_loses_events_and_never_delays_a_tick() {
     let stuck = rt.subscribe(4); // never read during the run
     let live = rt.subscribe(100_000);
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     for step in 1..=100 {
         see(&mut rt, "r2", 0.0, 0.0);
         rt.advance(ms(step * 10), &mut sink);
@@ -336,7 +397,7 @@ fn command_timeout_stops_a_robot_whose_commands_stopped() {
     let mut rt = Runtime::new(a);
     let mut sink = Recorder::default();
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(0), &mut sink);
     assert_eq!(rt.next_due(), Some(ms(500)));
     see(&mut rt, "r2", 0.0, 0.0);
@@ -354,7 +415,7 @@ fn a_moving_robot_is_stopped_the_moment_its_pose_goes_stale() {
     let mut rt = Runtime::new(a);
     let mut sink = Recorder::default();
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(0), &mut sink);
     assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
     // The pose measured at 0 is stale just after 50 ms: that is when the runtime wants to run.
@@ -372,7 +433,7 @@ fn a_behaviour_period_under_a_millisecond_runs_at_1_khz() {
     a.behaviours.get_mut(BehaviourHandle::from_index(2)).period = Duration::from_micros(30);
     let mut rt = Runtime::new(a);
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(10), &mut NoSinkRecorder);
     // Ticks at 0, 1, …, 10 ms.
     assert_eq!(rt.behaviours()[2].ticks, 11);
@@ -397,7 +458,7 @@ fn deactivating_a_failed_behaviour_leaves_the_robot_of_its_successor_alone() {
     assert_eq!(sink.0.last().unwrap().1, Twist::new(0.1, 0.0, 0.0));
     sink.0.clear();
     // Deactivating the failed "solo" must not stop r2, which is "hold"'s now.
-    rt.deactivate_strategy("solo").unwrap();
+    rt.deactivate("solo", &mut sink).unwrap();
     rt.advance(ms(10), &mut sink);
     assert!(sink.0.is_empty(), "{:?}", sink.0);
     assert_eq!(rt.behaviours()[2].state, BehaviourState::Inactive);
@@ -419,6 +480,7 @@ fn a_finite_twist_that_overflows_the_kinematics_fails_the_behaviour() {
         "vision",
         "r2",
         Pose::new(0.0, 0.0, std::f64::consts::FRAC_PI_4),
+        ms(0),
     )
     .unwrap();
     rt.activate_with("solo", Box::new(Huge)).unwrap();
@@ -429,12 +491,8 @@ fn a_finite_twist_that_overflows_the_kinematics_fails_the_behaviour() {
         matches!(state, BehaviourState::Failed(m) if m.contains("not finite") && m.contains("r2")),
         "{state:?}"
     );
-    assert!(!sink.0.is_empty());
-    assert!(
-        sink.0.iter().all(|c| c.0 == R2 && c.1 == Twist::ZERO),
-        "{:?}",
-        sink.0
-    );
+    // The robot is zeroed once (the overflow and the failure both ask for zero at that instant).
+    assert_eq!(sink.0, vec![(R2, Twist::ZERO, ms(0))]);
 }
 
 #[test]
@@ -442,7 +500,7 @@ fn events_report_commands_with_their_reason() {
     let mut rt = Runtime::new(app());
     let events = rt.subscribe(64);
     see(&mut rt, "r2", 1.0, 2.0);
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(0), &mut NoSinkRecorder);
     let kinds: Vec<EventKind> = events.drain().into_iter().map(|e| e.kind).collect();
     assert!(kinds.contains(&EventKind::Pose {
@@ -472,81 +530,111 @@ fn stop_all_deactivates_everything_and_stops_every_robot() {
     see(&mut rt, "r1", 0.0, 0.0);
     see(&mut rt, "r2", 0.0, 0.0);
     see(&mut rt, "ball", 1.0, 0.0);
-    rt.activate_strategy("chase").unwrap();
-    rt.activate_strategy("solo").unwrap();
+    rt.activate("chase").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(30), &mut sink);
     assert!(sink.0.iter().any(|c| c.1 != Twist::ZERO));
-    rt.stop_all();
+    sink.0.clear();
+    rt.stop_all(&mut sink);
+    // Each robot got exactly one zero command, during the call; nothing is active or
+    // scheduled, and nothing moves later.
+    assert_eq!(
+        sink.0,
+        vec![(R1, Twist::ZERO, ms(30)), (R2, Twist::ZERO, ms(30))]
+    );
     sink.0.clear();
     rt.advance(ms(30), &mut sink);
-    // Both robots got a zero command, nothing is active or scheduled, and nothing moves later.
-    let mut stopped: Vec<EntityHandle> = sink.0.iter().map(|c| c.0).collect();
-    stopped.sort();
-    stopped.dedup();
-    assert_eq!(stopped, vec![R1, R2]);
-    assert!(sink.0.iter().all(|c| c.1 == Twist::ZERO));
+    assert!(sink.0.is_empty());
     assert_eq!(rt.active().count(), 0);
     assert_eq!(rt.next_due(), None);
     sink.0.clear();
     rt.advance(ms(1000), &mut sink);
     assert!(sink.0.is_empty());
     // And the robots are free: "hold" (r1 and r2) can now be activated.
-    rt.activate_strategy("hold").unwrap();
+    rt.activate("hold").unwrap();
+}
+
+/// Another application: r2 and r1 swapped, so the old handles point at the other robot, and
+/// one behaviour, `drive` (r1 along +x).
+fn swapped_app() -> Application {
+    let a = app();
+    let mut b = Application::default();
+    let vision = b.sensors.insert(a.sensors.get(SensorHandle::from_index(0)).clone());
+    let mut take = |h: EntityHandle| {
+        let mut e = a.entities.get(h).clone();
+        e.sensor = vision;
+        b.entities.insert(e)
+    };
+    let r2 = take(R2);
+    let r1 = take(R1);
+    assert_eq!((r2, r1), (R1, R2));
+    b.behaviours.insert(Behaviour {
+        id: "drive".into(),
+        period: ms(10),
+        controlled: vec![r1],
+        referenced: vec![],
+        kind: BehaviourKind::Fields(vec![Field::Uniform {
+            value: Vec2::new(0.3, 0.0),
+        }]),
+    });
+    b
 }
 
 #[test]
-fn load_application_replaces_the_app_and_keeps_observers() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+fn replacing_the_application_stops_the_old_one_and_tells_observers() {
     let mut rt = Runtime::new(app());
     let events = rt.subscribe(1024);
+    // An observer's first event is the application it is watching.
+    let first = events.try_next().unwrap();
+    let EventKind::Application(running) = first.kind else {
+        panic!("first event: {first:?}")
+    };
+    assert!(std::sync::Arc::ptr_eq(&running.app, rt.app()));
+    assert_eq!(running.generation, rt.generation());
+    let old = rt.generation();
+
+    see(&mut rt, "r1", 0.0, 0.0);
     see(&mut rt, "r2", 0.0, 0.0);
-    rt.activate_strategy("solo").unwrap();
+    see(&mut rt, "ball", 1.0, 0.0);
+    rt.activate("chase").unwrap();
+    rt.activate("solo").unwrap();
     rt.advance(ms(10), &mut NoSinkRecorder);
+    events.drain();
 
-    // A broken file is refused with the loader's located message; the running app stays.
-    let dir = std::env::temp_dir().join(format!("easyrobots-rt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let broken = dir.join("broken.xml");
-    std::fs::write(
-        &broken,
-        "<application>\n  <entity id=\"x\" positionId=\"nowhere\"/>\n",
-    )
-    .unwrap();
+    // The old robots are zeroed, once each, through the old sink, before the call returns.
     let mut sink = Recorder::default();
-    let err = rt.load_application(&broken, &mut sink).unwrap_err();
-    std::fs::remove_dir_all(&dir).ok();
-    assert!(
-        matches!(&err, RuntimeError::Load(text) if text.contains("broken.xml:")),
-        "{err}"
+    rt.replace_application(swapped_app(), &mut sink);
+    assert_eq!(
+        sink.0,
+        vec![(R1, Twist::ZERO, ms(10)), (R2, Twist::ZERO, ms(10))]
     );
-    assert_eq!(rt.behaviours()[2].state, BehaviourState::Active);
-
-    assert!(sink.0.is_empty());
-
-    // A good one replaces it: the old behaviour is stopped and its robots commanded to zero
-    // through the old sink, the new file's behaviours are there, inactive, and the observer
-    // hears about it all.
-    rt.load_application(&root.join("examples/chase.xml"), &mut sink)
-        .unwrap();
-    let zeroed: Vec<(EntityHandle, Twist)> = sink.0.iter().map(|c| (c.0, c.1)).collect();
-    assert!(
-        zeroed.contains(&(R1, Twist::ZERO)) && zeroed.contains(&(R2, Twist::ZERO)),
-        "{zeroed:?}"
-    );
-    assert!(zeroed.iter().all(|c| c.1 == Twist::ZERO));
-    // Nothing of the old application is left to send to the new one.
+    // Nothing of the old application is left to send to the new one; time went on.
     sink.0.clear();
     rt.advance(ms(20), &mut sink);
     assert!(sink.0.is_empty());
+    assert_eq!(rt.now(), ms(20));
     let ids: Vec<String> = rt.behaviours().into_iter().map(|b| b.id).collect();
-    assert_eq!(ids, vec!["chaseBall".to_owned()]);
+    assert_eq!(ids, vec!["drive".to_owned()]);
     assert_eq!(rt.active().count(), 0);
+    assert_ne!(rt.generation(), old);
+
+    // The observer heard the stops, then the new application, carried by the event itself.
     let seen = events.drain();
-    assert!(seen.iter().any(|e| matches!(
+    let replaced = seen
+        .iter()
+        .position(|e| matches!(&e.kind, EventKind::Application(_)))
+        .expect("an application event");
+    let EventKind::Application(running) = &seen[replaced].kind else {
+        unreachable!()
+    };
+    assert!(std::sync::Arc::ptr_eq(&running.app, rt.app()));
+    assert_eq!(running.generation, rt.generation());
+    assert_eq!(running.app.entities.get(R1).id, "r2");
+    assert!(seen[..replaced].iter().any(|e| matches!(
         &e.kind,
         EventKind::Command { robot, twist, reason: CommandReason::Stopped, .. } if *robot == R2 && *twist == Twist::ZERO
     )));
-    rt.activate_strategy("chaseBall").unwrap();
+    rt.activate("drive").unwrap();
     assert!(events.drain().iter().any(|e| matches!(
         e.kind,
         EventKind::Behaviour {
@@ -554,4 +642,138 @@ fn load_application_replaces_the_app_and_keeps_observers() {
             ..
         }
     )));
+}
+
+#[test]
+fn a_measurement_made_for_the_old_application_is_refused_by_the_new_one() {
+    let mut rt = Runtime::new(app());
+    let old = rt.generation();
+    let vision = SensorHandle::from_index(0);
+    rt.replace_application(swapped_app(), &mut NoSinkRecorder);
+    // A vision client set up for the old application still thinks R1 is "r1"; in the new
+    // application R1 is "r2". Its measurement must not move "r2".
+    let m = Measurement {
+        sensor: vision,
+        entity: R1,
+        pose: Pose::new(3.0, 0.0, 0.0),
+        measured_at: ms(0),
+    };
+    let err = rt.measure(old, m, ms(0)).unwrap_err();
+    assert_eq!(
+        err,
+        RuntimeError::OtherApplication {
+            got: old,
+            current: rt.generation()
+        }
+    );
+    assert!(rt.observation(R1).is_none());
+    assert_eq!(rt.sensor_stats(vision).unwrap().delivered, 0);
+    // The same measurement made for the running application is taken.
+    rt.measure(rt.generation(), m, ms(0)).unwrap();
+    assert_eq!(rt.observation(R1).unwrap().pose, Pose::new(3.0, 0.0, 0.0));
+    // Generations are never reused, even by a runtime made afresh.
+    let other = Runtime::new(app());
+    assert!(other.generation() != old && other.generation() != rt.generation());
+}
+
+#[test]
+fn a_pose_stamped_in_the_future_goes_stale_after_stale_after_from_its_arrival() {
+    let mut rt = Runtime::new(app());
+    let events = rt.subscribe(1024);
+    let mut sink = Recorder::default();
+    let vision = SensorHandle::from_index(0);
+    rt.advance(ms(100), &mut sink);
+    // A camera whose clock is 10 s ahead: the pose of r2 arrives at 100 ms stamped 10.1 s.
+    rt.measure(
+        rt.generation(),
+        Measurement {
+            sensor: vision,
+            entity: R2,
+            pose: Pose::new(0.0, 0.0, 0.0),
+            measured_at: ms(10_100),
+        },
+        ms(100),
+    )
+    .unwrap();
+    assert_eq!(rt.observation(R2).unwrap().measured_at, ms(100));
+    let stats = rt.sensor_stats(vision).unwrap();
+    assert_eq!((stats.delivered, stats.future_stamped), (1, 1));
+    assert!(events.drain().iter().any(|e| e.kind
+        == EventKind::FutureStamp {
+            sensor: vision,
+            entity: R2,
+            ahead: ms(10_000)
+        }
+        && e.t == ms(100)));
+    // Then no more vision. "solo" drives r2 until its pose is older than staleAfter (250 ms)
+    // counted from the arrival: stopped just after 350 ms, not after 10.35 s.
+    rt.activate("solo").unwrap();
+    rt.advance(ms(100), &mut sink);
+    assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
+    while let Some(due) = rt.next_due().filter(|&t| t <= ms(2_000)) {
+        rt.advance(due, &mut sink);
+    }
+    let last_moving = sink.0.iter().rev().find(|c| c.1 != Twist::ZERO).unwrap().2;
+    let first_stop = sink
+        .0
+        .iter()
+        .find(|c| c.1 == Twist::ZERO)
+        .expect("the stale rule stopped r2")
+        .2;
+    assert_eq!(last_moving, ms(350));
+    assert!(first_stop > ms(350) && first_stop < ms(351), "{first_stop:?}");
+    assert!(rt.robot(R2).unwrap().stale);
+}
+
+#[test]
+fn push_pose_stamps_the_time_it_is_called_with() {
+    let mut rt = Runtime::new(app());
+    let mut sink = Recorder::default();
+    rt.advance(ms(100), &mut sink);
+    // Pushed at 180 ms on the driver's clock, before the runtime advanced there.
+    rt.push_pose("vision", "r2", Pose::new(1.0, 0.0, 0.0), ms(180))
+        .unwrap();
+    assert_eq!(rt.observation(R2).unwrap().measured_at, ms(180));
+    assert_eq!(rt.sensor_stats(SensorHandle::from_index(0)).unwrap().future_stamped, 0);
+    // So r2, driven from 180 ms, is stale only after 430 ms.
+    rt.advance(ms(180), &mut sink);
+    rt.activate("solo").unwrap();
+    rt.advance(ms(430), &mut sink);
+    assert_eq!(sink.0.last().unwrap(), &(R2, Twist::new(0.0, 0.5, 0.0), ms(430)));
+    assert!(!rt.robot(R2).unwrap().stale);
+    // A time earlier than the runtime's is taken as the runtime's: a pose cannot arrive in
+    // its past.
+    rt.push_pose("vision", "r1", Pose::new(0.0, 0.0, 0.0), ms(5))
+        .unwrap();
+    assert_eq!(rt.observation(R1).unwrap().measured_at, ms(430));
+}
+
+#[test]
+fn bad_measurements_are_counted_per_sensor() {
+    let mut rt = Runtime::new(app());
+    let vision = SensorHandle::from_index(0);
+    let g = rt.generation();
+    let m = |x: f64, at: u64| Measurement {
+        sensor: vision,
+        entity: R1,
+        pose: Pose::new(x, 0.0, 0.0),
+        measured_at: ms(at),
+    };
+    rt.measure(g, m(1.0, 50), ms(60)).unwrap();
+    // Older than what is known: ignored.
+    rt.measure(g, m(2.0, 40), ms(70)).unwrap();
+    // Not finite: refused.
+    rt.measure(g, m(f64::NAN, 65), ms(70)).unwrap();
+    assert_eq!(rt.observation(R1).unwrap().pose.x, 1.0);
+    assert_eq!(
+        rt.sensor_stats(vision).unwrap(),
+        SensorStats {
+            delivered: 1,
+            future_stamped: 0,
+            out_of_order: 1,
+            non_finite: 1,
+            last_delivery: Some(ms(60)),
+        }
+    );
+    assert_eq!(rt.sensor_stats(SensorHandle::from_index(7)), None);
 }
