@@ -11,7 +11,7 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use easyrobots_core::model::EntityHandle;
 use easyrobots_core::{Pose, Twist};
-use easyrobots_sim::{Vision, World};
+use easyrobots_sim::World;
 
 #[path = "../tests/sim/common.rs"]
 mod common;
@@ -77,8 +77,8 @@ fn world_step(c: &mut Criterion) {
 
 /// 600 s at dt = 10 ms with vision polled every step, as the runtime's loop will.
 fn run_600s(crowd: bool) -> (Pose, (u64, u64)) {
-    let (s, mut w, robots, ball) = circling(6);
-    let mut vision = Vision::new(&s.app, &s.sim, 7);
+    let (mut s, mut w, robots, ball) = circling(6);
+    let mut vision = s.seeded_vision(7);
     let mut out = Vec::with_capacity(64);
     while w.time() < Duration::from_secs(600) {
         if crowd {

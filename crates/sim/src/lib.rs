@@ -1,11 +1,13 @@
-//! EasyRobots' built-in simulator (SPEC §9): the simulated world and simulated vision.
+//! EasyRobots' built-in simulator (SPEC §9): the simulated world, vision and actuators, and the
+//! session that drives the runtime with them.
 //!
-//! An application runs in simulation unchanged: its robots' wheel speeds go to a [`World`]
-//! instead of a physical controller, and its measuring sensors are fed by [`Vision`] instead of a
-//! camera. Both are plain values stepped by whoever drives the simulation (the runtime's
-//! simulated clock, a test, a benchmark) with time passed in; nothing here reads the wall clock
-//! or spawns threads, so a run is deterministic: same application, same commands, same seed →
-//! bit-identical poses and measurements.
+//! An application runs in simulation unchanged: its robots' wheel speeds go through
+//! [`Actuators`] (the runtime's `WheelSink`) to a [`World`] instead of a physical controller,
+//! and its measuring sensors are fed by [`Vision`] instead of a camera. [`Session`] owns the
+//! runtime and these, and moves simulated time; [`World`] and [`Vision`] are also plain values
+//! that a test or a benchmark can step by hand with time passed in. Nothing here reads the wall
+//! clock, opens a file or spawns threads, so a run is deterministic: same application, same
+//! commands, same seed → bit-identical poses and measurements.
 //!
 //! # Physical model
 //!
@@ -38,8 +40,12 @@
 //! rapier2d works in `f32`; poses and twists are converted to `f64` at this crate's boundary.
 #![deny(missing_docs)]
 
+pub mod actuators;
+pub mod session;
 pub mod vision;
 pub mod world;
 
+pub use actuators::Actuators;
+pub use session::{Session, MAX_STEP};
 pub use vision::Vision;
 pub use world::{BodyKind, World};

@@ -69,9 +69,10 @@ pub struct Vision {
 impl Vision {
     /// A camera for every measuring sensor (`Sensor::is_measuring`) that measures at least one
     /// entity (`Application::measured_by`), set up from its `<vision>` entry in `settings` or
-    /// the defaults (noise 0.002 m, 0.005 rad, no latency, no drop-outs). Every camera first
-    /// captures at time zero, then every `period` (at least [`MIN_PERIOD`]).
-    pub fn new(app: &Application, settings: &Simulation, seed: u64) -> Vision {
+    /// the defaults (noise 0.002 m, 0.005 rad, no latency, no drop-outs), with noise and
+    /// drop-outs drawn from `settings.seed`. Every camera first captures at time zero, then
+    /// every `period` (at least [`MIN_PERIOD`]).
+    pub fn new(app: &Application, settings: &Simulation) -> Vision {
         let mut by_sensor = vec![None; app.sensors.len()];
         let mut cameras = Vec::new();
         for (h, sensor) in app.sensors.iter() {
@@ -99,7 +100,7 @@ impl Vision {
             });
         }
         Vision {
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
             cameras,
             by_sensor,
             pending: VecDeque::new(),
@@ -259,7 +260,7 @@ mod tests {
 
     #[test]
     fn no_measuring_sensor_means_nothing_due() {
-        let v = Vision::new(&Application::default(), &Simulation::default(), 0);
+        let v = Vision::new(&Application::default(), &Simulation::default());
         assert_eq!(v.next_due(), Duration::MAX);
     }
 }

@@ -96,6 +96,12 @@ impl Scene {
     pub fn world(&self) -> easyrobots_sim::World {
         easyrobots_sim::World::new(&self.app, &self.sim)
     }
+
+    /// Simulated vision for the scene, with `seed` as the simulation's seed.
+    pub fn seeded_vision(&mut self, seed: u64) -> easyrobots_sim::Vision {
+        self.sim.seed = seed;
+        easyrobots_sim::Vision::new(&self.app, &self.sim)
+    }
 }
 
 /// The seed's three-wheel omnidirectional robot: β = γ = 0, 2π/3, 4π/3, α = π/2, d = 0.05,

@@ -64,7 +64,7 @@ fn captures_at_the_configured_period() {
     s.app.entities.get_mut(seen).sensor = fast;
     s.sensor_period(s.camera, Duration::from_millis(20));
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 1);
+    let mut v = s.seeded_vision(1);
     assert_eq!(v.period(fast), Some(MS));
     let got = drive(&mut w, &mut v, Duration::from_secs(1));
     let camera: Vec<Duration> = got
@@ -89,7 +89,7 @@ fn noise_has_the_configured_standard_deviation() {
     s.sensor_period(s.camera, MS);
     s.vision(vision(s.camera, 0.01, 0.02, 0, 0.0));
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 42);
+    let mut v = s.seeded_vision(42);
     let got = drive(&mut w, &mut v, 1999 * MS);
     assert_eq!(got.len(), 2000);
     let poses = got.iter().map(|(_, m)| m.pose);
@@ -115,7 +115,7 @@ fn default_noise_without_a_vision_entry() {
     still_robot(&mut s);
     s.sensor_period(s.camera, MS);
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 3);
+    let mut v = s.seeded_vision(3);
     let got = drive(&mut w, &mut v, 1999 * MS);
     let (_, sd) = std_dev(got.iter().map(|(_, m)| m.pose.x));
     assert!((sd / 0.002 - 1.0).abs() < 0.15, "{sd}");
@@ -129,7 +129,7 @@ fn latency_delays_delivery_exactly() {
     still_robot(&mut s);
     s.vision(vision(s.camera, 0.0, 0.0, 30, 0.0));
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 1);
+    let mut v = s.seeded_vision(1);
     // Captures every 10 ms; the first is delivered at 30 ms.
     assert_eq!(v.next_due(), Duration::ZERO);
     let got = drive(&mut w, &mut v, 100 * MS);
@@ -146,7 +146,7 @@ fn next_due_names_captures_and_deliveries() {
     still_robot(&mut s);
     s.vision(vision(s.camera, 0.0, 0.0, 4, 0.0));
     let w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 1);
+    let mut v = s.seeded_vision(1);
     let mut out = Vec::new();
     v.poll(&w, Duration::ZERO, &mut out);
     assert!(out.is_empty());
@@ -166,7 +166,7 @@ fn drop_rate_one_delivers_nothing_and_half_drops_about_half() {
     s.vision(vision(s.camera, 0.002, 0.005, 0, 1.0));
     s.vision(vision(half, 0.002, 0.005, 0, 0.5));
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 9);
+    let mut v = s.seeded_vision(9);
     let got = drive(&mut w, &mut v, 1999 * MS);
     assert!(got.iter().all(|(_, m)| m.sensor == half));
     assert_eq!(v.delivered(s.camera), 0);
@@ -182,7 +182,7 @@ fn vision_stops_when_the_drop_rate_is_raised() {
     let mut s = Scene::new();
     still_robot(&mut s);
     let mut w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 1);
+    let mut v = s.seeded_vision(1);
     let before = drive(&mut w, &mut v, 95 * MS);
     v.set_drop_rate(s.camera, 1.0);
     let after = drive(&mut w, &mut v, 300 * MS);
@@ -200,7 +200,7 @@ fn same_seed_same_measurements_other_seed_different() {
         s.vision(vision(s.camera, 0.01, 0.01, 20, 0.2));
         let mut w = s.world();
         w.command_twist(r, Twist::new(0.5, 0.1, 0.3));
-        let mut v = Vision::new(&s.app, &s.sim, seed);
+        let mut v = s.seeded_vision(seed);
         drive(&mut w, &mut v, Duration::from_secs(2))
     };
     let (a, b, c) = (run(7), run(7), run(8));
@@ -229,7 +229,7 @@ fn a_fused_sensor_measures_the_fusions_entity() {
     });
     s.app.entities.get_mut(r).sensor = fusion;
     let w = s.world();
-    let mut v = Vision::new(&s.app, &s.sim, 1);
+    let mut v = s.seeded_vision(1);
     assert_eq!(v.entities(left), &[r]);
     assert_eq!(v.entities(fusion), &[]);
     assert!(v.entities(s.camera).is_empty());

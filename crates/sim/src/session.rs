@@ -1,38 +1,28 @@
-//! A simulated run: the runtime driven by the built-in simulator and its clock.
+//! A simulated run: the runtime driven by the built-in simulator, on simulated time.
 //!
-//! The session owns the three parts and decides time. Each [`Session::step`] jumps to the next
-//! instant at which something happens — a behaviour tick, a fusion, a vision capture or
-//! delivery — capped at [`MAX_STEP`] so physics stays fine-grained; it moves the world there
-//! with the wheel speeds last sent, delivers the measurements that have arrived, and lets the
-//! runtime run whatever is due, whose commands reach the simulated actuators at once. Nothing
-//! reads the wall clock, so a run goes as fast as the machine allows and the same file and seed
-//! give the same run, byte for byte. `--realtime` paces these steps against the wall clock
-//! outside the session.
+//! The session is the driver a hardware run will have, with the simulator in place of the
+//! network and the motors: it owns the runtime and its ports — the [`World`] behind
+//! [`Actuators`], [`Vision`] as the measurement source — and decides time. Each
+//! [`Session::step`] jumps to the next instant at which something happens — a behaviour tick,
+//! a fusion, a vision capture or delivery — capped at [`MAX_STEP`] so physics stays
+//! fine-grained; it moves the world there with the wheel speeds last sent, delivers the
+//! measurements that have arrived, and lets the runtime run whatever is due, whose commands
+//! reach the simulated actuators at once. Nothing reads the wall clock, so a run goes as fast as
+//! the machine allows and the same file and seed give the same run, byte for byte. A caller
+//! that wants real time (`--realtime`) paces these steps against the wall clock outside the
+//! session.
 
 use std::time::Duration;
 
-use easyrobots_core::kinematics::WheelCommand;
-use easyrobots_core::model::{Application, EntityHandle, Measurement, Simulation};
-use easyrobots_runtime::{Runtime, WheelSink};
-use easyrobots_sim::{Vision, World};
+use easyrobots_core::model::{Application, Measurement, Simulation};
+use easyrobots_runtime::{Generation, Runtime, RuntimeError};
+
+use crate::{Actuators, Vision, World};
 
 /// The longest physics step a session takes, even when nothing is due sooner. Robots change
 /// their commands only at behaviour ticks (16 ms by default), so steps are usually that long:
 /// the rate of common robot simulators (60 Hz).
 pub const MAX_STEP: Duration = Duration::from_millis(20);
-
-/// The simulated actuators: every physical controller replaced by the simulated world.
-struct Actuators<'a>(&'a mut World);
-
-impl WheelSink for Actuators<'_> {
-    fn send(&mut self, robot: EntityHandle, command: &WheelCommand, _now: Duration) {
-        if command.limited.is_empty() {
-            self.0.command_twist(robot, command.body);
-        } else {
-            self.0.command_wheels(robot, &command.limited);
-        }
-    }
-}
 
 /// One application running in the built-in simulator.
 pub struct Session {
@@ -44,22 +34,27 @@ pub struct Session {
     pub vision: Vision,
     /// The simulation settings in force (the file's, or the defaults).
     pub settings: Simulation,
+    /// The application generation `vision`'s handles belong to.
+    generation: Generation,
     inbox: Vec<Measurement>,
     now: Duration,
     steps: u64,
 }
 
 impl Session {
-    /// A session for an application; `seed` overrides the file's.
+    /// A session for an application, with the file's `<simulation>` settings (or the
+    /// defaults); `seed`, when given, overrides the file's seed (the command line's `--seed`).
     pub fn new(app: Application, seed: Option<u64>) -> Session {
         let mut settings = app.simulation.clone().unwrap_or_default();
         if let Some(seed) = seed {
             settings.seed = seed;
         }
         let world = World::new(&app, &settings);
-        let vision = Vision::new(&app, &settings, settings.seed);
+        let vision = Vision::new(&app, &settings);
+        let runtime = Runtime::new(app);
         let mut s = Session {
-            runtime: Runtime::new(app),
+            generation: runtime.generation(),
+            runtime,
             world,
             vision,
             settings,
@@ -81,13 +76,32 @@ impl Session {
         self.steps
     }
 
+    /// Activates a behaviour ([`Runtime::activate`]); its first tick runs before the world
+    /// next moves.
+    pub fn activate(&mut self, id: &str) -> Result<(), RuntimeError> {
+        self.runtime.activate(id)
+    }
+
+    /// Deactivates a behaviour ([`Runtime::deactivate`]); its robots' motors are at zero when
+    /// this returns.
+    pub fn deactivate(&mut self, id: &str) -> Result<(), RuntimeError> {
+        self.runtime.deactivate(id, &mut Actuators(&mut self.world))
+    }
+
+    /// Stops everything ([`Runtime::stop_all`]); every motor is at zero when this returns.
+    pub fn stop_all(&mut self) {
+        self.runtime.stop_all(&mut Actuators(&mut self.world));
+    }
+
     /// Delivers the measurements that have arrived by `t` and runs what is due; the world must
     /// already be at `t` if anything can be captured or commanded then.
     fn deliver_at(&mut self, t: Duration) {
         self.inbox.clear();
         self.vision.poll(&self.world, t, &mut self.inbox);
         for m in self.inbox.drain(..) {
-            self.runtime.measure(m);
+            // Refused only if the runtime's application was replaced behind the session's
+            // back; then vision's handles address nothing of it, and dropping is right.
+            let _ = self.runtime.measure(self.generation, m, t);
         }
         self.runtime.advance(t, &mut Actuators(&mut self.world));
     }
@@ -96,8 +110,8 @@ impl Session {
     /// runtime work (which may command robots), a vision capture (which needs the true poses),
     /// at most `MAX_STEP` after the last and never past `limit` — and returns the new time.
     /// Measurements that only *arrive* in between are delivered on the way without moving the
-    /// world: nothing can be commanded then. Commands made through the facade since the last
-    /// step (a deactivation, a stop) reach the simulated motors before the world moves.
+    /// world: nothing can be commanded then. A behaviour activated since the last step has
+    /// its first tick before the world moves.
     pub fn step(&mut self, limit: Duration) -> Duration {
         self.runtime
             .advance(self.now, &mut Actuators(&mut self.world));
