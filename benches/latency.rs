@@ -53,19 +53,25 @@ fn main() {
     let striker = app.entities.find("striker").unwrap();
     let ball = app.entities.find("ball").unwrap();
     let mut rt = Runtime::new(app);
-    rt.activate_strategy("chaseBall").unwrap();
+    let generation = rt.generation();
+    rt.activate("chaseBall").unwrap();
     let mut sink = Stopwatch::default();
 
     let mut samples = Vec::with_capacity(ITERATIONS);
     for i in 0..WARM_UP + ITERATIONS {
         let t = rt.next_due().expect("the behaviour is scheduled");
         // The ball's pose arrives outside the timed part: only the robot's is "the" measurement.
-        rt.measure(Measurement {
-            sensor: vision,
-            entity: ball,
-            pose: Pose::new(2.0, 1.5, 0.0),
-            measured_at: t,
-        });
+        rt.measure(
+            generation,
+            Measurement {
+                sensor: vision,
+                entity: ball,
+                pose: Pose::new(2.0, 1.5, 0.0),
+                measured_at: t,
+            },
+            t,
+        )
+        .unwrap();
         let k = (i % 1000) as f64 * 1e-3;
         let m = Measurement {
             sensor: vision,
@@ -75,7 +81,7 @@ fn main() {
         };
         sink.sent_at = None;
         let start = Instant::now();
-        rt.measure(m);
+        rt.measure(generation, m, t).unwrap();
         rt.advance(t, &mut sink);
         let sent = sink.sent_at.expect("a tick sends the robot's wheel speeds");
         if i >= WARM_UP {

@@ -20,8 +20,8 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use easyrobots::config::{load, parse_str, Origin};
 use easyrobots::core::model::{Application, EntityHandle};
 use easyrobots::core::Twist;
-use easyrobots::session::Session;
 use easyrobots::sim::World;
+use easyrobots_sim::Session;
 
 const SIMULATED: Duration = Duration::from_secs(600);
 
@@ -39,8 +39,8 @@ fn app(file: &str) -> Application {
 /// One whole run; returns the session so the caller can look at what happened.
 fn run_team(app: &Application) -> Session {
     let mut s = Session::new(app.clone(), None);
-    s.runtime.activate_strategy("attack").unwrap();
-    s.runtime.activate_strategy("patrol").unwrap();
+    s.activate("attack").unwrap();
+    s.activate("patrol").unwrap();
     s.run_until(SIMULATED, |_| {});
     s
 }

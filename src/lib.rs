@@ -2,14 +2,14 @@
 //! application file.
 //!
 //! This crate is the umbrella: it re-exports the parts and holds what the `easyrobots` command
-//! needs around them — a simulated [`session`], the run [`trace`], the trajectory [`plot`] and
-//! the printed [`report`]s. The parts:
+//! needs around them — the run [`trace`], the trajectory [`plot`] and the printed [`report`]s.
+//! The parts:
 //!
 //! - [`core`]: the model, geometry, kinematics, potential fields, waypoint tours, the behaviour
 //!   trait — pure, no I/O;
 //! - [`config`]: the application file loader and its diagnostics;
 //! - [`runtime`]: the controller facade, behaviour runners, safety and events;
-//! - [`sim`]: the built-in simulator.
+//! - [`sim`]: the built-in simulator and the [`session`] that runs an application in it.
 #![deny(missing_docs)]
 
 pub use easyrobots_config as config;
@@ -19,5 +19,7 @@ pub use easyrobots_sim as sim;
 
 pub mod plot;
 pub mod report;
-pub mod session;
 pub mod trace;
+
+/// The simulated session, which lives in the simulator's crate (kept here for old paths).
+pub use easyrobots_sim::session;

@@ -7,9 +7,10 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
-use easyrobots::{plot, report, session::Session, trace};
+use easyrobots::{plot, report, trace};
 use easyrobots_config::{Diagnostic, LoadError, Loaded};
 use easyrobots_core::Twist;
+use easyrobots_sim::Session;
 
 /// Control teams of mobile robots from one application file.
 #[derive(Parser)]
@@ -250,13 +251,13 @@ fn sim(
     let mut session = Session::new(loaded.app, seed);
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
-            if let Err(e) = session.runtime.activate_strategy(&b.id) {
+            if let Err(e) = session.activate(&b.id) {
                 eprintln!("note: not activating {:?}: {e}", b.id);
             }
         }
     } else {
         for id in activate {
-            if let Err(e) = session.runtime.activate_strategy(id) {
+            if let Err(e) = session.activate(id) {
                 eprintln!("error: {e}");
                 return Err(FAILED);
             }
@@ -264,7 +265,10 @@ fn sim(
     }
     let mut trace_out = match trace_path {
         Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
+            Ok(f) => Some(trace::Writer::new(
+                std::io::BufWriter::new(f),
+                &mut session.runtime,
+            )),
             Err(e) => {
                 eprintln!("error: cannot create {}: {e}", p.display());
                 return Err(USAGE);
@@ -280,7 +284,7 @@ fn sim(
         tracks.record(&s.world);
         if let Some(out) = trace_out.as_mut() {
             let truth = |h| s.world.pose(h).to_array();
-            if let Err(e) = trace::write_frame(out, &app, &s.runtime, Some(&truth)) {
+            if let Err(e) = out.frame(&s.runtime, Some(&truth)) {
                 io_error.get_or_insert(e);
             }
         }

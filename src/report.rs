@@ -9,11 +9,10 @@ use easyrobots_config::Diagnostic;
 use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
 use easyrobots_core::Twist;
-use easyrobots_sim::World;
+use easyrobots_sim::{Session, World};
 use serde_json::{json, Value};
 
 use crate::plot::Track;
-use crate::session::Session;
 
 /// " (did you mean …?)" for the closest of `candidates`, or nothing.
 pub fn suggest<'a>(wanted: &str, candidates: impl Iterator<Item = &'a str>) -> String {

@@ -128,7 +128,7 @@ pub fn run_chase(xml: &str, world_xml: Option<&str>, seconds: f64) -> ChaseRun {
     let ball0 = s.world.pose(ball);
     let a = (start.x, start.y);
     let b = (ball0.x, ball0.y);
-    s.runtime.activate_strategy("chaseBall").expect("activate");
+    s.activate("chaseBall").expect("activate");
     let mut max_deviation: f64 = 0.0;
     let mut worst: f64 = f64::NEG_INFINITY;
     let mut final_speed: f64 = 0.0;

@@ -287,7 +287,7 @@ fn sim_trace_lines_are_json_frames() {
         lines += 1;
     }
     // One frame per simulation step, and a step is at most MAX_STEP (20 ms): at least 50.
-    let at_least = (1.0 / easyrobots::session::MAX_STEP.as_secs_f64()).floor() as usize;
+    let at_least = (1.0 / easyrobots_sim::MAX_STEP.as_secs_f64()).floor() as usize;
     assert!(lines >= at_least, "{lines} frames in 1 s");
     assert!((last_t - 1.0).abs() < 1e-9, "ends at {last_t}");
 }

@@ -3,9 +3,9 @@
 
 use std::time::Duration;
 
-use easyrobots::session::MAX_STEP;
 use easyrobots_core::Twist;
 use easyrobots_runtime::RuntimeError;
+use easyrobots_sim::MAX_STEP;
 
 use crate::util::*;
 
@@ -37,12 +37,9 @@ const PERIOD: Duration = Duration::from_millis(16);
 #[test]
 fn a_second_behaviour_on_the_same_robot_is_refused_naming_both() {
     let mut s = session(XML);
-    s.runtime
-        .activate_strategy("sweepLeft")
-        .expect("the first one");
+    s.activate("sweepLeft").expect("the first one");
     let err = s
-        .runtime
-        .activate_strategy("sweepRight")
+        .activate("sweepRight")
         .expect_err("the second behaviour on rover must be refused");
     assert!(matches!(err, RuntimeError::Conflict { .. }), "{err:?}");
     let message = err.to_string();
@@ -85,7 +82,7 @@ fn the_command_line_refuses_two_behaviours_on_one_robot() {
 fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     let mut s = session(XML);
     let robot = entity(&s, "rover");
-    s.runtime.activate_strategy("sweepLeft").expect("activate");
+    s.activate("sweepLeft").expect("activate");
     s.run_until(secs(1.0), |_| {});
     assert!(
         (speed(s.world.twist(robot)) - 1.0).abs() < 0.02,
@@ -95,10 +92,10 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     let p_off = s.world.pose(robot);
     let t_off = s.now();
 
-    s.runtime
-        .deactivate_strategy("sweepLeft")
-        .expect("deactivate");
+    s.deactivate("sweepLeft").expect("deactivate");
     assert_eq!(s.runtime.robot(robot).expect("a robot").twist, Twist::ZERO);
+    // The simulated motor has its zero already, before the world moves again.
+    assert_eq!(s.world.command(robot), Twist::ZERO);
     assert_eq!(s.runtime.active().count(), 0);
 
     s.step(t_off + MAX_STEP);
@@ -125,9 +122,7 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     s.run_until(deadline + secs(1.0), |_| {});
     assert!(dist(p_stopped, s.world.pose(robot)) < 1e-3);
 
-    s.runtime
-        .activate_strategy("sweepRight")
-        .expect("the robot is free again");
+    s.activate("sweepRight").expect("the robot is free again");
     s.run_until(deadline + secs(2.0), |_| {});
     assert!(
         s.world.pose(robot).x > p_stopped.x + 0.5,

@@ -26,7 +26,7 @@ fn the_same_seed_gives_the_same_trace_byte_for_byte() {
     let b = trace(7);
     assert!(!a.is_empty());
     // 2 s with a simulation step of at most MAX_STEP (20 ms): at least 100 frames.
-    let at_least = (2.0 / easyrobots::session::MAX_STEP.as_secs_f64()).floor() as usize;
+    let at_least = (2.0 / easyrobots_sim::MAX_STEP.as_secs_f64()).floor() as usize;
     assert!(a.iter().filter(|&&c| c == b'\n').count() >= at_least);
     assert!(a == b, "two runs with seed 7 differ");
 }

@@ -37,7 +37,7 @@ fn a_differential_robot_facing_away_turns_round_and_reaches_its_target() {
     assert!((start.theta.abs() - std::f64::consts::PI).abs() < 1e-3);
     let start_distance = dist_to(start, TARGET);
     assert!((start_distance - 10f64.sqrt()).abs() < 1e-9);
-    s.runtime.activate_strategy("goTo").expect("activate");
+    s.activate("goTo").expect("activate");
     let mut worst_sideways: f64 = 0.0;
     let mut closest = start_distance;
     let mut finished_at = None;

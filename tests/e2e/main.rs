@@ -1,5 +1,5 @@
 //! End-to-end tests: applications written as XML, loaded with the config crate, run in the
-//! built-in simulator through `easyrobots::session::Session` or the `easyrobots` binary, and
+//! built-in simulator through `easyrobots_sim::Session` or the `easyrobots` binary, and
 //! checked against ground truth and numbers worked out by hand.
 
 mod chase;

@@ -75,7 +75,7 @@ impl Visits {
     }
 }
 
-fn state(s: &easyrobots::session::Session) -> BehaviourState {
+fn state(s: &easyrobots_sim::Session) -> BehaviourState {
     s.runtime.behaviours()[0].state.clone()
 }
 
@@ -91,7 +91,7 @@ fn a_two_lap_tour_visits_every_corner_in_order_twice_and_stops_on_the_last() {
     let mut s = session(&tour_xml(2, false));
     let robot = entity(&s, "rover");
     assert_eq!(at_corner(s.world.pose(robot)), None, "starts off the tour");
-    s.runtime.activate_strategy("square").expect("activate");
+    s.activate("square").expect("activate");
     let mut visits = Visits::new();
     let mut finished_at = None;
     s.run_until(secs(30.0), |s| {
@@ -133,7 +133,7 @@ fn a_two_lap_tour_visits_every_corner_in_order_twice_and_stops_on_the_last() {
 fn a_looping_tour_keeps_going() {
     let mut s = session(&tour_xml(1, true));
     let robot = entity(&s, "rover");
-    s.runtime.activate_strategy("square").expect("activate");
+    s.activate("square").expect("activate");
     let mut visits = Visits::new();
     let mut ever_finished = false;
     s.run_until(secs(40.0), |s| {

@@ -6,10 +6,10 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use easyrobots::session::Session;
 use easyrobots_config::{parse_str, Origin};
 use easyrobots_core::model::{Application, EntityHandle, SensorHandle};
 use easyrobots_core::{Pose, Twist};
+use easyrobots_sim::Session;
 
 /// Loads an application from XML text; a load error fails the test with the rendered
 /// diagnostics.

@@ -3,8 +3,8 @@
 
 use std::time::Duration;
 
-use easyrobots::session::MAX_STEP;
 use easyrobots_core::Twist;
+use easyrobots_sim::MAX_STEP;
 
 use crate::util::*;
 
@@ -62,7 +62,7 @@ fn a_robot_without_vision_is_stopped_in_time_and_resumes_when_vision_returns() {
     let mut s = session(XML);
     let robot = entity(&s, "rover");
     let vision = sensor(&s, "vision");
-    s.runtime.activate_strategy("cross").expect("activate");
+    s.activate("cross").expect("activate");
 
     let t_cut = secs(1.0);
     s.run_until(t_cut, |_| {});

@@ -129,7 +129,13 @@ fn unknown_behaviour_suggests_a_close_id() {
         "there is no behaviour \"chsae\" (did you mean `chase`?)"
     );
     let err = rt.deactivate("chsae", &mut NoSinkRecorder).unwrap_err();
-    assert!(matches!(err, RuntimeError::Unknown { kind: "behaviour", .. }));
+    assert!(matches!(
+        err,
+        RuntimeError::Unknown {
+            kind: "behaviour",
+            ..
+        }
+    ));
 }
 
 #[test]
@@ -559,7 +565,9 @@ fn stop_all_deactivates_everything_and_stops_every_robot() {
 fn swapped_app() -> Application {
     let a = app();
     let mut b = Application::default();
-    let vision = b.sensors.insert(a.sensors.get(SensorHandle::from_index(0)).clone());
+    let vision = b
+        .sensors
+        .insert(a.sensors.get(SensorHandle::from_index(0)).clone());
     let mut take = |h: EntityHandle| {
         let mut e = a.entities.get(h).clone();
         e.sensor = vision;
@@ -721,7 +729,10 @@ fn a_pose_stamped_in_the_future_goes_stale_after_stale_after_from_its_arrival() 
         .expect("the stale rule stopped r2")
         .2;
     assert_eq!(last_moving, ms(350));
-    assert!(first_stop > ms(350) && first_stop < ms(351), "{first_stop:?}");
+    assert!(
+        first_stop > ms(350) && first_stop < ms(351),
+        "{first_stop:?}"
+    );
     assert!(rt.robot(R2).unwrap().stale);
 }
 
@@ -734,12 +745,20 @@ fn push_pose_stamps_the_time_it_is_called_with() {
     rt.push_pose("vision", "r2", Pose::new(1.0, 0.0, 0.0), ms(180))
         .unwrap();
     assert_eq!(rt.observation(R2).unwrap().measured_at, ms(180));
-    assert_eq!(rt.sensor_stats(SensorHandle::from_index(0)).unwrap().future_stamped, 0);
+    assert_eq!(
+        rt.sensor_stats(SensorHandle::from_index(0))
+            .unwrap()
+            .future_stamped,
+        0
+    );
     // So r2, driven from 180 ms, is stale only after 430 ms.
     rt.advance(ms(180), &mut sink);
     rt.activate("solo").unwrap();
     rt.advance(ms(430), &mut sink);
-    assert_eq!(sink.0.last().unwrap(), &(R2, Twist::new(0.0, 0.5, 0.0), ms(430)));
+    assert_eq!(
+        sink.0.last().unwrap(),
+        &(R2, Twist::new(0.0, 0.5, 0.0), ms(430))
+    );
     assert!(!rt.robot(R2).unwrap().stale);
     // A time earlier than the runtime's is taken as the runtime's: a pose cannot arrive in
     // its past.

@@ -26,7 +26,10 @@ fn scene(latency: Duration) -> (Scene, EntityHandle, EntityHandle) {
     });
     let a = s.robot("a", Drive::Holonomic, Some(Pose::new(0.0, 0.0, 0.0)));
     let b = s.robot("b", Drive::Holonomic, Some(Pose::new(1.0, 1.0, 0.0)));
-    for (id, robot, v) in [("left", a, Vec2::new(-0.4, 0.0)), ("up", b, Vec2::new(0.0, 0.3))] {
+    for (id, robot, v) in [
+        ("left", a, Vec2::new(-0.4, 0.0)),
+        ("up", b, Vec2::new(0.0, 0.3)),
+    ] {
         s.app.behaviours.insert(Behaviour {
             id: id.into(),
             period: Duration::from_millis(16),
@@ -93,8 +96,16 @@ fn vision_reaches_the_runtime_stamped_no_later_than_it_arrived() {
         let stats = session.runtime.sensor_stats(camera).unwrap();
         // Period 10 ms: captures at 0, 10, …, 1000 ms of two robots, minus those still in
         // flight at the end.
-        let in_flight = if latency_ms == 0 { 0 } else { latency_ms.div_ceil(10) };
-        assert_eq!(stats.delivered, 2 * (101 - in_flight), "latency {latency_ms} ms");
+        let in_flight = if latency_ms == 0 {
+            0
+        } else {
+            latency_ms.div_ceil(10)
+        };
+        assert_eq!(
+            stats.delivered,
+            2 * (101 - in_flight),
+            "latency {latency_ms} ms"
+        );
         assert_eq!(stats.future_stamped, 0, "latency {latency_ms} ms");
         // The belief is as old as the latency at most (plus one period between captures).
         let age = session.now() - session.runtime.observation(a).unwrap().measured_at;
