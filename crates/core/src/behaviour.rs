@@ -91,14 +91,6 @@ pub enum BehaviourError {
     /// The behaviour's own failure, in its own words.
     #[error("{0}")]
     Failed(String),
-    /// It returned a twist that is not finite.
-    #[error("returned a non-finite twist {twist:?} for robot {robot:?}")]
-    NonFinite {
-        /// The robot.
-        robot: EntityHandle,
-        /// The twist.
-        twist: Twist,
-    },
 }
 
 /// The commands of one tick: a global twist per controlled robot, in the order of

@@ -18,12 +18,3 @@ pub mod text;
 pub mod waypoints;
 
 pub use geometry::{Pose, Twist, Vec2};
-
-/// A source of time: a [`Duration`](std::time::Duration) since the start of a run.
-///
-/// The runtime reads time only through this trait: the wall clock for real robots, the
-/// simulator's clock in simulation, a hand-moved clock in tests.
-pub trait Clock: Send + Sync {
-    /// The current time.
-    fn now(&self) -> std::time::Duration;
-}
