@@ -510,7 +510,8 @@ impl Runtime {
         )
     }
 
-    /// What is believed of an entity now.
+    /// What is believed of an entity now. Readers take handles of the running application
+    /// ([`app`](Runtime::app), or the latest [`EventKind::Application`] an observer received).
     pub fn observation(&self, entity: EntityHandle) -> Option<Observation> {
         self.sensing.observation(entity)
     }
