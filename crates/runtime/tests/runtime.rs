@@ -796,3 +796,26 @@ fn bad_measurements_are_counted_per_sensor() {
     );
     assert_eq!(rt.sensor_stats(SensorHandle::from_index(7)), None);
 }
+
+#[test]
+fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
+    let mut a = app();
+    a.behaviours.insert(Behaviour {
+        id: "mine".into(),
+        period: ms(10),
+        controlled: vec![R1],
+        referenced: vec![],
+        kind: BehaviourKind::Java {
+            file: "Clase.java".into(),
+        },
+    });
+    let mut rt = Runtime::new(a);
+    let err = rt.activate("mine").unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "behaviour \"mine\" is a JavaStrategy, which this build cannot run yet"
+    );
+    assert_eq!(rt.active().count(), 0);
+    // r1 is still free.
+    rt.activate("chase").unwrap();
+}
