@@ -41,7 +41,11 @@ fn main() {
     // test of the harness: a few iterations, no figures. A filter naming another bench means
     // "not me".
     let bench = std::env::args().any(|a| a == "--bench");
-    let (warm_up, iterations) = if bench { (WARM_UP, ITERATIONS) } else { (10, 100) };
+    let (warm_up, iterations) = if bench {
+        (WARM_UP, ITERATIONS)
+    } else {
+        (10, 100)
+    };
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with("--"))

@@ -1,0 +1,198 @@
+//! Each file in `examples/` does what the README's table says it does, run as a user runs it:
+//! `easyrobots sim FILE --for … --trace …` with no `--activate` (every behaviour on), judged
+//! from the trace's ground truth.
+
+use std::collections::BTreeMap;
+
+use serde_json::Value;
+
+use crate::util::*;
+
+/// One trace frame: time and the true poses.
+struct Frame {
+    t: f64,
+    truth: BTreeMap<String, [f64; 3]>,
+    active: Vec<String>,
+}
+
+/// Runs an example through the binary for `seconds` and returns its trace.
+fn run_example(name: &str, seconds: u32) -> Vec<Frame> {
+    let trace = TempFile::new(&format!("{name}.jsonl"));
+    let out = easyrobots([
+        "sim".to_owned(),
+        format!("examples/{name}"),
+        "--for".to_owned(),
+        format!("{seconds}s"),
+        "--trace".to_owned(),
+        trace.path().display().to_string(),
+    ]);
+    assert!(out.status.success(), "{}", describe(&out));
+    let text = std::fs::read_to_string(trace.path()).expect("the trace was written");
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let v: Value = serde_json::from_str(l).expect("each trace line is JSON");
+            let truth = v["truth"]
+                .as_object()
+                .expect("truth")
+                .iter()
+                .map(|(id, p)| {
+                    let p: Vec<f64> = p
+                        .as_array()
+                        .expect("a pose")
+                        .iter()
+                        .map(|x| x.as_f64().expect("a number"))
+                        .collect();
+                    (id.clone(), [p[0], p[1], p[2]])
+                })
+                .collect();
+            let active = v["active"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|s| s.as_str().map(str::to_owned))
+                        .collect()
+                })
+                .unwrap_or_default();
+            Frame {
+                t: v["t"].as_f64().expect("t"),
+                truth,
+                active,
+            }
+        })
+        .collect()
+}
+
+fn at(frames: &[Frame], id: &str, i: usize) -> [f64; 3] {
+    frames[i].truth[id]
+}
+
+fn d2(a: [f64; 3], (x, y): (f64, f64)) -> f64 {
+    (a[0] - x).hypot(a[1] - y)
+}
+
+/// The indices (in order, repeats collapsed) of the points that `id` came within `eps` of.
+fn visits(frames: &[Frame], id: &str, points: &[(f64, f64)], eps: f64) -> Vec<usize> {
+    let mut seq: Vec<usize> = Vec::new();
+    for f in frames {
+        let p = f.truth[id];
+        if let Some(k) = points.iter().position(|&q| d2(p, q) < eps) {
+            if seq.last() != Some(&k) {
+                seq.push(k);
+            }
+        }
+    }
+    seq
+}
+
+/// Path length of an entity over the whole run.
+fn travelled(frames: &[Frame], id: &str) -> f64 {
+    frames
+        .windows(2)
+        .map(|w| d2(w[1].truth[id], (w[0].truth[id][0], w[0].truth[id][1])))
+        .sum()
+}
+
+#[test]
+fn team_attackers_go_for_the_ball_while_the_defenders_patrol_their_half() {
+    let frames = run_example("team.xml", 40);
+    let last = frames.len() - 1;
+    assert!(
+        frames[last].active.iter().any(|a| a == "attack")
+            && frames[last].active.iter().any(|a| a == "patrol"),
+        "both behaviours run by default: {:?}",
+        frames[last].active
+    );
+    // Attackers: each ends closer to the ball than it started, and at least one reaches it.
+    let ball = |i| {
+        let b = at(&frames, "ball", i);
+        (b[0], b[1])
+    };
+    let mut closest = f64::INFINITY;
+    for a in ["attacker1", "attacker2", "attacker3"] {
+        let start = d2(at(&frames, a, 0), ball(0));
+        let end = d2(at(&frames, a, last), ball(last));
+        assert!(
+            end < start,
+            "{a} got no closer to the ball: {start} -> {end}"
+        );
+        closest = closest.min(end);
+    }
+    assert!(closest < 0.35, "no attacker reached the ball: {closest} m");
+    // Defenders: the patrol loop's corners (examples/team.xml); every defender goes round it,
+    // visiting each corner, and stays in its own half (x < 0).
+    let corners = [(-3.5, -1.5), (-1.5, -1.5), (-1.5, 1.5), (-3.5, 1.5)];
+    for d in ["defender1", "defender2", "defender3"] {
+        let seq = visits(&frames, d, &corners, 0.15);
+        let mut seen = seq.clone();
+        seen.sort();
+        seen.dedup();
+        assert_eq!(seen.len(), 4, "{d} visited corners {seq:?}");
+        assert!(travelled(&frames, d) > 8.0, "{d} hardly moved");
+        let max_x = frames
+            .iter()
+            .map(|f| f.truth[d][0])
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(max_x < 0.0, "{d} left its half: x = {max_x}");
+    }
+}
+
+#[test]
+fn square_tour_goes_round_the_square_twice_and_stops_on_the_last_corner() {
+    let frames = run_example("square-tour.xml", 30);
+    let corners = [(1.0, -1.0), (1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0)];
+    let seq = visits(&frames, "rover", &corners, 0.08);
+    // It starts on the last corner (index 3), then tours 0 1 2 3 twice.
+    assert_eq!(seq, vec![3, 0, 1, 2, 3, 0, 1, 2, 3], "corners in order");
+    let last = frames.len() - 1;
+    let end = at(&frames, "rover", last);
+    assert!(d2(end, (-1.0, -1.0)) < 0.08, "ends at {end:?}");
+    // Stopped: it has not moved over the last five seconds.
+    let five_before = frames
+        .iter()
+        .position(|f| f.t >= frames[last].t - 5.0)
+        .unwrap();
+    let moved = d2(end, {
+        let p = at(&frames, "rover", five_before);
+        (p[0], p[1])
+    });
+    assert!(moved < 0.01, "still moving: {moved} m in the last 5 s");
+}
+
+#[test]
+fn differential_robot_facing_away_turns_round_and_reaches_both_waypoints() {
+    let frames = run_example("differential.xml", 30);
+    let start = at(&frames, "tank", 0);
+    // Facing -x at the start: the first waypoint (2, 1) is behind it.
+    assert!(
+        start[2].cos() < -0.99,
+        "starts facing away: θ = {}",
+        start[2]
+    );
+    let seq = visits(&frames, "tank", &[(2.0, 1.0), (2.0, -1.5)], 0.08);
+    assert_eq!(seq, vec![0, 1], "waypoints in order");
+    // A differential robot never moves sideways: between frames its displacement is along its
+    // heading (within the noise of a curved arc).
+    for w in frames.windows(2) {
+        let (a, b) = (w[0].truth["tank"], w[1].truth["tank"]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let sideways = -dx * a[2].sin() + dy * a[2].cos();
+        assert!(sideways.abs() < 2e-3, "slid sideways by {sideways} m");
+    }
+}
+
+#[test]
+fn mecanum_robot_slides_round_its_square_without_turning() {
+    let frames = run_example("mecanum.xml", 20);
+    let corners = [(1.5, 0.0), (1.5, 1.5), (0.0, 1.5), (0.0, 0.0)];
+    let seq = visits(&frames, "mecanum", &corners, 0.08);
+    assert_eq!(seq, vec![3, 0, 1, 2, 3], "corners in order");
+    let worst_turn = frames
+        .iter()
+        .map(|f| f.truth["mecanum"][2].abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst_turn < 0.05,
+        "a slide keeps the heading: turned {worst_turn} rad"
+    );
+}
