@@ -1,6 +1,7 @@
 //! The `easyrobots` command: argument parsing, reports and exit codes. The work is done by the
 //! library crates; this file only wires them to a terminal.
 
+use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -9,7 +10,9 @@ use std::time::{Duration, Instant};
 use clap::{Parser, Subcommand};
 use easyrobots::{plot, report, session::Session, trace};
 use easyrobots_config::{Diagnostic, LoadError, Loaded};
+use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
+use serde_json::Value;
 
 /// Control teams of mobile robots from one application file.
 #[derive(Parser)]
@@ -58,16 +61,20 @@ enum Command {
         /// activated in file order, skipping those whose robots are already taken.
         #[arg(long = "activate", value_name = "ID")]
         activate: Vec<String>,
-        /// Simulated duration: `30s`, `500ms`, `2min`; a bare number is seconds.
-        #[arg(long = "for", value_name = "DURATION", default_value = "10s", value_parser = parse_duration)]
+        /// Simulated duration: `30s`, `500ms`, `2min`, `1h`, `250us`; a bare number is seconds.
+        // Hyphen values are let through so that `-5s` reaches our parser and its message.
+        #[arg(long = "for", value_name = "DURATION", default_value = "10s",
+              value_parser = parse_duration, allow_hyphen_values = true)]
         duration: Duration,
         /// Random seed for vision noise and drop-outs (overrides the file's).
         #[arg(long)]
         seed: Option<u64>,
-        /// Write one JSON object per simulation step to this file (JSON Lines).
+        /// Write one JSON object per simulation step to this file (JSON Lines); a missing
+        /// parent directory is created.
         #[arg(long, value_name = "FILE.jsonl")]
         trace: Option<PathBuf>,
-        /// Draw every entity's trajectory over the field (`.svg` or `.png`).
+        /// Draw every entity's trajectory over the field (`.svg` or `.png`); a missing parent
+        /// directory is created.
         #[arg(long, value_name = "FILE.svg")]
         plot: Option<PathBuf>,
         /// Pace the simulation against the wall clock.
@@ -81,10 +88,92 @@ const FAILED: u8 = 1;
 /// Exit status: usage or I/O error.
 const USAGE: u8 = 2;
 
+/// Why a command failed: printed to stderr, or as `{"error": …}` on stdout with `--json`.
+struct Failure {
+    status: u8,
+    /// "usage", "io", "invalid" or "failed" (see `report::error_json`).
+    kind: &'static str,
+    message: String,
+    help: Option<String>,
+    /// The load error, whose diagnostics say the rest.
+    load: Option<LoadError>,
+}
+
+impl Failure {
+    fn usage(message: impl Into<String>, help: Option<String>) -> Failure {
+        Failure {
+            status: USAGE,
+            kind: "usage",
+            message: message.into(),
+            help,
+            load: None,
+        }
+    }
+
+    fn io(message: impl Into<String>) -> Failure {
+        Failure {
+            status: USAGE,
+            kind: "io",
+            message: message.into(),
+            help: None,
+            load: None,
+        }
+    }
+
+    fn failed(message: impl Into<String>) -> Failure {
+        Failure {
+            status: FAILED,
+            kind: "failed",
+            message: message.into(),
+            help: None,
+            load: None,
+        }
+    }
+
+    fn load(e: LoadError) -> Failure {
+        let (status, kind) = match &e {
+            LoadError::Invalid { .. } => (FAILED, "invalid"),
+            LoadError::Io { .. } => (USAGE, "io"),
+            _ => (USAGE, "usage"),
+        };
+        Failure {
+            status,
+            kind,
+            message: e.to_string(),
+            help: None,
+            load: Some(e),
+        }
+    }
+
+    fn json(&self) -> Value {
+        let diagnostics = self.load.as_ref().map(LoadError::errors).unwrap_or(&[]);
+        let mut v = report::error_json(self.kind, &self.message, self.help.as_deref(), diagnostics);
+        if let Some(e) = &self.load {
+            v["warnings"] = e.warnings().iter().map(report::diagnostic_json).collect();
+        }
+        v
+    }
+
+    fn print(&self) {
+        if let Some(e) = &self.load {
+            eprint!("{}", e.render(color()));
+            return;
+        }
+        eprintln!("error: {}", self.message);
+        if let Some(help) = &self.help {
+            eprintln!("  help: {help}");
+        }
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Check { file, json } => check(&file, json),
+    let args: Vec<OsString> = std::env::args_os().collect();
+    let cli = match Cli::try_parse_from(&args) {
+        Ok(cli) => cli,
+        Err(e) => return clap_error(e, wants_json(&args)),
+    };
+    let (json, result) = match cli.command {
+        Command::Check { file, json } => (json, check(&file, json)),
         Command::Wheels {
             file,
             robot,
@@ -92,7 +181,7 @@ fn main() -> ExitCode {
             vy,
             omega,
             json,
-        } => wheels(&file, &robot, Twist::new(vx, vy, omega), json),
+        } => (json, wheels(&file, &robot, Twist::new(vx, vy, omega), json)),
         Command::Sim {
             file,
             activate,
@@ -101,20 +190,71 @@ fn main() -> ExitCode {
             trace,
             plot,
             realtime,
-        } => sim(
-            &file,
-            &activate,
-            duration,
-            seed,
-            trace.as_deref(),
-            plot.as_deref(),
-            realtime,
+        } => (
+            false,
+            sim(
+                &file,
+                &activate,
+                duration,
+                seed,
+                trace.as_deref(),
+                plot.as_deref(),
+                realtime,
+            ),
         ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(code) => ExitCode::from(code),
+        Err(f) => {
+            if json {
+                print_json(&f.json());
+            } else {
+                f.print();
+            }
+            ExitCode::from(f.status)
+        }
     }
+}
+
+/// True when `--json` was asked for, before any `--`: clap's own errors then become JSON too.
+fn wants_json(args: &[OsString]) -> bool {
+    args.iter()
+        .skip(1)
+        .take_while(|a| *a != "--")
+        .any(|a| a == "--json")
+}
+
+/// Clap's errors and help: as clap prints them, or as `{"error": …}` with `--json`.
+fn clap_error(e: clap::Error, json: bool) -> ExitCode {
+    use clap::error::ErrorKind;
+    let informational = matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    );
+    if !json || informational {
+        e.exit();
+    }
+    // Clap's text is "error: MESSAGE", then usage and a hint; the message is the first line.
+    let rendered = e.render().to_string();
+    let mut lines = rendered.lines().filter(|l| !l.trim().is_empty());
+    let message = lines
+        .next()
+        .unwrap_or("")
+        .trim_start_matches("error: ")
+        .to_owned();
+    let help: Vec<&str> = lines.map(str::trim).collect();
+    let f = Failure::usage(message, (!help.is_empty()).then(|| help.join("\n")));
+    print_json(&f.json());
+    ExitCode::from(USAGE)
+}
+
+fn print_json(v: &Value) {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(v).expect("JSON values serialise")
+    );
 }
 
 fn parse_finite(s: &str) -> Result<f64, String> {
@@ -125,48 +265,28 @@ fn parse_finite(s: &str) -> Result<f64, String> {
     }
 }
 
+/// `--for`: the one duration parser, a bare number in seconds.
 fn parse_duration(s: &str) -> Result<Duration, String> {
-    let s = s.trim();
-    let split = s.find(|c: char| c.is_ascii_alphabetic()).unwrap_or(s.len());
-    let (number, unit) = s.split_at(split);
-    let value: f64 = number
-        .trim()
-        .parse()
-        .map_err(|_| format!("not a duration: {s:?}"))?;
-    let seconds = match unit.trim() {
-        "" | "s" => value,
-        "ms" => value / 1e3,
-        "us" => value / 1e6,
-        "min" | "m" => value * 60.0,
-        "h" => value * 3600.0,
-        other => return Err(format!("unknown unit {other:?} (use s, ms, us, min or h)")),
-    };
-    Duration::try_from_secs_f64(seconds).map_err(|_| format!("not a usable duration: {s:?}"))
+    text::parse_duration(s, DefaultUnit::Seconds)
+        .map(|p| p.duration)
+        .map_err(|e| format!("{}\n  help: {}", e.label, e.help))
 }
 
 fn color() -> bool {
     std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none()
 }
 
-/// Loads a file, printing diagnostics to stderr; the error is the exit status.
-fn load(file: &Path) -> Result<Loaded, u8> {
-    match easyrobots_config::load(file) {
-        Ok(loaded) => {
-            print_warnings(file, &loaded.warnings);
-            Ok(loaded)
-        }
-        Err(e) => {
-            eprint!("{}", e.render(color()));
-            Err(exit_status(&e))
-        }
+/// Loads a file; warnings go to stderr.
+fn load(file: &Path) -> Result<Loaded, Failure> {
+    if file.is_dir() {
+        return Err(Failure::usage(
+            format!("{} is a directory, not an application file", file.display()),
+            Some("give the path of an .xml file, e.g. examples/chase.xml".to_owned()),
+        ));
     }
-}
-
-fn exit_status(e: &LoadError) -> u8 {
-    match e {
-        LoadError::Invalid { .. } => FAILED,
-        _ => USAGE,
-    }
+    let loaded = easyrobots_config::load(file).map_err(Failure::load)?;
+    print_warnings(file, &loaded.warnings);
+    Ok(loaded)
 }
 
 fn print_warnings(file: &Path, warnings: &[Diagnostic]) {
@@ -179,46 +299,47 @@ fn print_warnings(file: &Path, warnings: &[Diagnostic]) {
     }
 }
 
-fn check(file: &Path, json: bool) -> Result<(), u8> {
+fn check(file: &Path, json: bool) -> Result<(), Failure> {
     if !json {
         let loaded = load(file)?;
         print!("{}", report::summary(&loaded.app, file));
         return Ok(());
     }
-    let (value, status) = match easyrobots_config::load(file) {
-        Ok(loaded) => (
-            report::check_json(file, Some(&loaded.app), &[], &loaded.warnings, None),
-            Ok(()),
-        ),
-        Err(e) => {
-            let fatal = match &e {
-                LoadError::Invalid { .. } => None,
-                other => Some(other.to_string()),
-            };
-            let v = report::check_json(file, None, e.errors(), e.warnings(), fatal);
-            (v, Err(exit_status(&e)))
+    if file.is_dir() {
+        return load(file).map(|_| ());
+    }
+    match easyrobots_config::load(file) {
+        Ok(loaded) => {
+            print_json(&report::check_json(file, &loaded.app, &loaded.warnings));
+            Ok(())
         }
-    };
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&value).expect("JSON values serialise")
-    );
-    status
+        Err(e) => Err(Failure::load(e)),
+    }
 }
 
-fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), u8> {
+fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), Failure> {
     let loaded = load(file)?;
     let app = &loaded.app;
+    let robot_ids: Vec<&str> = app.robots().map(|r| r.1.id.as_str()).collect();
     let Some(handle) = app.entities.find(robot) else {
-        eprintln!(
-            "error: there is no entity {robot:?}{}",
-            report::suggest(robot, app.robots().map(|r| r.1.id.as_str()))
-        );
-        return Err(USAGE);
+        return Err(Failure::usage(
+            format!("there is no robot {robot:?}"),
+            Some(text::did_you_mean(
+                robot,
+                robot_ids.iter().copied(),
+                "robot",
+            )),
+        ));
     };
     let Some(spec) = app.entities[handle].robot() else {
-        eprintln!("error: {robot:?} is not a robot, it is a tracked object");
-        return Err(USAGE);
+        return Err(Failure::usage(
+            format!("{robot:?} is a tracked object, not a robot"),
+            Some(text::did_you_mean(
+                robot,
+                robot_ids.iter().copied(),
+                "robot",
+            )),
+        ));
     };
     let command = spec.drive.command(twist, &spec.limits);
     if json {
@@ -236,6 +357,20 @@ fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), u8> 
     Ok(())
 }
 
+/// Creates the parent directory of an output file if it is missing, so that `--plot
+/// out/chase.svg` works in a fresh clone.
+fn create_parent(path: &Path) -> Result<(), Failure> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => std::fs::create_dir_all(dir).map_err(|e| {
+            Failure::io(format!(
+                "cannot create the directory {}: {e}",
+                dir.display()
+            ))
+        }),
+        _ => Ok(()),
+    }
+}
+
 fn sim(
     file: &Path,
     activate: &[String],
@@ -244,9 +379,40 @@ fn sim(
     trace_path: Option<&Path>,
     plot_path: Option<&Path>,
     realtime: bool,
-) -> Result<(), u8> {
+) -> Result<(), Failure> {
+    // Usage errors first: nothing should run for minutes and then refuse the plot's name.
+    if let Some(p) = plot_path {
+        plot::Format::of(p).map_err(|e| Failure::usage(e, None))?;
+    }
     let loaded = load(file)?;
     let app = std::sync::Arc::new(loaded.app.clone());
+    for id in activate {
+        if app.behaviours.find(id).is_none() {
+            return Err(Failure::usage(
+                format!("there is no behaviour {id:?}"),
+                Some(text::did_you_mean(
+                    id,
+                    app.behaviours
+                        .iter()
+                        .map(|(_, b)| b.id.as_str())
+                        .collect::<Vec<_>>(),
+                    "behaviour",
+                )),
+            ));
+        }
+    }
+    if let Some(p) = plot_path {
+        create_parent(p)?;
+    }
+    let mut trace_out = match trace_path {
+        Some(p) => {
+            create_parent(p)?;
+            let f = std::fs::File::create(p)
+                .map_err(|e| Failure::io(format!("cannot create {}: {e}", p.display())))?;
+            Some(std::io::BufWriter::new(f))
+        }
+        None => None,
+    };
     let mut session = Session::new(loaded.app, seed);
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
@@ -256,22 +422,12 @@ fn sim(
         }
     } else {
         for id in activate {
-            if let Err(e) = session.runtime.activate_strategy(id) {
-                eprintln!("error: {e}");
-                return Err(FAILED);
-            }
+            session
+                .runtime
+                .activate_strategy(id)
+                .map_err(|e| Failure::failed(e.to_string()))?;
         }
     }
-    let mut trace_out = match trace_path {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Some(std::io::BufWriter::new(f)),
-            Err(e) => {
-                eprintln!("error: cannot create {}: {e}", p.display());
-                return Err(USAGE);
-            }
-        },
-        None => None,
-    };
     let mut tracks = report::Tracks::new(&app, &session.world);
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
@@ -304,7 +460,7 @@ fn sim(
         if let Some(b) = &bar {
             if s.steps() % 256 == 0 {
                 b.set_position(s.now().as_millis() as u64);
-                b.set_message(format!("{:.1} s", s.now().as_secs_f64()));
+                b.set_message(text::human_duration(s.now()));
             }
         }
     });
@@ -318,27 +474,39 @@ fn sim(
         }
     }
     if let Some(e) = io_error {
-        eprintln!("error: writing the trace: {e}");
-        return Err(USAGE);
+        return Err(Failure::io(format!("writing the trace: {e}")));
     }
     if let Some(p) = plot_path {
-        let (length, width) = session.world.field();
-        if let Err(e) = plot::draw(p, length, width, &tracks.finish(&session.world)) {
-            eprintln!("error: {e}");
-            return Err(USAGE);
-        }
+        let tracks = tracks.finish(&session.world);
+        let scene = plot::Scene {
+            title: format!(
+                "{} — {} simulated, seed {}",
+                file.display(),
+                text::human_duration(session.now()),
+                session.settings.seed
+            ),
+            field: session.world.field(),
+            tracks: &tracks,
+        };
+        plot::draw(p, &scene).map_err(Failure::io)?;
     }
     let summary = report::sim_summary(&app, &session, &tracks, wall);
     print!("{summary}");
     std::io::stdout().flush().ok();
-    let failed = session
+    let failed: Vec<String> = session
         .runtime
         .behaviours()
-        .iter()
-        .any(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)));
-    if failed {
-        Err(FAILED)
-    } else {
+        .into_iter()
+        .filter(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)))
+        .map(|b| b.id)
+        .collect();
+    if failed.is_empty() {
         Ok(())
+    } else {
+        Err(Failure::failed(format!(
+            "{} failed: {}",
+            text::plural(failed.len(), "behaviour"),
+            text::list(failed.iter().map(|id| format!("{id:?}")), 8)
+        )))
     }
 }

@@ -1,116 +1,815 @@
 //! `--plot`: the trajectories of every entity over the field, as SVG or PNG (by extension).
+//!
+//! A plot explains itself: a title (file, simulated time, seed), axes in metres, a legend that
+//! maps each colour to its entity, start and end markers, and labels that never overlap. Its
+//! size is in pixels whatever the field's size in metres, so a 20 km field draws as fast as a
+//! 9 m one. Text is drawn with a bundled font (DejaVu Sans, `assets/fonts/`), so a PNG has
+//! text on a machine with no fonts installed and looks the same everywhere.
 
 use std::path::Path;
 
-use plotters::coord::types::RangedCoordf64;
+use easyrobots_core::text;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::{register_font, FontStyle};
+
+/// What an entity is, for its colour and markers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A robot: drawn with a heading line at the end.
+    Robot,
+    /// A rolling ball.
+    Ball,
+    /// Any other tracked object.
+    Object,
+}
 
 /// One entity's track.
+#[derive(Debug, Clone)]
 pub struct Track {
-    /// The entity's id, for the legend.
+    /// The entity's id, for the legend and the label.
     pub id: String,
-    /// True for robots (drawn with a heading arrow at the end).
-    pub robot: bool,
+    /// What it is.
+    pub kind: Kind,
     /// Body radius, metres.
     pub radius: f64,
-    /// Positions over time, with the final heading last.
+    /// Positions over time, first to last.
     pub points: Vec<(f64, f64)>,
     /// Final heading, radians.
     pub heading: f64,
 }
 
+/// Everything a plot shows.
+#[derive(Debug, Clone)]
+pub struct Scene<'a> {
+    /// The title line, e.g. "chase.xml — 20 s simulated, seed 7".
+    pub title: String,
+    /// Field length (X) and width (Y), metres, centred on the origin.
+    pub field: (f64, f64),
+    /// One track per entity.
+    pub tracks: &'a [Track],
+}
+
+/// The file formats the plotter writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Scalable vector graphics (`.svg`).
+    Svg,
+    /// A bitmap (`.png`).
+    Png,
+}
+
+impl Format {
+    /// The format a path's extension names (case-insensitive), or why there is none: the
+    /// message a usage error shows.
+    pub fn of(path: &Path) -> Result<Format, String> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        match ext.to_ascii_lowercase().as_str() {
+            "svg" => Ok(Format::Svg),
+            "png" => Ok(Format::Png),
+            "" => Err(format!(
+                "cannot tell the plot's format: {} has no extension (use .svg or .png)",
+                path.display()
+            )),
+            other => Err(format!(
+                "cannot write a plot as .{other}: {} (use .svg or .png)",
+                path.display()
+            )),
+        }
+    }
+}
+
+/// Draws the scene into `path`, in the format its extension names.
+pub fn draw(path: &Path, scene: &Scene) -> Result<(), String> {
+    let bytes = match Format::of(path)? {
+        Format::Svg => render_svg(scene)?.into_bytes(),
+        Format::Png => render_png(scene)?,
+    };
+    std::fs::write(path, bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// The scene as an SVG document.
+pub fn render_svg(scene: &Scene) -> Result<String, String> {
+    font_registered()?;
+    let layout = Layout::of(scene);
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, layout.canvas).into_drawing_area();
+        paint(&root, scene, &layout).map_err(|e| format!("cannot draw the plot: {e}"))?;
+    }
+    Ok(out)
+}
+
+/// The scene as PNG bytes.
+pub fn render_png(scene: &Scene) -> Result<Vec<u8>, String> {
+    font_registered()?;
+    let layout = Layout::of(scene);
+    let (w, h) = layout.canvas;
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, layout.canvas).into_drawing_area();
+        paint(&root, scene, &layout).map_err(|e| format!("cannot draw the plot: {e}"))?;
+    }
+    let mut png_bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut png_bytes, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder
+        .write_header()
+        .and_then(|mut writer| writer.write_image_data(&rgb))
+        .map_err(|e| format!("cannot encode the PNG: {e}"))?;
+    Ok(png_bytes)
+}
+
+// Pixel sizes of the parts of a plot. The plotting area is at most MAX_PLOT, at least
+// MIN_PLOT on each side; the rest is fixed, so the canvas never depends on metres.
+const MAX_PLOT: (u32, u32) = (900, 640);
+const MIN_PLOT: u32 = 280;
+const TITLE_H: u32 = 44;
+const LEGEND_W: u32 = 220;
+const MARGIN: u32 = 12;
+const X_LABELS_H: u32 = 44;
+const Y_LABELS_W: u32 = 64;
+const FONT: &str = "sans-serif";
+/// Labels are tried for this many entities at most; with more, the legend names them.
+const MAX_LABELS: usize = 40;
+const LABEL_MAX_W: u32 = 160;
+
+/// The canvas and the metres it shows, with one scale on both axes.
+struct Layout {
+    canvas: (u32, u32),
+    x: (f64, f64),
+    y: (f64, f64),
+    /// Metres per pixel.
+    m_per_px: f64,
+}
+
+impl Layout {
+    fn of(scene: &Scene) -> Layout {
+        let (fx, fy) = (finite_half(scene.field.0), finite_half(scene.field.1));
+        let (mut x0, mut x1, mut y0, mut y1) = (-fx, fx, -fy, fy);
+        for t in scene.tracks {
+            let r = finite_half(2.0 * t.radius);
+            for &(x, y) in t
+                .points
+                .iter()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+            {
+                x0 = x0.min(x - r);
+                x1 = x1.max(x + r);
+                y0 = y0.min(y - r);
+                y1 = y1.max(y + r);
+            }
+        }
+        // A field of zero size (or no field at all) still gets a metre to show.
+        let span = (x1 - x0).max(y1 - y0).max(1.0);
+        let pad = span * 0.03;
+        let (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+        let (dx, dy) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+        let aspect = dx / dy;
+        let (max_w, max_h) = (MAX_PLOT.0 as f64, MAX_PLOT.1 as f64);
+        let (pw, ph) = if aspect >= max_w / max_h {
+            (max_w, (max_w / aspect).clamp(MIN_PLOT as f64, max_h))
+        } else {
+            ((max_h * aspect).clamp(MIN_PLOT as f64, max_w), max_h)
+        };
+        let (pw, ph) = (pw.round(), ph.round());
+        // One scale for both axes: widen the short direction about its centre.
+        let m_per_px = (dx / pw).max(dy / ph);
+        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+        let (hx, hy) = (m_per_px * pw / 2.0, m_per_px * ph / 2.0);
+        Layout {
+            canvas: (
+                pw as u32 + Y_LABELS_W + 2 * MARGIN + LEGEND_W,
+                ph as u32 + X_LABELS_H + 2 * MARGIN + TITLE_H,
+            ),
+            x: (cx - hx, cx + hx),
+            y: (cy - hy, cy + hy),
+            m_per_px,
+        }
+    }
+}
+
+/// Half of a size, or 0 when it is not a usable number.
+fn finite_half(v: f64) -> f64 {
+    if v.is_finite() && v > 0.0 {
+        v / 2.0
+    } else {
+        0.0
+    }
+}
+
+// The tab10 palette without its orange (the ball's) and grey (other objects').
 const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
+const BALL: RGBColor = RGBColor(255, 127, 14);
+const OBJECT: RGBColor = RGBColor(90, 90, 90);
+const FIELD: RGBColor = RGBColor(226, 240, 224);
+const WALL: RGBColor = RGBColor(46, 110, 60);
+const INK: RGBColor = RGBColor(30, 30, 30);
 
-/// Draws the field (length × width metres, centred on the origin) and the tracks into `path`.
-pub fn draw(path: &Path, length: f64, width: f64, tracks: &[Track]) -> Result<(), String> {
-    let scale = 100.0; // pixels per metre
-    let margin = 0.3;
-    let size = (
-        ((length + 2.0 * margin) * scale) as u32,
-        ((width + 2.0 * margin) * scale) as u32,
-    );
-    let png = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
-    let fail = |e: &dyn std::fmt::Display| format!("cannot draw {}: {e}", path.display());
-    if png {
-        let root = BitMapBackend::new(path, size).into_drawing_area();
-        paint(&root, length, width, margin, tracks, false).map_err(|e| fail(&e))
+/// Each track's colour: robots take the palette in turn, balls are orange, objects grey.
+fn colours(tracks: &[Track]) -> Vec<RGBColor> {
+    let mut robots = 0;
+    tracks
+        .iter()
+        .map(|t| match t.kind {
+            Kind::Robot => {
+                robots += 1;
+                PALETTE[(robots - 1) % PALETTE.len()]
+            }
+            Kind::Ball => BALL,
+            Kind::Object => OBJECT,
+        })
+        .collect()
+}
+
+fn font_registered() -> Result<(), String> {
+    static FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
+    if ok {
+        Ok(())
     } else {
-        let root = SVGBackend::new(path, size).into_drawing_area();
-        paint(&root, length, width, margin, tracks, true).map_err(|e| fail(&e))
+        Err("the bundled font does not load".to_owned())
     }
 }
 
+type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
+
 fn paint<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
-    length: f64,
-    width: f64,
-    margin: f64,
-    tracks: &[Track],
-    text: bool,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    root.fill(&RGBColor(34, 110, 52))?;
-    let (hx, hy) = (length / 2.0 + margin, width / 2.0 + margin);
-    let area: DrawingArea<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>> =
-        root.apply_coord_spec(Cartesian2d::new(-hx..hx, hy..-hy, root.get_pixel_range()));
-    let (fx, fy) = (length / 2.0, width / 2.0);
-    let white = WHITE.stroke_width(2);
-    area.draw(&PathElement::new(
+    scene: &Scene,
+    layout: &Layout,
+) -> DrawResult<DB::ErrorType> {
+    let text_style = |size: u32| TextStyle::from((FONT, size).into_font()).color(&INK);
+    root.fill(&WHITE)?;
+    let (title_area, rest) = root.split_vertically(TITLE_H);
+    let (chart_area, legend_area) = rest.split_horizontally(layout.canvas.0 - LEGEND_W);
+
+    let title_style = text_style(18);
+    let title = fit(
+        root,
+        &scene.title,
+        layout.canvas.0 - 2 * MARGIN,
+        &title_style,
+    )?;
+    title_area.draw(&Text::new(
+        title,
+        (MARGIN as i32, (TITLE_H / 2) as i32),
+        title_style.pos(Pos::new(HPos::Left, VPos::Center)),
+    ))?;
+
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABELS_H)
+        .y_label_area_size(Y_LABELS_W)
+        .build_cartesian_2d(layout.x.0..layout.x.1, layout.y.0..layout.y.1)?;
+    let (fx, fy) = (finite_half(scene.field.0), finite_half(scene.field.1));
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(-fx, -fy), (fx, fy)],
+        FIELD.filled(),
+    )))?;
+    let span = (layout.x.1 - layout.x.0).max(layout.y.1 - layout.y.0);
+    let tick = |v: &f64| {
+        // Tick values are sums of floats: anything within a billionth of the span is zero.
+        if v.abs() < span * 1e-9 {
+            "0".to_owned()
+        } else {
+            text::significant(*v, 6)
+        }
+    };
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .x_labels((pw / 90).max(2) as usize)
+        .y_labels((ph / 70).max(2) as usize)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(text_style(13))
+        .axis_desc_style(text_style(14))
+        .bold_line_style(RGBColor(200, 205, 200))
+        .light_line_style(TRANSPARENT)
+        .axis_style(INK)
+        .draw()?;
+    chart.draw_series(std::iter::once(PathElement::new(
         vec![(-fx, -fy), (fx, -fy), (fx, fy), (-fx, fy), (-fx, -fy)],
-        white,
-    ))?;
-    area.draw(&PathElement::new(
+        WALL.stroke_width(2),
+    )))?;
+    chart.draw_series(std::iter::once(PathElement::new(
         vec![(0.0, -fy), (0.0, fy)],
-        WHITE.stroke_width(1),
-    ))?;
-    for (i, t) in tracks.iter().enumerate() {
-        let color = if t.robot {
-            PALETTE[i % PALETTE.len()]
+        WALL.mix(0.5).stroke_width(1),
+    )))?;
+
+    let colours = colours(scene.tracks);
+    let body_px = |t: &Track| {
+        let r = t.radius / layout.m_per_px;
+        if r.is_finite() {
+            r.clamp(4.0, 40.0) as i32
         } else {
-            RGBColor(255, 255, 255)
-        };
-        let color = if t.id.to_lowercase().contains("ball") {
-            RGBColor(255, 140, 0)
-        } else {
-            color
-        };
-        if t.points.is_empty() {
+            4
+        }
+    };
+    let mut ends: Vec<Option<(i32, i32, i32)>> = Vec::with_capacity(scene.tracks.len());
+    for (t, &colour) in scene.tracks.iter().zip(&colours) {
+        let points = thin(&t.points, layout.m_per_px);
+        let (Some(&first), Some(&last)) = (points.first(), points.last()) else {
+            ends.push(None);
             continue;
-        }
-        area.draw(&PathElement::new(t.points.clone(), color.stroke_width(2)))?;
-        let (x0, y0) = t.points[0];
-        let (x1, y1) = *t.points.last().expect("not empty");
-        let px = |r: f64| ((r * 100.0) as i32).max(3);
-        area.draw(&Circle::new((x0, y0), px(t.radius), color.stroke_width(1)))?;
-        area.draw(&Circle::new((x1, y1), px(t.radius), color.filled()))?;
-        if t.robot {
+        };
+        let r = body_px(t);
+        chart.draw_series(std::iter::once(PathElement::new(
+            points.clone(),
+            colour.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            first,
+            r,
+            colour.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(last, r, colour.filled())))?;
+        let end = chart.backend_coord(&last);
+        // A robot's heading line reaches past its disc: labels keep clear of it too.
+        let mut reach = r;
+        if t.kind == Kind::Robot && t.heading.is_finite() {
+            reach = (1.6 * r as f64).ceil() as i32;
+            let reach = 1.6 * r as f64;
             let tip = (
-                x1 + 1.6 * t.radius * t.heading.cos(),
-                y1 + 1.6 * t.radius * t.heading.sin(),
+                end.0 + (reach * t.heading.cos()).round() as i32,
+                end.1 - (reach * t.heading.sin()).round() as i32,
             );
-            area.draw(&PathElement::new(
-                vec![(x1, y1), tip],
-                BLACK.stroke_width(2),
+            root.draw(&PathElement::new(vec![end, tip], INK.stroke_width(2)))?;
+        }
+        ends.push(Some((end.0, end.1, reach)));
+    }
+
+    // Labels at the end markers, where they fit.
+    let label_style = text_style(13);
+    let mut items = Vec::new();
+    let mut names = Vec::new();
+    for (t, end) in scene.tracks.iter().zip(&ends).take(MAX_LABELS) {
+        let Some((x, y, r)) = *end else { continue };
+        let name = fit(root, &t.id, LABEL_MAX_W, &label_style)?;
+        let (w, h) = root.estimate_text_size(&name, &label_style)?;
+        items.push(LabelItem {
+            anchor: (x, y),
+            reach: r + 2,
+            size: (w as i32 + 6, h as i32 + 4),
+        });
+        names.push(name);
+    }
+    let area = chart.plotting_area().get_pixel_range();
+    let bounds = Rect {
+        x0: area.0.start,
+        y0: area.1.start,
+        x1: area.0.end,
+        y1: area.1.end,
+    };
+    let markers: Vec<Rect> = ends
+        .iter()
+        .flatten()
+        .map(|&(x, y, r)| Rect::around((x, y), r))
+        .collect();
+    let placed = place_labels(&items, &markers, bounds);
+    for ((item, name), place) in items.iter().zip(&names).zip(&placed) {
+        let Some(b) = place else { continue };
+        let near = b.distance_to(item.anchor) <= item.reach + 2;
+        if !near {
+            let centre = ((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2);
+            root.draw(&PathElement::new(
+                vec![item.anchor, b.nearest(centre, item.anchor)],
+                INK.mix(0.6).stroke_width(1),
             ))?;
         }
-        if text {
-            let style = ("sans-serif", 14).into_font().color(&WHITE);
-            area.draw(&Text::new(
-                t.id.clone(),
-                (x1 + t.radius + 0.03, y1 + t.radius + 0.03),
-                style,
-            ))?;
+        root.draw(&Rectangle::new(
+            [(b.x0, b.y0), (b.x1, b.y1)],
+            WHITE.mix(0.8).filled(),
+        ))?;
+        root.draw(&Text::new(
+            name.clone(),
+            ((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2),
+            label_style.pos(Pos::new(HPos::Center, VPos::Center)),
+        ))?;
+    }
+
+    legend(root, &legend_area, scene, &colours, &text_style(13))?;
+    root.present()
+}
+
+/// The legend: one row per entity (colour, marker, id), then what the markers mean.
+fn legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    scene: &Scene,
+    colours: &[RGBColor],
+    style: &TextStyle,
+) -> DrawResult<DB::ErrorType> {
+    let row = 20;
+    let (w, h) = area.dim_in_pixel();
+    let x = 10;
+    let text_x = x + 34;
+    let text_w = w.saturating_sub(text_x as u32 + 8);
+    let key_rows = 5;
+    let mut y = MARGIN as i32 + row / 2;
+    let centred = style.pos(Pos::new(HPos::Left, VPos::Center));
+    let rows = ((h as i32 - y) / row - key_rows - 1).max(1) as usize;
+    let n = scene.tracks.len();
+    let shown = if n > rows { rows - 1 } else { n };
+    for (t, &c) in scene.tracks.iter().zip(colours).take(shown) {
+        area.draw(&PathElement::new(
+            vec![(x, y), (x + 24, y)],
+            c.stroke_width(2),
+        ))?;
+        area.draw(&Circle::new((x + 24, y), 4, c.filled()))?;
+        area.draw(&Text::new(
+            fit(root, &t.id, text_w, style)?,
+            (text_x, y),
+            centred.clone(),
+        ))?;
+        y += row;
+    }
+    if shown < n {
+        let more = format!("… and {} more", n - shown);
+        area.draw(&Text::new(more, (text_x, y), centred.clone()))?;
+        y += row;
+    }
+    y += row / 2;
+    let key = |area: &DrawingArea<DB, plotters::coord::Shift>, y: i32, what: &str| {
+        area.draw(&Text::new(what.to_owned(), (text_x, y), centred.clone()))
+    };
+    area.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
+    key(area, y, "start")?;
+    y += row;
+    area.draw(&Circle::new((x + 12, y), 6, INK.filled()))?;
+    key(area, y, "end")?;
+    y += row;
+    area.draw(&PathElement::new(
+        vec![(x + 4, y), (x + 22, y)],
+        INK.stroke_width(2),
+    ))?;
+    key(area, y, "robot heading at the end")?;
+    y += row;
+    area.draw(&PathElement::new(
+        vec![(x + 4, y), (x + 22, y)],
+        WALL.stroke_width(2),
+    ))?;
+    let (l, wd) = scene.field;
+    key(
+        area,
+        y,
+        &format!(
+            "walls, {} × {} m",
+            text::significant(l, 4),
+            text::significant(wd, 4)
+        ),
+    )?;
+    Ok(())
+}
+
+/// `text`, shortened with an ellipsis to fit `max_px` in `style`.
+fn fit<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+    max_px: u32,
+    style: &TextStyle,
+) -> Result<String, DrawingAreaErrorKind<DB::ErrorType>> {
+    if area.estimate_text_size(text, style)?.0 <= max_px {
+        return Ok(text.to_owned());
+    }
+    // Binary search on the number of characters kept: ids may be megabytes long.
+    let chars: Vec<char> = text.chars().collect();
+    let (mut lo, mut hi) = (0usize, chars.len());
+    while lo < hi {
+        let mid = (lo + hi).div_ceil(2);
+        let candidate: String = chars[..mid].iter().chain(['…'].iter()).collect();
+        if area.estimate_text_size(&candidate, style)?.0 <= max_px {
+            lo = mid;
+        } else {
+            hi = mid - 1;
         }
     }
-    root.present()
+    Ok(chars[..lo].iter().chain(['…'].iter()).collect())
+}
+
+/// Points closer than a pixel to the last kept one are dropped; non-finite ones always.
+fn thin(points: &[(f64, f64)], m_per_px: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let finite: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    for (i, &p) in finite.iter().enumerate() {
+        let keep = match out.last() {
+            None => true,
+            Some(&q) => i + 1 == finite.len() || (p.0 - q.0).hypot(p.1 - q.1) >= m_per_px,
+        };
+        if keep {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// A box in pixels, `x0 < x1`, `y0 < y1`, edges exclusive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rect {
+    /// Left edge.
+    pub x0: i32,
+    /// Top edge.
+    pub y0: i32,
+    /// Right edge.
+    pub x1: i32,
+    /// Bottom edge.
+    pub y1: i32,
+}
+
+impl Rect {
+    fn around((x, y): (i32, i32), r: i32) -> Rect {
+        Rect {
+            x0: x - r,
+            y0: y - r,
+            x1: x + r,
+            y1: y + r,
+        }
+    }
+
+    /// True when the two boxes share any area.
+    pub fn intersects(&self, o: &Rect) -> bool {
+        self.x0 < o.x1 && o.x0 < self.x1 && self.y0 < o.y1 && o.y0 < self.y1
+    }
+
+    fn contains(&self, o: &Rect) -> bool {
+        self.x0 <= o.x0 && o.x1 <= self.x1 && self.y0 <= o.y0 && o.y1 <= self.y1
+    }
+
+    fn nearest(&self, _centre: (i32, i32), p: (i32, i32)) -> (i32, i32) {
+        (p.0.clamp(self.x0, self.x1), p.1.clamp(self.y0, self.y1))
+    }
+
+    fn distance_to(&self, p: (i32, i32)) -> i32 {
+        let q = self.nearest(p, p);
+        (((q.0 - p.0).pow(2) + (q.1 - p.1).pow(2)) as f64).sqrt() as i32
+    }
+}
+
+/// A label to place: the point it belongs to, how far from it the label must stay (the
+/// marker's radius), and its size.
+#[derive(Debug, Clone, Copy)]
+pub struct LabelItem {
+    /// The marker's centre, pixels.
+    pub anchor: (i32, i32),
+    /// Clearance from the anchor, pixels.
+    pub reach: i32,
+    /// Width and height, pixels.
+    pub size: (i32, i32),
+}
+
+/// Places labels, in order, so that no two overlap, none covers a marker and all lie inside
+/// `bounds`. Each label tries eight spots around its marker, then the same at two and three
+/// times the distance (drawn with a leader line); a label with no free spot is left out (the
+/// legend still names it).
+pub fn place_labels(items: &[LabelItem], markers: &[Rect], bounds: Rect) -> Vec<Option<Rect>> {
+    let mut placed: Vec<Rect> = Vec::new();
+    items
+        .iter()
+        .map(|item| {
+            let spot = candidates(item).find(|b| {
+                bounds.contains(b)
+                    && !placed.iter().any(|p| p.intersects(b))
+                    && !markers.iter().any(|m| m.intersects(b))
+            });
+            if let Some(b) = spot {
+                placed.push(b);
+            }
+            spot
+        })
+        .collect()
+}
+
+fn candidates(item: &LabelItem) -> impl Iterator<Item = Rect> + '_ {
+    let (w, h) = (item.size.0.max(1), item.size.1.max(1));
+    let (ax, ay) = item.anchor;
+    (1..=3).flat_map(move |ring| {
+        let d = item.reach.max(1) * ring + 2 * (ring - 1) * h;
+        // Right, above-right, above, above-left, left, below-left, below, below-right.
+        [
+            (ax + d, ay - h / 2),
+            (ax + d, ay - d - h),
+            (ax - w / 2, ay - d - h),
+            (ax - d - w, ay - d - h),
+            (ax - d - w, ay - h / 2),
+            (ax - d - w, ay + d),
+            (ax - w / 2, ay + d),
+            (ax + d, ay + d),
+        ]
+        .into_iter()
+        .map(move |(x, y)| Rect {
+            x0: x,
+            y0: y,
+            x1: x + w,
+            y1: y + h,
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BOUNDS: Rect = Rect {
+        x0: 0,
+        y0: 0,
+        x1: 900,
+        y1: 600,
+    };
+
+    fn item(x: i32, y: i32) -> LabelItem {
+        LabelItem {
+            anchor: (x, y),
+            reach: 6,
+            size: (60, 16),
+        }
+    }
+
+    fn markers(items: &[LabelItem]) -> Vec<Rect> {
+        items
+            .iter()
+            .map(|i| Rect::around(i.anchor, i.reach))
+            .collect()
+    }
+
+    fn assert_disjoint(placed: &[Option<Rect>], markers: &[Rect]) {
+        let boxes: Vec<&Rect> = placed.iter().flatten().collect();
+        for (i, a) in boxes.iter().enumerate() {
+            assert!(BOUNDS.contains(a), "{a:?} leaves the plot");
+            for b in &boxes[i + 1..] {
+                assert!(!a.intersects(b), "{a:?} overlaps {b:?}");
+            }
+            for m in markers {
+                assert!(!a.intersects(m), "{a:?} covers the marker {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn labels_of_robots_on_top_of_each_other_never_overlap() {
+        // Ten robots within a few pixels of one spot: the worst case of a robot pile-up.
+        let items: Vec<LabelItem> = (0..10).map(|i| item(400 + i % 3, 300 + i / 3)).collect();
+        let placed = place_labels(&items, &markers(&items), BOUNDS);
+        assert_disjoint(&placed, &markers(&items));
+        // 8 spots in each of 3 rings around the pile: every one of the ten finds room.
+        assert_eq!(placed.iter().flatten().count(), 10, "{placed:?}");
+    }
+
+    #[test]
+    fn labels_in_a_crowded_grid_never_overlap_and_the_overflow_is_left_out() {
+        // 400 robots 20 px apart: far too many labels 60 px wide for the space.
+        let items: Vec<LabelItem> = (0..400)
+            .map(|i| item(100 + 20 * (i % 20), 100 + 20 * (i / 20)))
+            .collect();
+        let placed = place_labels(&items, &markers(&items), BOUNDS);
+        assert_disjoint(&placed, &markers(&items));
+        let n = placed.iter().flatten().count();
+        assert!(n > 0 && n < 400, "{n} placed");
+    }
+
+    #[test]
+    fn labels_stay_inside_the_plot_at_its_corners() {
+        let items = [item(1, 1), item(899, 1), item(1, 599), item(899, 599)];
+        let placed = place_labels(&items, &[], BOUNDS);
+        assert_disjoint(&placed, &[]);
+        assert!(placed.iter().all(Option::is_some), "{placed:?}");
+    }
+
+    #[test]
+    fn a_lone_label_sits_right_of_its_marker() {
+        let placed = place_labels(&[item(100, 100)], &[], BOUNDS);
+        assert_eq!(
+            placed,
+            [Some(Rect {
+                x0: 106,
+                y0: 92,
+                x1: 166,
+                y1: 108
+            })]
+        );
+    }
+
+    #[test]
+    fn only_svg_and_png_are_formats() {
+        assert_eq!(Format::of(Path::new("a/b.svg")), Ok(Format::Svg));
+        assert_eq!(Format::of(Path::new("b.PNG")), Ok(Format::Png));
+        let pdf = Format::of(Path::new("b.pdf")).unwrap_err();
+        assert!(
+            pdf.contains(".pdf") && pdf.contains(".svg or .png"),
+            "{pdf}"
+        );
+        let none = Format::of(Path::new("plot")).unwrap_err();
+        assert!(none.contains("no extension"), "{none}");
+    }
+
+    fn scene_tracks() -> Vec<Track> {
+        vec![
+            Track {
+                id: "striker".into(),
+                kind: Kind::Robot,
+                radius: 0.09,
+                points: vec![(-2.0, -1.0), (0.0, 0.0), (1.0, 0.5)],
+                heading: 0.5,
+            },
+            Track {
+                id: "ball".into(),
+                kind: Kind::Ball,
+                radius: 0.0215,
+                points: vec![(1.2, 0.6)],
+                heading: 0.0,
+            },
+        ]
+    }
+
+    /// 100 px per metre was the old scale: a 20 km field made a 2-million-pixel-wide bitmap.
+    #[test]
+    fn the_canvas_is_bounded_whatever_the_field_size() {
+        let tracks = scene_tracks();
+        for field in [
+            (9.0, 6.0),
+            (20_000.0, 6.0),
+            (6.0, 20_000.0),
+            (1e-6, 1e-6),
+            (0.0, 0.0),
+        ] {
+            let scene = Scene {
+                title: "t".into(),
+                field,
+                tracks: &tracks,
+            };
+            let l = Layout::of(&scene);
+            let max_w = MAX_PLOT.0 + Y_LABELS_W + 2 * MARGIN + LEGEND_W;
+            let max_h = MAX_PLOT.1 + X_LABELS_H + 2 * MARGIN + TITLE_H;
+            assert!(
+                l.canvas.0 <= max_w && l.canvas.1 <= max_h,
+                "{field:?}: {:?}",
+                l.canvas
+            );
+            // Equal scale on both axes: the metres shown per plot pixel agree.
+            let pw = (l.canvas.0 - Y_LABELS_W - 2 * MARGIN - LEGEND_W) as f64;
+            let ph = (l.canvas.1 - X_LABELS_H - 2 * MARGIN - TITLE_H) as f64;
+            let (sx, sy) = ((l.x.1 - l.x.0) / pw, (l.y.1 - l.y.0) / ph);
+            assert!((sx - sy).abs() <= 1e-9 * sx, "{field:?}: {sx} vs {sy}");
+            // The field and every point are inside the range shown.
+            assert!(
+                l.x.0 <= -field.0 / 2.0 && l.x.1 >= field.0 / 2.0,
+                "{field:?}"
+            );
+            assert!(l.x.0 <= -2.0 && l.x.1 >= 1.2, "{field:?}: {:?}", l.x);
+            assert!(l.y.0 <= -1.0 && l.y.1 >= 0.6, "{field:?}: {:?}", l.y);
+        }
+    }
+
+    #[test]
+    fn both_formats_render_with_text() {
+        let tracks = scene_tracks();
+        let scene = Scene {
+            title: "chase.xml — 2 s simulated, seed 7".into(),
+            field: (9.0, 6.0),
+            tracks: &tracks,
+        };
+        let svg = render_svg(&scene).expect("an SVG");
+        for text in [
+            "chase.xml",
+            "x (m)",
+            "y (m)",
+            "striker",
+            "ball",
+            "start",
+            "end",
+        ] {
+            assert!(svg.contains(text), "no {text:?} in the SVG");
+        }
+        let png = render_png(&scene).expect("a PNG");
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .expect("a PNG that decodes");
+        let mut rgb = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut rgb).expect("one frame");
+        assert_eq!((info.width, info.height), Layout::of(&scene).canvas);
+        // The title strip is white but for the title's text: without a font it stays blank.
+        let row = info.width as usize * 3;
+        let dark = rgb[..TITLE_H as usize * row]
+            .chunks(3)
+            .filter(|p| p.iter().all(|&c| c < 100))
+            .count();
+        assert!(dark > 100, "{dark} dark pixels in the title strip");
+    }
 }

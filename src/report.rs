@@ -8,38 +8,55 @@ use std::time::Duration;
 use easyrobots_config::Diagnostic;
 use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
+use easyrobots_core::text::{self, fixed, human_duration, plural as count, significant};
 use easyrobots_core::Twist;
-use easyrobots_sim::World;
+use easyrobots_sim::{BodyKind, World};
 use serde_json::{json, Value};
 
-use crate::plot::Track;
+use crate::plot::{Kind, Track};
 use crate::session::Session;
 
-/// " (did you mean …?)" for the closest of `candidates`, or nothing.
-pub fn suggest<'a>(wanted: &str, candidates: impl Iterator<Item = &'a str>) -> String {
-    candidates
-        .map(|c| (strsim::normalized_damerau_levenshtein(wanted, c), c))
-        .filter(|(score, _)| *score >= 0.6)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| format!(" (did you mean {c:?}?)"))
-        .unwrap_or_default()
+/// Lists longer than this are shortened: "r0, r1, … r4999 (5000 robots)".
+const LIST_MAX: usize = 8;
+/// Sections of the `check` summary show this many rows; `--json` has them all.
+const SECTION_MAX: usize = 50;
+/// Ids are padded to a common width up to this many characters, so that one very long id
+/// does not pad every line.
+const ID_WIDTH_MAX: usize = 24;
+
+/// A number from the file, as a person reads it: at most six significant digits.
+fn num(v: f64) -> String {
+    significant(v, 6)
 }
 
-/// "1 robot", "3 robots".
-fn count(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
+/// Ids joined with ", "; a long list is shortened and counted.
+fn id_list<'a>(ids: impl ExactSizeIterator<Item = &'a str>, noun: &str) -> String {
+    let n = ids.len();
+    let joined = text::list(ids, LIST_MAX);
+    if n > LIST_MAX {
+        format!("{joined} ({})", count(n, noun))
     } else {
-        format!("{n} {noun}s")
+        joined
     }
 }
 
-fn ms(d: Duration) -> String {
-    let v = d.as_secs_f64() * 1e3;
-    if v >= 1.0 && v.fract() == 0.0 {
-        format!("{v:.0} ms")
-    } else {
-        format!("{v} ms")
+/// The rows of one section, the overflow summarised in a last row.
+fn section(s: &mut String, title: &str, noun: &str, rows: impl ExactSizeIterator<Item = String>) {
+    let n = rows.len();
+    if n == 0 {
+        return;
+    }
+    let _ = writeln!(s, "\n{title}:");
+    for row in rows.take(SECTION_MAX) {
+        let _ = writeln!(s, "{row}");
+    }
+    if n > SECTION_MAX {
+        let _ = writeln!(
+            s,
+            "  … {} more ({} in all; `check --json` lists every one)",
+            n - SECTION_MAX,
+            count(n, noun)
+        );
     }
 }
 
@@ -50,7 +67,8 @@ pub fn drive_text(drive: &Drive) -> String {
         Drive::Omni(o) => format!("omnidirectional, {} wheels", o.wheels().len()),
         Drive::Differential(d) => format!(
             "differential drive, wheel radius {} m, {} m from the centre",
-            d.wheel_radius_m, d.track_radius_m
+            num(d.wheel_radius_m),
+            num(d.track_radius_m)
         ),
     }
 }
@@ -73,9 +91,9 @@ fn behaviour_kind(b: &Behaviour) -> String {
         BehaviourKind::Hold => "Strategy (holds still)".to_owned(),
         BehaviourKind::Fields(f) => format!("PotentialFieldsStrategy, {}", count(f.len(), "field")),
         BehaviourKind::Waypoints(w) => format!(
-            "WaypointsStrategy, {} waypoints at {} m/s, {}",
-            w.waypoints.len(),
-            w.speed,
+            "WaypointsStrategy, {} at {} m/s, {}",
+            count(w.waypoints.len(), "waypoint"),
+            num(w.speed),
             if w.looping {
                 "looping".to_owned()
             } else {
@@ -86,11 +104,8 @@ fn behaviour_kind(b: &Behaviour) -> String {
     }
 }
 
-fn ids(app: &Application, hs: &[EntityHandle]) -> String {
-    hs.iter()
-        .map(|&h| app.entities[h].id.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+fn ids(app: &Application, hs: &[EntityHandle], noun: &str) -> String {
+    id_list(hs.iter().map(|&h| app.entities[h].id.as_str()), noun)
 }
 
 /// The readable summary `check` prints for a loaded application.
@@ -102,11 +117,7 @@ pub fn summary(app: &Application, file: &Path) -> String {
         s,
         "{name} ({}): ok — {} ({}), {}, {}, {}",
         file.display(),
-        if app.entities.len() == 1 {
-            "1 entity".to_owned()
-        } else {
-            format!("{} entities", app.entities.len())
-        },
+        count(app.entities.len(), "entity"),
         count(robots, "robot"),
         count(app.sensors.len(), "sensor"),
         count(app.behaviours.len(), "behaviour"),
@@ -115,64 +126,78 @@ pub fn summary(app: &Application, file: &Path) -> String {
     let width = app
         .entities
         .iter()
-        .map(|(_, e)| e.id.len())
-        .chain(app.sensors.iter().map(|(_, x)| x.id.len()))
-        .chain(app.behaviours.iter().map(|(_, x)| x.id.len()))
-        .chain(app.controllers.iter().map(|(_, x)| x.id.len()))
+        .map(|(_, e)| e.id.chars().count())
+        .chain(app.sensors.iter().map(|(_, x)| x.id.chars().count()))
+        .chain(app.behaviours.iter().map(|(_, x)| x.id.chars().count()))
+        .chain(app.controllers.iter().map(|(_, x)| x.id.chars().count()))
         .max()
-        .unwrap_or(0);
-    if app.entities.iter().any(|(_, e)| e.robot().is_none()) {
-        s.push_str("\nentities:\n");
-        for (_, e) in app.entities.iter().filter(|(_, e)| e.robot().is_none()) {
-            let _ = writeln!(
-                s,
+        .unwrap_or(0)
+        .min(ID_WIDTH_MAX);
+    let objects: Vec<&Entity> = app
+        .entities
+        .iter()
+        .filter(|(_, e)| e.robot().is_none())
+        .map(|(_, e)| e)
+        .collect();
+    section(
+        &mut s,
+        "entities",
+        "tracked object",
+        objects.iter().map(|e| {
+            format!(
                 "  {:width$}  tracked object, position from {}",
                 e.id, app.sensors[e.sensor].id
-            );
-        }
-    }
-    if robots > 0 {
-        s.push_str("\nrobots:\n");
-        for (_, e, r) in app.robots() {
+            )
+        }),
+    );
+    let robot_rows: Vec<(&Entity, &Robot)> = app.robots().map(|(_, e, r)| (e, r)).collect();
+    section(
+        &mut s,
+        "robots",
+        "robot",
+        robot_rows.iter().map(|(e, r)| {
             let mut line = format!("  {:width$}  {}", e.id, drive_text(&r.drive));
             if let Some(m) = r.limits.max_speed {
-                let _ = write!(line, "; maxspeed ({}, {}, {})", m.vx, m.vy, m.omega);
+                let _ = write!(
+                    line,
+                    "; maxspeed ({}, {}, {})",
+                    num(m.vx),
+                    num(m.vy),
+                    num(m.omega)
+                );
             }
             if let Some(w) = r.limits.max_wheel_rim_m_s {
-                let _ = write!(line, "; wheel rim ≤ {w} m/s");
+                let _ = write!(line, "; wheel rim ≤ {} m/s", num(w));
             }
             if let Some(PhysicalRobot::Nxt { mac, controller }) = &r.physical {
                 let _ = write!(line, "; NXT {mac} via {}", app.controllers[*controller].id);
             }
-            let _ = writeln!(line, "; position from {}", app.sensors[e.sensor].id);
-            s.push_str(&line);
-        }
-    }
-    if !app.sensors.is_empty() {
-        s.push_str("\nsensors:\n");
-        for (h, x) in app.sensors.iter() {
+            let _ = write!(line, "; position from {}", app.sensors[e.sensor].id);
+            line
+        }),
+    );
+    let sensors: Vec<(SensorHandle, &Sensor)> = app.sensors.iter().collect();
+    section(
+        &mut s,
+        "sensors",
+        "sensor",
+        sensors.iter().map(|&(h, x)| {
             let mut line = format!(
                 "  {:width$}  {}, every {}, confidence {}",
                 x.id,
                 sensor_kind(x),
-                ms(x.period),
-                x.confidence
+                human_duration(x.period),
+                significant(x.confidence, 4)
             );
             match &x.kind {
                 SensorKind::Fusion(f) => {
-                    let fused: Vec<&str> = f
-                        .fused
-                        .iter()
-                        .map(|&h| app.sensors[h].id.as_str())
-                        .collect();
-                    let _ = write!(
-                        line,
-                        "; fuses {} for {}",
-                        fused.join(", "),
-                        app.entities[f.managed].id
+                    let fused = id_list(
+                        f.fused.iter().map(|&h| app.sensors[h].id.as_str()),
+                        "sensor",
                     );
+                    let _ = write!(line, "; fuses {fused} for {}", app.entities[f.managed].id);
                     if let FusionMethod::Fashion { check_threshold } = f.method {
-                        let _ = write!(line, " (fresher than {})", ms(check_threshold));
+                        let _ = write!(line, " (fresher than {})", human_duration(check_threshold));
                     }
                 }
                 SensorKind::Prediction(p) => {
@@ -185,44 +210,49 @@ pub fn summary(app: &Application, file: &Path) -> String {
             }
             let fed: Vec<EntityHandle> = app.entities_of(h).collect();
             if !fed.is_empty() {
-                let _ = write!(line, "; feeds {}", ids(app, &fed));
+                let _ = write!(line, "; feeds {}", ids(app, &fed, "entity"));
             }
-            let _ = writeln!(s, "{line}");
-        }
-    }
-    if !app.behaviours.is_empty() {
-        s.push_str("\nbehaviours:\n");
-        for (_, b) in app.behaviours.iter() {
-            let _ = write!(
-                s,
+            line
+        }),
+    );
+    let behaviours: Vec<&Behaviour> = app.behaviours.iter().map(|(_, b)| b).collect();
+    section(
+        &mut s,
+        "behaviours",
+        "behaviour",
+        behaviours.iter().map(|b| {
+            let mut line = format!(
                 "  {:width$}  {}, every {}, controls {}",
                 b.id,
                 behaviour_kind(b),
-                ms(b.period),
-                ids(app, &b.controlled)
+                human_duration(b.period),
+                ids(app, &b.controlled, "robot")
             );
             if !b.referenced.is_empty() {
-                let _ = write!(s, "; references {}", ids(app, &b.referenced));
+                let _ = write!(line, "; references {}", ids(app, &b.referenced, "entity"));
             }
-            s.push('\n');
-        }
-    }
-    if !app.controllers.is_empty() {
-        s.push_str("\ncontrollers:\n");
-        for (_, c) in app.controllers.iter() {
+            line
+        }),
+    );
+    let controllers: Vec<&Controller> = app.controllers.iter().map(|(_, c)| c).collect();
+    section(
+        &mut s,
+        "controllers",
+        "controller",
+        controllers.iter().map(|c| {
             let ControllerKind::Nxt { host, port, period } = &c.kind;
-            let _ = writeln!(
-                s,
+            format!(
                 "  {:width$}  NXTController {host}:{port}, every {}",
                 c.id,
-                ms(*period)
-            );
-        }
-    }
+                human_duration(*period)
+            )
+        }),
+    );
     s
 }
 
-fn diagnostic_json(d: &Diagnostic) -> Value {
+/// One diagnostic as JSON: severity, message, file, line, column, span, label, help.
+pub fn diagnostic_json(d: &Diagnostic) -> Value {
     json!({
         "severity": d.severity.to_string(),
         "message": d.message,
@@ -235,67 +265,75 @@ fn diagnostic_json(d: &Diagnostic) -> Value {
     })
 }
 
-/// `check --json`: `{"file", "ok", "errors", "warnings", "summary"}`.
-pub fn check_json(
-    file: &Path,
-    app: Option<&Application>,
-    errors: &[Diagnostic],
-    warnings: &[Diagnostic],
-    fatal: Option<String>,
+/// A command that failed, as `--json` reports it: `{"error": {"kind", "message", "help",
+/// "diagnostics"}}`. `kind` is "invalid" (the file does not load: exit 1), "failed" (the run
+/// failed: exit 1), "usage" or "io" (exit 2).
+pub fn error_json(
+    kind: &str,
+    message: &str,
+    help: Option<&str>,
+    diagnostics: &[Diagnostic],
 ) -> Value {
-    let summary = app.map(|app| {
-        json!({
-            "name": app.name,
-            "entities": app.entities.iter().map(|(_, e)| json!({
-                "id": e.id,
-                "robot": e.robot().is_some(),
-                "drive": e.robot().map(|r| match r.drive {
-                    Drive::Holonomic => "holonomic",
-                    Drive::Omni(_) => "omnidirectional",
-                    Drive::Differential(_) => "differential",
-                }),
-                "wheels": e.robot().map(|r| r.drive.wheel_count()),
-                "sensor": app.sensors[e.sensor].id,
-            })).collect::<Vec<_>>(),
-            "sensors": app.sensors.iter().map(|(h, x)| json!({
-                "id": x.id,
-                "type": sensor_kind(x),
-                "period_ms": x.period.as_secs_f64() * 1e3,
-                "confidence": x.confidence,
-                "feeds": app.entities_of(h).map(|e| app.entities[e].id.clone()).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "behaviours": app.behaviours.iter().map(|(_, b)| json!({
-                "id": b.id,
-                "type": behaviour_kind(b),
-                "period_ms": b.period.as_secs_f64() * 1e3,
-                "controls": b.controlled.iter().map(|&h| app.entities[h].id.clone()).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "controllers": app.controllers.iter().map(|(_, c)| c.id.clone()).collect::<Vec<_>>(),
-        })
+    json!({
+        "error": {
+            "kind": kind,
+            "message": message,
+            "help": help,
+            "diagnostics": diagnostics.iter().map(diagnostic_json).collect::<Vec<_>>(),
+        }
+    })
+}
+
+/// `check --json` for a file that loads: `{"file", "ok": true, "warnings", "summary"}`.
+pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Value {
+    let summary = json!({
+        "name": app.name,
+        "entities": app.entities.iter().map(|(_, e)| json!({
+            "id": e.id,
+            "robot": e.robot().is_some(),
+            "drive": e.robot().map(|r| match r.drive {
+                Drive::Holonomic => "holonomic",
+                Drive::Omni(_) => "omnidirectional",
+                Drive::Differential(_) => "differential",
+            }),
+            "wheels": e.robot().map(|r| r.drive.wheel_count()),
+            "sensor": app.sensors[e.sensor].id,
+        })).collect::<Vec<_>>(),
+        "sensors": app.sensors.iter().map(|(h, x)| json!({
+            "id": x.id,
+            "type": sensor_kind(x),
+            "period_ms": x.period.as_secs_f64() * 1e3,
+            "confidence": x.confidence,
+            "feeds": app.entities_of(h).map(|e| app.entities[e].id.clone()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "behaviours": app.behaviours.iter().map(|(_, b)| json!({
+            "id": b.id,
+            "type": behaviour_kind(b),
+            "period_ms": b.period.as_secs_f64() * 1e3,
+            "controls": b.controlled.iter().map(|&h| app.entities[h].id.clone()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "controllers": app.controllers.iter().map(|(_, c)| c.id.clone()).collect::<Vec<_>>(),
     });
-    let mut errors: Vec<Value> = errors.iter().map(diagnostic_json).collect();
-    if let Some(message) = fatal {
-        errors.push(
-            json!({ "severity": "error", "message": message, "file": file.display().to_string() }),
-        );
-    }
     json!({
         "file": file.display().to_string(),
-        "ok": app.is_some(),
-        "errors": errors,
+        "ok": true,
         "warnings": warnings.iter().map(diagnostic_json).collect::<Vec<_>>(),
         "summary": summary,
     })
 }
 
-/// The `wheels` table.
+/// The `wheels` table: speeds in rad/s to the millimetre-per-second of a typical wheel (three
+/// decimals), so that a wheel that does not turn reads `0`, not `0.000001`.
 pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> String {
     let mut s = String::new();
+    let v = |x: f64| fixed(x, 4);
     let _ = writeln!(s, "robot {id}: {}", drive_text(&robot.drive));
     let _ = writeln!(
         s,
         "body twist (vx, vy, omega): ({}, {}, {})",
-        twist.vx, twist.vy, twist.omega
+        v(twist.vx),
+        v(twist.vy),
+        v(twist.omega)
     );
     if c.wheels.is_empty() {
         let _ = writeln!(s, "no wheels: the twist is sent as it is");
@@ -306,12 +344,24 @@ pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> S
             "wheel", "rad/s", "limited rad/s"
         );
         for (i, (w, l)) in c.wheels.iter().zip(&c.limited).enumerate() {
-            let _ = writeln!(s, "{:>5}  {:>14.6}  {:>14.6}", i + 1, w, l);
+            let _ = writeln!(
+                s,
+                "{:>5}  {:>14}  {:>14}",
+                i + 1,
+                fixed(*w, 3),
+                fixed(*l, 3)
+            );
         }
     }
-    let _ = writeln!(s, "scale: {}", c.scale);
+    let _ = writeln!(s, "scale: {}", significant(c.scale, 6));
     let b = c.body;
-    let _ = writeln!(s, "twist after limits: ({}, {}, {})", b.vx, b.vy, b.omega);
+    let _ = writeln!(
+        s,
+        "twist after limits: ({}, {}, {})",
+        v(b.vx),
+        v(b.vy),
+        v(b.omega)
+    );
     s
 }
 
@@ -319,17 +369,13 @@ pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> S
 pub struct Tracks {
     points: Vec<Vec<(f64, f64)>>,
     distance: Vec<f64>,
-    ids: Vec<(String, bool)>,
+    ids: Vec<String>,
 }
 
 impl Tracks {
     /// Starts recording from the world's current poses.
     pub fn new(app: &Application, world: &World) -> Tracks {
-        let ids: Vec<(String, bool)> = app
-            .entities
-            .iter()
-            .map(|(_, e)| (e.id.clone(), e.robot().is_some()))
-            .collect();
+        let ids: Vec<String> = app.entities.iter().map(|(_, e)| e.id.clone()).collect();
         let points = app
             .entities
             .handles()
@@ -371,12 +417,21 @@ impl Tracks {
             .enumerate()
             .map(|(i, pts)| {
                 let h = EntityHandle::from_index(i);
+                let end = world.pose(h);
+                let mut points = pts.clone();
+                if points.last() != Some(&(end.x, end.y)) {
+                    points.push((end.x, end.y));
+                }
                 Track {
-                    id: self.ids[i].0.clone(),
-                    robot: self.ids[i].1,
+                    id: self.ids[i].clone(),
+                    kind: match world.kind(h) {
+                        BodyKind::Robot => Kind::Robot,
+                        BodyKind::Ball => Kind::Ball,
+                        BodyKind::Obstacle => Kind::Object,
+                    },
                     radius: world.radius(h),
-                    points: pts.clone(),
-                    heading: world.pose(h).theta,
+                    points,
+                    heading: end.theta,
                 }
             })
             .collect()
@@ -391,68 +446,82 @@ pub fn sim_summary(
     wall: Duration,
 ) -> String {
     let mut s = String::new();
-    let t = session.now().as_secs_f64();
-    let speedup = t / wall.as_secs_f64().max(1e-9);
+    let t = session.now();
+    // A run too short for the clock to see still took some time: say under a microsecond.
+    let wall = wall.max(Duration::from_micros(1));
+    let speedup = t.as_secs_f64() / wall.as_secs_f64();
     let _ = writeln!(
         s,
-        "simulated {t:.3} s in {:.3} s of wall time ({speedup:.0}× real time), {} steps",
-        wall.as_secs_f64(),
-        session.steps()
+        "simulated {} in {} of wall time ({}× real time), {}",
+        human_duration(t),
+        human_duration(wall),
+        significant(speedup, 3),
+        count(session.steps() as usize, "step")
     );
     let width = app
         .entities
         .iter()
-        .map(|(_, e)| e.id.len())
-        .chain(app.behaviours.iter().map(|(_, b)| b.id.len()))
+        .map(|(_, e)| e.id.chars().count())
+        .chain(app.behaviours.iter().map(|(_, b)| b.id.chars().count()))
         .max()
-        .unwrap_or(0);
-    if app.robots().next().is_some() {
-        s.push_str("\nrobots:\n");
-        for (h, e, _) in app.robots() {
+        .unwrap_or(0)
+        .min(ID_WIDTH_MAX);
+    let m = |v: f64| fixed(v, 3);
+    let robots: Vec<(EntityHandle, &Entity)> = app.robots().map(|(h, e, _)| (h, e)).collect();
+    section(
+        &mut s,
+        "robots",
+        "robot",
+        robots.iter().map(|&(h, e)| {
             let p = session.world.pose(h);
-            let _ = writeln!(
-                s,
-                "  {:width$}  travelled {:.3} m, final pose ({:.3}, {:.3}, {:.3})",
+            format!(
+                "  {:width$}  travelled {} m, final pose ({}, {}, {})",
                 e.id,
-                tracks.distance(h),
-                p.x,
-                p.y,
-                p.theta
-            );
-        }
-    }
-    let others: Vec<_> = app
+                m(tracks.distance(h)),
+                m(p.x),
+                m(p.y),
+                m(p.theta)
+            )
+        }),
+    );
+    let others: Vec<(EntityHandle, &Entity)> = app
         .entities
         .iter()
         .filter(|(_, e)| e.robot().is_none())
         .collect();
-    if !others.is_empty() {
-        s.push_str("\nobjects:\n");
-        for (h, e) in others {
+    section(
+        &mut s,
+        "objects",
+        "object",
+        others.iter().map(|&(h, e)| {
             let p = session.world.pose(h);
-            let _ = writeln!(
-                s,
-                "  {:width$}  travelled {:.3} m, final position ({:.3}, {:.3})",
+            format!(
+                "  {:width$}  travelled {} m, final position ({}, {})",
                 e.id,
-                tracks.distance(h),
-                p.x,
-                p.y
+                m(tracks.distance(h)),
+                m(p.x),
+                m(p.y)
+            )
+        }),
+    );
+    let behaviours = session.runtime.behaviours();
+    section(
+        &mut s,
+        "behaviours",
+        "behaviour",
+        behaviours.iter().map(|b| {
+            let mut line = format!(
+                "  {:width$}  {}, {}, {}",
+                b.id,
+                b.state,
+                count(b.ticks as usize, "tick"),
+                count(b.failures as usize, "failure")
             );
-        }
-    }
-    if !app.behaviours.is_empty() {
-        s.push_str("\nbehaviours:\n");
-        for b in session.runtime.behaviours() {
-            let _ = write!(
-                s,
-                "  {:width$}  {}, {} ticks, {} failures",
-                b.id, b.state, b.ticks, b.failures
-            );
-            if let Some(status) = b.status {
-                let _ = write!(s, " — {status}");
+            if let Some(status) = &b.status {
+                let _ = write!(line, " — {status}");
             }
-            s.push('\n');
-        }
-    }
+            line
+        }),
+    );
     s
 }

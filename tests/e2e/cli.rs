@@ -104,7 +104,7 @@ fn wheels_on_an_unknown_robot_suggests_the_close_one() {
     assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("\"striekr\"") && stderr.contains("did you mean \"striker\""),
+        stderr.contains("\"striekr\"") && stderr.contains("did you mean `striker`?"),
         "{stderr}"
     );
 }
