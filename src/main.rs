@@ -236,15 +236,23 @@ fn clap_error(e: clap::Error, json: bool) -> ExitCode {
     if !json || informational {
         e.exit();
     }
-    // Clap's text is "error: MESSAGE", then usage and a hint; the message is the first line.
+    // Clap's text is "error: MESSAGE", maybe continued on indented lines, then "Usage: …" and a
+    // hint: the message is what comes before the usage, the rest is the help.
     let rendered = e.render().to_string();
-    let mut lines = rendered.lines().filter(|l| !l.trim().is_empty());
-    let message = lines
-        .next()
-        .unwrap_or("")
+    let (message, rest) = rendered
+        .split_once("\nUsage:")
+        .map(|(m, r)| (m, format!("Usage:{r}")))
+        .unwrap_or((rendered.as_str(), String::new()));
+    let message = message
         .trim_start_matches("error: ")
-        .to_owned();
-    let help: Vec<&str> = lines.map(str::trim).collect();
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    let help: Vec<&str> = rest
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
     let f = Failure::usage(message, (!help.is_empty()).then(|| help.join("\n")));
     print_json(&f.json());
     ExitCode::from(USAGE)

@@ -291,3 +291,362 @@ fn sim_trace_lines_are_json_frames() {
     assert!(lines >= at_least, "{lines} frames in 1 s");
     assert!((last_t - 1.0).abs() < 1e-9, "ends at {last_t}");
 }
+
+/// A one-robot application that loads and runs quickly, for the command-line tests.
+const TINY: &str = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="AbstractRobot" id="robot" positionId="vision" />
+  <strategy xsi:type="PotentialFieldsStrategy" id="go">
+    <controlledRobot>robot</controlledRobot>
+    <field xsi:type="FieldCircle" minWidth="0.2" maxWidth="10" powStart="-1" powEnd="-1">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <simulation seed="1">
+    <place entity="robot" x="-2" y="-1" />
+    <place entity="ball" x="1" y="1" />
+  </simulation>
+</application>
+"#;
+
+fn stdout(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// Every unit `--for` accepts, each written so that the simulated time (first line of the
+/// summary) differs: 250 ms as µs, 0.5 s bare, 0.01 min = 600 ms, 0.0001 h = 360 ms.
+#[test]
+fn for_takes_us_ms_s_min_and_h_and_a_bare_number_is_seconds() {
+    let file = TempFile::with("tiny.xml", TINY);
+    for (given, simulated) in [
+        ("250000us", "simulated 250 ms in "),
+        ("750ms", "simulated 750 ms in "),
+        ("0.5", "simulated 500 ms in "),
+        ("1.5s", "simulated 1.5 s in "),
+        ("0.01min", "simulated 600 ms in "),
+        ("0.0001h", "simulated 360 ms in "),
+    ] {
+        let out = easyrobots([
+            "sim".as_ref(),
+            file.path().as_os_str(),
+            "--for".as_ref(),
+            given.as_ref(),
+        ] as [&std::ffi::OsStr; 4]);
+        assert_eq!(out.status.code(), Some(0), "{given}: {}", describe(&out));
+        assert!(
+            stdout(&out).starts_with(simulated),
+            "{given}: {}",
+            describe(&out)
+        );
+    }
+}
+
+/// `10m` used to mean ten minutes in silence; `-5s` used to get clap's `-- -5` tip.
+#[test]
+fn for_refuses_m_and_negative_durations_with_a_hint() {
+    let file = TempFile::with("tiny.xml", TINY);
+    let run = |d: &str| {
+        easyrobots([
+            "sim".as_ref(),
+            file.path().as_os_str(),
+            "--for".as_ref(),
+            d.as_ref(),
+        ] as [&std::ffi::OsStr; 4])
+    };
+    let m = run("10m");
+    assert_eq!(m.status.code(), Some(2), "{}", describe(&m));
+    let text = stderr(&m);
+    assert!(
+        text.contains("`m` is ambiguous") && text.contains("`10min`"),
+        "{text}"
+    );
+    assert!(m.stdout.is_empty(), "it ran: {}", describe(&m));
+    let negative = run("-5s");
+    assert_eq!(negative.status.code(), Some(2), "{}", describe(&negative));
+    let text = stderr(&negative);
+    assert!(text.contains("a duration cannot be negative"), "{text}");
+    assert!(!text.contains("-- -5"), "clap's tip: {text}");
+    let unknown = run("5 fortnights");
+    assert_eq!(unknown.status.code(), Some(2), "{}", describe(&unknown));
+    assert!(
+        stderr(&unknown).contains("unknown unit `fortnights`"),
+        "{}",
+        describe(&unknown)
+    );
+}
+
+fn json_of(out: &std::process::Output) -> Value {
+    serde_json::from_slice(&out.stdout)
+        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", describe(out)))
+}
+
+/// A broken file with `--json`: exit 1 and the diagnostics as data, located where the text
+/// says (line 4, the column of `visoin`).
+#[test]
+fn check_json_reports_load_errors_as_json() {
+    let text = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="Entity" id="puck" positionId="visoin" />
+</application>
+"#;
+    let column = text.lines().nth(3).unwrap().find("visoin").unwrap() + 1;
+    let file = TempFile::with("broken.xml", text);
+    let out = easyrobots(
+        ["check".as_ref(), file.path().as_os_str(), "--json".as_ref()] as [&std::ffi::OsStr; 3],
+    );
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let v = json_of(&out);
+    assert_eq!(v["error"]["kind"], "invalid", "{v}");
+    let d = &v["error"]["diagnostics"][0];
+    assert_eq!(d["line"], 4, "{v}");
+    assert_eq!(d["column"], column as u64, "{v}");
+    assert_eq!(d["file"], file.path().display().to_string(), "{v}");
+    assert!(d["message"].as_str().unwrap().contains("visoin"), "{v}");
+}
+
+/// Usage and I/O errors are JSON too, with exit status 2, and nothing but JSON on stdout.
+#[test]
+fn json_errors_are_json_with_the_usual_exit_codes() {
+    let chase = example("chase.xml");
+    let missing = temp_path("missing.xml");
+    let examples = root().join("examples");
+    let cases: Vec<(Vec<&std::ffi::OsStr>, &str, &str)> = vec![
+        (
+            vec!["check".as_ref(), missing.as_os_str(), "--json".as_ref()],
+            "io",
+            "cannot read",
+        ),
+        (
+            vec!["check".as_ref(), examples.as_os_str(), "--json".as_ref()],
+            "usage",
+            "is a directory",
+        ),
+        (
+            vec![
+                "wheels".as_ref(),
+                chase.as_os_str(),
+                "nobody".as_ref(),
+                "1".as_ref(),
+                "0".as_ref(),
+                "0".as_ref(),
+                "--json".as_ref(),
+            ],
+            "usage",
+            "there is no robot \"nobody\"",
+        ),
+        (
+            vec![
+                "wheels".as_ref(),
+                chase.as_os_str(),
+                "striker".as_ref(),
+                "NaN".as_ref(),
+                "0".as_ref(),
+                "0".as_ref(),
+                "--json".as_ref(),
+            ],
+            "usage",
+            "not a finite number",
+        ),
+        (
+            vec![
+                "wheels".as_ref(),
+                chase.as_os_str(),
+                "striker".as_ref(),
+                "--json".as_ref(),
+            ],
+            "usage",
+            "required arguments were not provided",
+        ),
+    ];
+    for (args, kind, message) in cases {
+        let out = easyrobots(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", describe(&out));
+        let v = json_of(&out);
+        assert_eq!(v["error"]["kind"], kind, "{args:?}: {v}");
+        let got = v["error"]["message"].as_str().unwrap_or_default();
+        assert!(got.contains(message), "{args:?}: {v}");
+    }
+    let ok = easyrobots(
+        ["check".as_ref(), chase.as_os_str(), "--json".as_ref()] as [&std::ffi::OsStr; 3]
+    );
+    assert_eq!(ok.status.code(), Some(0), "{}", describe(&ok));
+    let v = json_of(&ok);
+    assert_eq!(v["ok"], true);
+    assert!(v.get("error").is_none(), "{v}");
+}
+
+/// Nothing close to `zzz`: the error lists every valid id instead.
+#[test]
+fn unknown_ids_list_the_valid_ones_when_nothing_is_close() {
+    let team = example("team.xml");
+    let out = easyrobots([
+        "sim".as_ref(),
+        team.as_os_str(),
+        "--activate".as_ref(),
+        "zzz".as_ref(),
+    ] as [&std::ffi::OsStr; 4]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        stderr(&out).contains("known behaviours: `attack`, `patrol`"),
+        "{}",
+        describe(&out)
+    );
+    assert!(out.stdout.is_empty(), "it ran: {}", describe(&out));
+    let close = easyrobots([
+        "sim".as_ref(),
+        team.as_os_str(),
+        "--activate".as_ref(),
+        "atack".as_ref(),
+    ] as [&std::ffi::OsStr; 4]);
+    assert_eq!(close.status.code(), Some(2), "{}", describe(&close));
+    assert!(
+        stderr(&close).contains("did you mean `attack`?"),
+        "{}",
+        describe(&close)
+    );
+    let chase = example("chase.xml");
+    for id in ["zzz", "ball"] {
+        let out = easyrobots([
+            "wheels".as_ref(),
+            chase.as_os_str(),
+            id.as_ref(),
+            "1".as_ref(),
+            "0".as_ref(),
+            "0".as_ref(),
+        ] as [&std::ffi::OsStr; 6]);
+        assert_eq!(out.status.code(), Some(2), "{id}: {}", describe(&out));
+        assert!(
+            stderr(&out).contains("known robots: `striker`"),
+            "{id}: {}",
+            describe(&out)
+        );
+    }
+}
+
+#[test]
+fn a_directory_given_as_file_says_so() {
+    let dir = root().join("examples");
+    let out = easyrobots(["check".as_ref(), dir.as_os_str()] as [&std::ffi::OsStr; 2]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        stderr(&out).contains("is a directory"),
+        "{}",
+        describe(&out)
+    );
+}
+
+/// chase.xml's wheel 1 has β = 0 and α = 1.5707963 (not quite π/2): for 1 m/s forward its
+/// speed is cos(−1.5707963)/(0.03·sin α) ≈ 9e-7 rad/s, which used to print as `0.000001`.
+/// Wheel 2: cos(2.0943951 − 1.5707963)/0.03 = 28.8675 rad/s.
+#[test]
+fn wheel_speeds_print_zero_not_noise() {
+    let chase = example("chase.xml");
+    let out = easyrobots([
+        "wheels".as_ref(),
+        chase.as_os_str(),
+        "striker".as_ref(),
+        "1".as_ref(),
+        "0".as_ref(),
+        "0".as_ref(),
+    ] as [&std::ffi::OsStr; 6]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = stdout(&out);
+    let row = |wheel: &str| -> Vec<f64> {
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(wheel))
+            .unwrap_or_else(|| panic!("no wheel {wheel} in\n{text}"));
+        line.split_whitespace()
+            .skip(1)
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let wheel1 = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("1 "))
+        .unwrap();
+    assert_eq!(
+        wheel1.split_whitespace().collect::<Vec<_>>(),
+        ["1", "0", "0"],
+        "{text}"
+    );
+    let want = (2.0943951f64 - 1.5707963).cos() / 0.03;
+    for got in row("2") {
+        assert!((got - want).abs() < 5e-4, "{got} vs {want}\n{text}");
+    }
+    assert!(!text.contains("0.000001") && !text.contains("e-"), "{text}");
+    assert!(text.contains("scale: 1\n"), "{text}");
+}
+
+/// Numbers in the summary carry no float noise, and a short run's wall time is not `0.000 s`.
+#[test]
+fn the_sim_summary_prints_human_numbers() {
+    let file = TempFile::with("tiny.xml", TINY);
+    let out = easyrobots([
+        "sim".as_ref(),
+        file.path().as_os_str(),
+        "--for".as_ref(),
+        "0.1s".as_ref(),
+    ] as [&std::ffi::OsStr; 4]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = stdout(&out);
+    let first = text.lines().next().unwrap();
+    let wall = first
+        .strip_prefix("simulated 100 ms in ")
+        .and_then(|rest| rest.split(" of wall time").next())
+        .unwrap_or_else(|| panic!("{first}"));
+    let (number, unit) = wall.split_once(' ').unwrap_or_else(|| panic!("{first}"));
+    assert!(["ns", "µs", "ms", "s"].contains(&unit), "{first}");
+    assert!(number.parse::<f64>().unwrap() > 0.0, "{first}");
+    for token in text.split(|c: char| !(c.is_ascii_digit() || c == '.')) {
+        if let Some((_, decimals)) = token.split_once('.') {
+            assert!(decimals.len() <= 3, "{token:?} in\n{text}");
+        }
+    }
+}
+
+/// 5000 robots, all fed by one sensor and controlled by one behaviour: the lists are
+/// shortened to the first seven, an ellipsis, the last and a count, and the robot section to
+/// 50 rows and a line that says how many more there are.
+#[test]
+fn check_summaries_shorten_long_lists() {
+    let mut xml = String::from(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+"#,
+    );
+    for i in 0..5000 {
+        xml.push_str(&format!(
+            "  <entity xsi:type=\"AbstractRobot\" id=\"r{i}\" positionId=\"vision\" />\n"
+        ));
+    }
+    xml.push_str("  <strategy xsi:type=\"Strategy\" id=\"hold\">\n");
+    for i in 0..5000 {
+        xml.push_str(&format!("    <controlledRobot>r{i}</controlledRobot>\n"));
+    }
+    xml.push_str("  </strategy>\n</application>\n");
+    let file = TempFile::with("many.xml", &xml);
+    let out = easyrobots(["check".as_ref(), file.path().as_os_str()] as [&std::ffi::OsStr; 2]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = stdout(&out);
+    let short = "r0, r1, r2, r3, r4, r5, r6, … r4999";
+    assert!(
+        text.contains(&format!("controls {short} (5000 robots)")),
+        "{text:.3000}"
+    );
+    assert!(
+        text.contains(&format!("feeds {short} (5000 entities)")),
+        "{text:.3000}"
+    );
+    assert!(
+        text.contains("  … 4950 more (5000 robots in all"),
+        "{text:.3000}"
+    );
+    assert!(text.lines().count() < 80, "{} lines", text.lines().count());
+}
