@@ -7,6 +7,7 @@ mod cli;
 mod conflict;
 mod determinism;
 mod differential;
+mod plots;
 mod tour;
 mod util;
 mod vision_loss;
