@@ -525,3 +525,176 @@ pub fn sim_summary(
     );
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    use easyrobots_config::{parse_str, Origin};
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+
+    use super::*;
+
+    /// Numbers a machine-written file might hold: positive ones, tiny to huge, which load.
+    const POSITIVE: [&str; 8] = [
+        "0.03",
+        "0.08",
+        "1.5",
+        "1e-300",
+        "4.9e-324",
+        "1e300",
+        "1.7976931348623157e308",
+        "123456789.123456789",
+    ];
+    /// And ones that may not.
+    const HOSTILE: [&str; 5] = ["0", "-1e300", "-0.000001", "1e400", "NaN"];
+
+    fn number() -> impl Strategy<Value = &'static str> {
+        prop::sample::select(POSITIVE.to_vec())
+    }
+
+    fn twist_part() -> impl Strategy<Value = &'static str> {
+        prop::sample::select(vec![
+            "0",
+            "1",
+            "-1e300",
+            "1e300",
+            "-4.9e-324",
+            "1.7976931348623157e308",
+        ])
+    }
+
+    /// Mostly positive numbers; a few cases get a hostile one somewhere.
+    fn maybe_hostile() -> impl Strategy<Value = &'static str> {
+        prop_oneof![9 => number(), 1 => prop::sample::select(HOSTILE.to_vec())]
+    }
+
+    #[derive(Debug, Clone)]
+    struct RobotCase {
+        kind: u8,
+        d: &'static str,
+        r: &'static str,
+        max_rim: &'static str,
+        max_speed: &'static str,
+    }
+
+    fn robot() -> impl Strategy<Value = RobotCase> {
+        // Wheel geometry has range checks of its own (a 1e300 m wheel is refused): keep it sane
+        // and let the limits be extreme.
+        let d = prop::sample::select(vec!["0.08", "0.1", "0.5"]);
+        let r = prop::sample::select(vec!["0.03", "0.05"]);
+        (0u8..3, d, r, number(), number()).prop_map(|(kind, d, r, max_rim, max_speed)| RobotCase {
+            kind,
+            d,
+            r,
+            max_rim,
+            max_speed,
+        })
+    }
+
+    fn xml(ids: &[String], robots: &[RobotCase], speed: &str, period: &str) -> String {
+        let mut x = format!(
+            "<application name=\"{}\" xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  \
+             <sensor xsi:type=\"GlobalPositionSensor\" id=\"vision\" period=\"{period}\" />\n  \
+             <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"vision\" />\n",
+            ids[0]
+        );
+        for (id, r) in ids.iter().zip(robots) {
+            let limits = format!(
+                "maxwheelrotation=\"{}\"><maxspeed>{s}</maxspeed><maxspeed>{s}</maxspeed><maxspeed>{s}</maxspeed>",
+                r.max_rim,
+                s = r.max_speed
+            );
+            match r.kind {
+                0 => x.push_str(&format!(
+                    "  <entity xsi:type=\"AbstractRobot\" id=\"{id}\" positionId=\"vision\" {limits}</entity>\n"
+                )),
+                1 => {
+                    x.push_str(&format!(
+                        "  <entity xsi:type=\"OmnidirectionalRobot\" id=\"{id}\" positionId=\"vision\" {limits}\n"
+                    ));
+                    for g in ["0", "2.0943951", "4.1887902"] {
+                        x.push_str(&format!(
+                            "    <wheel gamma=\"{g}\" beta=\"{g}\" alpha=\"1.5707963\" d=\"{}\" radius=\"{}\" />\n",
+                            r.d, r.r
+                        ));
+                    }
+                    x.push_str("  </entity>\n");
+                }
+                _ => x.push_str(&format!(
+                    "  <entity xsi:type=\"BiWheeledRobot\" id=\"{id}\" positionId=\"vision\" robotRadius=\"{}\" robotWheelRadius=\"{}\" {limits}</entity>\n",
+                    r.d, r.r
+                )),
+            }
+        }
+        x.push_str(&format!(
+            "  <strategy xsi:type=\"WaypointsStrategy\" id=\"{}tour\" epsilon=\"0.05\" speed=\"{speed}\" period=\"{period}\">\n",
+            ids[ids.len() - 1]
+        ));
+        for id in ids {
+            x.push_str(&format!("    <controlledRobot>{id}</controlledRobot>\n"));
+        }
+        x.push_str(&format!(
+            "    <waypoint><position>{speed}</position><position>-{speed}</position></waypoint>\n  </strategy>\n</application>\n"
+        ));
+        x
+    }
+
+    /// Long ids (up to 3000 characters, some not ASCII), up to 300 robots, extreme numbers:
+    /// every summary, JSON document and wheel table renders without panicking, and a file
+    /// that loads is summarised with the right robot count.
+    #[test]
+    fn summaries_of_hostile_applications_never_panic() {
+        let loaded = AtomicUsize::new(0);
+        let refused = AtomicUsize::new(0);
+        let case = (
+            prop::collection::vec(robot(), 1..300),
+            "[a-zA-Z_é机][a-zA-Z0-9_é机-]{0,3000}",
+            maybe_hostile(),
+            prop::sample::select(vec!["16ms", "0.001", "1e-300", "1e300s", "2h", "0.03"]),
+            (twist_part(), twist_part(), twist_part()),
+        );
+        let mut runner = TestRunner::new(Config {
+            cases: 40,
+            failure_persistence: None,
+            ..Config::default()
+        });
+        runner
+            .run(&case, |(robots, stem, speed, period, twist)| {
+                let ids: Vec<String> = (0..robots.len()).map(|i| format!("{stem}{i}")).collect();
+                let text = xml(&ids, &robots, speed, period);
+                let file = Path::new("hostile.xml");
+                match parse_str(&text, &Origin::named("hostile.xml")) {
+                    Ok(l) => {
+                        loaded.fetch_add(1, Ordering::Relaxed);
+                        let s = summary(&l.app, file);
+                        let want = format!("({})", count(robots.len(), "robot"));
+                        prop_assert!(s.lines().next().unwrap().contains(&want));
+                        let json = check_json(file, &l.app, &l.warnings);
+                        prop_assert!(serde_json::to_string(&json).is_ok());
+                        let t: Vec<f64> = [twist.0, twist.1, twist.2]
+                            .iter()
+                            .map(|v| v.parse().unwrap())
+                            .collect();
+                        let twist = Twist::new(t[0], t[1], t[2]);
+                        for (_, e, r) in l.app.robots() {
+                            let c = r.drive.command(twist, &r.limits);
+                            let table = wheels_text(&e.id, r, twist, &c);
+                            prop_assert!(table.starts_with("robot "));
+                        }
+                    }
+                    Err(e) => {
+                        refused.fetch_add(1, Ordering::Relaxed);
+                        let v = error_json("invalid", &e.to_string(), None, e.errors());
+                        prop_assert!(serde_json::to_string(&v).is_ok());
+                    }
+                }
+                Ok(())
+            })
+            .unwrap();
+        // Both paths were taken, or the test checked less than it claims.
+        assert!(loaded.into_inner() > 0, "no case loaded");
+        assert!(refused.into_inner() > 0, "no case was refused");
+    }
+}
