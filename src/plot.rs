@@ -10,8 +10,13 @@ use std::path::Path;
 
 use easyrobots_core::text;
 use plotters::prelude::*;
+use std::sync::OnceLock;
+
+use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
+use plotters::element::{Drawable, PointCollection};
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use plotters::style::{register_font, FontStyle};
+use plotters::style::FontTransform;
+use plotters_backend::{BackendCoord, DrawingErrorKind};
 
 /// What an entity is, for its colour and markers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,25 +95,25 @@ pub fn draw(path: &Path, scene: &Scene) -> Result<(), String> {
 
 /// The scene as an SVG document.
 pub fn render_svg(scene: &Scene) -> Result<String, String> {
-    font_registered()?;
+    font()?;
     let layout = Layout::of(scene);
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, layout.canvas).into_drawing_area();
-        paint(&root, scene, &layout).map_err(|e| format!("cannot draw the plot: {e}"))?;
+        paint(&root, scene, &layout, true).map_err(|e| format!("cannot draw the plot: {e}"))?;
     }
     Ok(out)
 }
 
 /// The scene as PNG bytes.
 pub fn render_png(scene: &Scene) -> Result<Vec<u8>, String> {
-    font_registered()?;
+    font()?;
     let layout = Layout::of(scene);
     let (w, h) = layout.canvas;
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, layout.canvas).into_drawing_area();
-        paint(&root, scene, &layout).map_err(|e| format!("cannot draw the plot: {e}"))?;
+        paint(&root, scene, &layout, false).map_err(|e| format!("cannot draw the plot: {e}"))?;
     }
     let mut png_bytes = Vec::new();
     let mut encoder = png::Encoder::new(&mut png_bytes, w, h);
@@ -131,6 +136,10 @@ const MARGIN: u32 = 12;
 const X_LABELS_H: u32 = 44;
 const Y_LABELS_W: u32 = 64;
 const FONT: &str = "sans-serif";
+const TITLE_EM: f32 = 16.0;
+const AXIS_EM: f32 = 13.0;
+const TICK_EM: f32 = 12.0;
+const LABEL_EM: f32 = 12.0;
 /// Labels are tried for this many entities at most; with more, the legend names them.
 const MAX_LABELS: usize = 40;
 const LABEL_MAX_W: u32 = 160;
@@ -232,84 +241,273 @@ fn colours(tracks: &[Track]) -> Vec<RGBColor> {
         .collect()
 }
 
-fn font_registered() -> Result<(), String> {
-    static FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
-    if ok {
+static FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// The bundled font, parsed once.
+fn font() -> Result<&'static FontRef<'static>, String> {
+    static FONT: OnceLock<Option<FontRef<'static>>> = OnceLock::new();
+    FONT.get_or_init(|| FontRef::try_from_slice(FONT_BYTES).ok())
+        .as_ref()
+        .ok_or_else(|| "the bundled font does not load".to_owned())
+}
+
+/// Text laid out with the bundled font: its box and, for bitmaps, its pixels' coverage.
+struct Layout1 {
+    width: i32,
+    height: i32,
+    /// (x, y, coverage) relative to the box's top-left corner.
+    pixels: Vec<(i32, i32, f32)>,
+}
+
+/// Lays out one line of text `em` pixels high. Done here rather than by plotters' own
+/// `ab_glyph` text, which drops each glyph's side bearing and so spaces letters unevenly.
+fn lay_out(text: &str, em: f32, with_pixels: bool) -> Layout1 {
+    let Ok(font) = font() else {
+        return Layout1 {
+            width: 0,
+            height: 0,
+            pixels: Vec::new(),
+        };
+    };
+    let scaled = font.as_scaled(PxScale::from(em));
+    let ascent = scaled.ascent();
+    let mut caret = 0.0f32;
+    let mut prev = None;
+    let mut pixels = Vec::new();
+    for ch in text.chars() {
+        let id = scaled.glyph_id(ch);
+        if let Some(p) = prev {
+            caret += scaled.kern(p, id);
+        }
+        if with_pixels {
+            let glyph = id.with_scale_and_position(em, point(caret, ascent));
+            if let Some(outline) = font.outline_glyph(glyph) {
+                let b = outline.px_bounds();
+                outline.draw(|x, y, c| {
+                    pixels.push((b.min.x as i32 + x as i32, b.min.y as i32 + y as i32, c))
+                });
+            }
+        }
+        caret += scaled.h_advance(id);
+        prev = Some(id);
+    }
+    Layout1 {
+        width: caret.ceil() as i32,
+        height: (ascent - scaled.descent()).ceil() as i32,
+        pixels,
+    }
+}
+
+/// Width and height of a line of text, pixels.
+fn measure(text: &str, em: f32) -> (i32, i32) {
+    let l = lay_out(text, em, false);
+    (l.width, l.height)
+}
+
+/// A line of text as a plotters element. SVG gets a `<text>` (the viewer draws it); a bitmap
+/// gets the glyphs rasterised here.
+struct Words {
+    text: String,
+    at: (i32, i32),
+    anchor: (HPos, VPos),
+    em: f32,
+    colour: RGBColor,
+    /// Reads bottom to top (the y axis' title).
+    upright: bool,
+    vector: bool,
+}
+
+impl<'a> PointCollection<'a, (i32, i32)> for &'a Words {
+    type Point = &'a (i32, i32);
+    type IntoIter = std::iter::Once<&'a (i32, i32)>;
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&self.at)
+    }
+}
+
+impl<DB: DrawingBackend> Drawable<DB> for Words {
+    fn draw<I: Iterator<Item = BackendCoord>>(
+        &self,
+        mut points: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = points.next() else {
+            return Ok(());
+        };
+        if self.vector {
+            // plotters writes font-size = size / 1.24.
+            let mut style = TextStyle::from((FONT, self.em as f64 * 1.24).into_font())
+                .color(&self.colour)
+                .pos(Pos::new(self.anchor.0, self.anchor.1));
+            if self.upright {
+                style = style.transform(FontTransform::Rotate270);
+            }
+            return backend.draw_text(&self.text, &style, (x, y));
+        }
+        let l = lay_out(&self.text, self.em, true);
+        let (w, h) = if self.upright {
+            (l.height, l.width)
+        } else {
+            (l.width, l.height)
+        };
+        let dx = match self.anchor.0 {
+            HPos::Left => 0,
+            HPos::Center => -w / 2,
+            HPos::Right => -w,
+        };
+        let dy = match self.anchor.1 {
+            VPos::Top => 0,
+            VPos::Center => -h / 2,
+            VPos::Bottom => -h,
+        };
+        for &(px, py, c) in &l.pixels {
+            let (px, py) = if self.upright {
+                (py, l.width - px)
+            } else {
+                (px, py)
+            };
+            let colour = self.colour.mix(c.clamp(0.0, 1.0) as f64).to_backend_color();
+            backend.draw_pixel((x + dx + px, y + dy + py), colour)?;
+        }
         Ok(())
-    } else {
-        Err("the bundled font does not load".to_owned())
     }
 }
 
 type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
 
+/// Ticks for an axis from `lo` to `hi`: multiples of 1, 2 or 5 × 10ⁿ, at most `max` of them,
+/// with their labels (as many decimals as the step needs, so never `0.30000000000000004`).
+fn ticks(lo: f64, hi: f64, max: usize) -> Vec<(f64, String)> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) || max == 0 {
+        return Vec::new();
+    }
+    let raw = span / max as f64;
+    let magnitude = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * magnitude)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * magnitude);
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last)
+        .take(max + 1)
+        .map(|k| {
+            let v = k as f64 * step;
+            (v, text::fixed(v, decimals))
+        })
+        .collect()
+}
+
 fn paint<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     scene: &Scene,
     layout: &Layout,
+    vector: bool,
 ) -> DrawResult<DB::ErrorType> {
-    let text_style = |size: u32| TextStyle::from((FONT, size).into_font()).color(&INK);
+    let words = |text: String, at: (i32, i32), anchor: (HPos, VPos), em: f32| Words {
+        text,
+        at,
+        anchor,
+        em,
+        colour: INK,
+        upright: false,
+        vector,
+    };
     root.fill(&WHITE)?;
-    let (title_area, rest) = root.split_vertically(TITLE_H);
-    let (chart_area, legend_area) = rest.split_horizontally(layout.canvas.0 - LEGEND_W);
+    let (_, rest) = root.split_vertically(TITLE_H);
+    let (chart_area, _) = rest.split_horizontally(layout.canvas.0 - LEGEND_W);
 
-    let title_style = text_style(18);
     let title = fit(
-        root,
         &scene.title,
-        layout.canvas.0 - 2 * MARGIN,
-        &title_style,
-    )?;
-    title_area.draw(&Text::new(
+        (layout.canvas.0 - 2 * MARGIN) as i32,
+        TITLE_EM,
+    );
+    root.draw(&words(
         title,
         (MARGIN as i32, (TITLE_H / 2) as i32),
-        title_style.pos(Pos::new(HPos::Left, VPos::Center)),
+        (HPos::Left, VPos::Center),
+        TITLE_EM,
     ))?;
 
-    let mut chart = ChartBuilder::on(&chart_area)
+    let chart = ChartBuilder::on(&chart_area)
         .margin(MARGIN)
         .x_label_area_size(X_LABELS_H)
         .y_label_area_size(Y_LABELS_W)
         .build_cartesian_2d(layout.x.0..layout.x.1, layout.y.0..layout.y.1)?;
+    let plot = chart.plotting_area();
+    let (px, py) = plot.get_pixel_range();
     let (fx, fy) = (finite_half(scene.field.0), finite_half(scene.field.1));
-    chart.draw_series(std::iter::once(Rectangle::new(
-        [(-fx, -fy), (fx, fy)],
-        FIELD.filled(),
-    )))?;
-    let span = (layout.x.1 - layout.x.0).max(layout.y.1 - layout.y.0);
-    let tick = |v: &f64| {
-        // Tick values are sums of floats: anything within a billionth of the span is zero.
-        if v.abs() < span * 1e-9 {
-            "0".to_owned()
-        } else {
-            text::significant(*v, 6)
-        }
-    };
-    let (pw, ph) = chart.plotting_area().dim_in_pixel();
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .x_labels((pw / 90).max(2) as usize)
-        .y_labels((ph / 70).max(2) as usize)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .label_style(text_style(13))
-        .axis_desc_style(text_style(14))
-        .bold_line_style(RGBColor(200, 205, 200))
-        .light_line_style(TRANSPARENT)
-        .axis_style(INK)
-        .draw()?;
-    chart.draw_series(std::iter::once(PathElement::new(
+    plot.draw(&Rectangle::new([(-fx, -fy), (fx, fy)], FIELD.filled()))?;
+
+    // Grid, ticks and their labels in metres.
+    let grid = RGBColor(200, 205, 200);
+    let x_ticks = ticks(
+        layout.x.0,
+        layout.x.1,
+        ((px.end - px.start) / 90).max(2) as usize,
+    );
+    let y_ticks = ticks(
+        layout.y.0,
+        layout.y.1,
+        ((py.end - py.start) / 70).max(2) as usize,
+    );
+    for (v, label) in &x_ticks {
+        let (x, _) = chart.backend_coord(&(*v, layout.y.0));
+        root.draw(&PathElement::new(vec![(x, py.start), (x, py.end)], grid))?;
+        root.draw(&PathElement::new(vec![(x, py.end), (x, py.end + 5)], INK))?;
+        root.draw(&words(
+            label.clone(),
+            (x, py.end + 8),
+            (HPos::Center, VPos::Top),
+            TICK_EM,
+        ))?;
+    }
+    for (v, label) in &y_ticks {
+        let (_, y) = chart.backend_coord(&(layout.x.0, *v));
+        root.draw(&PathElement::new(vec![(px.start, y), (px.end, y)], grid))?;
+        root.draw(&PathElement::new(
+            vec![(px.start - 5, y), (px.start, y)],
+            INK,
+        ))?;
+        root.draw(&words(
+            label.clone(),
+            (px.start - 8, y),
+            (HPos::Right, VPos::Center),
+            TICK_EM,
+        ))?;
+    }
+    root.draw(&PathElement::new(
+        vec![(px.start, py.start), (px.start, py.end), (px.end, py.end)],
+        INK,
+    ))?;
+    root.draw(&words(
+        "x (m)".to_owned(),
+        ((px.start + px.end) / 2, py.end + X_LABELS_H as i32 - 4),
+        (HPos::Center, VPos::Bottom),
+        AXIS_EM,
+    ))?;
+    root.draw(&Words {
+        upright: true,
+        ..words(
+            "y (m)".to_owned(),
+            (MARGIN as i32 + 8, (py.start + py.end) / 2),
+            (HPos::Center, VPos::Center),
+            AXIS_EM,
+        )
+    })?;
+
+    plot.draw(&PathElement::new(
         vec![(-fx, -fy), (fx, -fy), (fx, fy), (-fx, fy), (-fx, -fy)],
         WALL.stroke_width(2),
-    )))?;
-    chart.draw_series(std::iter::once(PathElement::new(
+    ))?;
+    plot.draw(&PathElement::new(
         vec![(0.0, -fy), (0.0, fy)],
         WALL.mix(0.5).stroke_width(1),
-    )))?;
+    ))?;
 
     let colours = colours(scene.tracks);
     let body_px = |t: &Track| {
@@ -328,25 +526,18 @@ fn paint<DB: DrawingBackend>(
             continue;
         };
         let r = body_px(t);
-        chart.draw_series(std::iter::once(PathElement::new(
-            points.clone(),
-            colour.stroke_width(2),
-        )))?;
-        chart.draw_series(std::iter::once(Circle::new(
-            first,
-            r,
-            colour.stroke_width(2),
-        )))?;
-        chart.draw_series(std::iter::once(Circle::new(last, r, colour.filled())))?;
+        plot.draw(&PathElement::new(points.clone(), colour.stroke_width(2)))?;
+        plot.draw(&Circle::new(first, r, colour.stroke_width(2)))?;
+        plot.draw(&Circle::new(last, r, colour.filled()))?;
         let end = chart.backend_coord(&last);
         // A robot's heading line reaches past its disc: labels keep clear of it too.
         let mut reach = r;
         if t.kind == Kind::Robot && t.heading.is_finite() {
-            reach = (1.6 * r as f64).ceil() as i32;
-            let reach = 1.6 * r as f64;
+            let tip_px = 1.6 * r as f64;
+            reach = tip_px.ceil() as i32;
             let tip = (
-                end.0 + (reach * t.heading.cos()).round() as i32,
-                end.1 - (reach * t.heading.sin()).round() as i32,
+                end.0 + (tip_px * t.heading.cos()).round() as i32,
+                end.1 - (tip_px * t.heading.sin()).round() as i32,
             );
             root.draw(&PathElement::new(vec![end, tip], INK.stroke_width(2)))?;
         }
@@ -354,26 +545,24 @@ fn paint<DB: DrawingBackend>(
     }
 
     // Labels at the end markers, where they fit.
-    let label_style = text_style(13);
     let mut items = Vec::new();
     let mut names = Vec::new();
     for (t, end) in scene.tracks.iter().zip(&ends).take(MAX_LABELS) {
         let Some((x, y, r)) = *end else { continue };
-        let name = fit(root, &t.id, LABEL_MAX_W, &label_style)?;
-        let (w, h) = root.estimate_text_size(&name, &label_style)?;
+        let name = fit(&t.id, LABEL_MAX_W as i32, LABEL_EM);
+        let (w, h) = measure(&name, LABEL_EM);
         items.push(LabelItem {
             anchor: (x, y),
             reach: r + 2,
-            size: (w as i32 + 6, h as i32 + 4),
+            size: (w + 6, h + 2),
         });
         names.push(name);
     }
-    let area = chart.plotting_area().get_pixel_range();
     let bounds = Rect {
-        x0: area.0.start,
-        y0: area.1.start,
-        x1: area.0.end,
-        y1: area.1.end,
+        x0: px.start,
+        y0: py.start,
+        x1: px.end,
+        y1: py.end,
     };
     let markers: Vec<Rect> = ends
         .iter()
@@ -383,11 +572,9 @@ fn paint<DB: DrawingBackend>(
     let placed = place_labels(&items, &markers, bounds);
     for ((item, name), place) in items.iter().zip(&names).zip(&placed) {
         let Some(b) = place else { continue };
-        let near = b.distance_to(item.anchor) <= item.reach + 2;
-        if !near {
-            let centre = ((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2);
+        if b.distance_to(item.anchor) > item.reach + 2 {
             root.draw(&PathElement::new(
-                vec![item.anchor, b.nearest(centre, item.anchor)],
+                vec![item.anchor, b.nearest(item.anchor)],
                 INK.mix(0.6).stroke_width(1),
             ))?;
         }
@@ -395,77 +582,76 @@ fn paint<DB: DrawingBackend>(
             [(b.x0, b.y0), (b.x1, b.y1)],
             WHITE.mix(0.8).filled(),
         ))?;
-        root.draw(&Text::new(
+        root.draw(&words(
             name.clone(),
             ((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2),
-            label_style.pos(Pos::new(HPos::Center, VPos::Center)),
+            (HPos::Center, VPos::Center),
+            LABEL_EM,
         ))?;
     }
 
-    legend(root, &legend_area, scene, &colours, &text_style(13))?;
+    legend(root, layout, scene, &colours, &words)?;
     root.present()
 }
 
-/// The legend: one row per entity (colour, marker, id), then what the markers mean.
+/// The legend, right of the plot: one row per entity (colour, marker, id), then what the
+/// markers mean.
 fn legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
-    area: &DrawingArea<DB, plotters::coord::Shift>,
+    layout: &Layout,
     scene: &Scene,
     colours: &[RGBColor],
-    style: &TextStyle,
+    words: &dyn Fn(String, (i32, i32), (HPos, VPos), f32) -> Words,
 ) -> DrawResult<DB::ErrorType> {
     let row = 20;
-    let (w, h) = area.dim_in_pixel();
-    let x = 10;
+    let x = (layout.canvas.0 - LEGEND_W) as i32 + 10;
     let text_x = x + 34;
-    let text_w = w.saturating_sub(text_x as u32 + 8);
+    let text_w = LEGEND_W as i32 - 34 - 18;
     let key_rows = 5;
-    let mut y = MARGIN as i32 + row / 2;
-    let centred = style.pos(Pos::new(HPos::Left, VPos::Center));
-    let rows = ((h as i32 - y) / row - key_rows - 1).max(1) as usize;
+    let mut y = (TITLE_H + MARGIN) as i32 + row / 2;
+    let left = (HPos::Left, VPos::Center);
+    let rows = ((layout.canvas.1 as i32 - y) / row - key_rows - 1).max(1) as usize;
     let n = scene.tracks.len();
     let shown = if n > rows { rows - 1 } else { n };
     for (t, &c) in scene.tracks.iter().zip(colours).take(shown) {
-        area.draw(&PathElement::new(
+        root.draw(&PathElement::new(
             vec![(x, y), (x + 24, y)],
             c.stroke_width(2),
         ))?;
-        area.draw(&Circle::new((x + 24, y), 4, c.filled()))?;
-        area.draw(&Text::new(
-            fit(root, &t.id, text_w, style)?,
+        root.draw(&Circle::new((x + 24, y), 4, c.filled()))?;
+        root.draw(&words(
+            fit(&t.id, text_w, LABEL_EM),
             (text_x, y),
-            centred.clone(),
+            left,
+            LABEL_EM,
         ))?;
         y += row;
     }
     if shown < n {
         let more = format!("… and {} more", n - shown);
-        area.draw(&Text::new(more, (text_x, y), centred.clone()))?;
+        root.draw(&words(more, (text_x, y), left, LABEL_EM))?;
         y += row;
     }
     y += row / 2;
-    let key = |area: &DrawingArea<DB, plotters::coord::Shift>, y: i32, what: &str| {
-        area.draw(&Text::new(what.to_owned(), (text_x, y), centred.clone()))
-    };
-    area.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
-    key(area, y, "start")?;
+    let key = |y: i32, what: &str| root.draw(&words(what.to_owned(), (text_x, y), left, LABEL_EM));
+    root.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
+    key(y, "start")?;
     y += row;
-    area.draw(&Circle::new((x + 12, y), 6, INK.filled()))?;
-    key(area, y, "end")?;
+    root.draw(&Circle::new((x + 12, y), 6, INK.filled()))?;
+    key(y, "end")?;
     y += row;
-    area.draw(&PathElement::new(
+    root.draw(&PathElement::new(
         vec![(x + 4, y), (x + 22, y)],
         INK.stroke_width(2),
     ))?;
-    key(area, y, "robot heading at the end")?;
+    key(y, "robot heading at the end")?;
     y += row;
-    area.draw(&PathElement::new(
+    root.draw(&PathElement::new(
         vec![(x + 4, y), (x + 22, y)],
         WALL.stroke_width(2),
     ))?;
     let (l, wd) = scene.field;
     key(
-        area,
         y,
         &format!(
             "walls, {} × {} m",
@@ -476,29 +662,24 @@ fn legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// `text`, shortened with an ellipsis to fit `max_px` in `style`.
-fn fit<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    text: &str,
-    max_px: u32,
-    style: &TextStyle,
-) -> Result<String, DrawingAreaErrorKind<DB::ErrorType>> {
-    if area.estimate_text_size(text, style)?.0 <= max_px {
-        return Ok(text.to_owned());
+/// `text`, shortened with an ellipsis to fit `max_px` at `em`.
+fn fit(text: &str, max_px: i32, em: f32) -> String {
+    if measure(text, em).0 <= max_px {
+        return text.to_owned();
     }
     // Binary search on the number of characters kept: ids may be megabytes long.
     let chars: Vec<char> = text.chars().collect();
+    let shortened = |n: usize| chars[..n].iter().chain(['…'].iter()).collect::<String>();
     let (mut lo, mut hi) = (0usize, chars.len());
     while lo < hi {
         let mid = (lo + hi).div_ceil(2);
-        let candidate: String = chars[..mid].iter().chain(['…'].iter()).collect();
-        if area.estimate_text_size(&candidate, style)?.0 <= max_px {
+        if measure(&shortened(mid), em).0 <= max_px {
             lo = mid;
         } else {
             hi = mid - 1;
         }
     }
-    Ok(chars[..lo].iter().chain(['…'].iter()).collect())
+    shortened(lo)
 }
 
 /// Points closer than a pixel to the last kept one are dropped; non-finite ones always.
@@ -553,12 +734,12 @@ impl Rect {
         self.x0 <= o.x0 && o.x1 <= self.x1 && self.y0 <= o.y0 && o.y1 <= self.y1
     }
 
-    fn nearest(&self, _centre: (i32, i32), p: (i32, i32)) -> (i32, i32) {
+    fn nearest(&self, p: (i32, i32)) -> (i32, i32) {
         (p.0.clamp(self.x0, self.x1), p.1.clamp(self.y0, self.y1))
     }
 
     fn distance_to(&self, p: (i32, i32)) -> i32 {
-        let q = self.nearest(p, p);
+        let q = self.nearest(p);
         (((q.0 - p.0).pow(2) + (q.1 - p.1).pow(2)) as f64).sqrt() as i32
     }
 }
@@ -704,6 +885,42 @@ mod tests {
                 y1: 108
             })]
         );
+    }
+
+    fn labels(t: Vec<(f64, String)>) -> Vec<String> {
+        t.into_iter().map(|(_, l)| l).collect()
+    }
+
+    #[test]
+    fn ticks_are_round_numbers_of_metres() {
+        assert_eq!(
+            labels(ticks(-4.77, 4.77, 10)),
+            ["-4", "-3", "-2", "-1", "0", "1", "2", "3", "4"]
+        );
+        // Steps of 0.1 are printed with one decimal: never 0.30000000000000004.
+        assert_eq!(
+            labels(ticks(0.05, 0.75, 7)),
+            ["0.1", "0.2", "0.3", "0.4", "0.5", "0.6", "0.7"]
+        );
+        assert_eq!(
+            labels(ticks(-10_000.0, 10_000.0, 10)),
+            [
+                "-10000", "-8000", "-6000", "-4000", "-2000", "0", "2000", "4000", "6000", "8000",
+                "10000"
+            ]
+        );
+        assert!(ticks(0.0, 0.0, 5).is_empty());
+        assert!(ticks(f64::NAN, 1.0, 5).is_empty());
+        assert!(ticks(-f64::MAX, f64::MAX, 5).is_empty());
+    }
+
+    #[test]
+    fn long_text_is_shortened_to_fit() {
+        let long = "r".repeat(100_000);
+        let short = fit(&long, 160, LABEL_EM);
+        assert!(short.ends_with('…') && short.chars().count() > 5, "{short}");
+        assert!(measure(&short, LABEL_EM).0 <= 160);
+        assert_eq!(fit("ball", 160, LABEL_EM), "ball");
     }
 
     #[test]
