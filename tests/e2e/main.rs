@@ -8,6 +8,7 @@ mod conflict;
 mod determinism;
 mod differential;
 mod plots;
+mod readme;
 mod tour;
 mod util;
 mod vision_loss;

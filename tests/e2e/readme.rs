@@ -1,0 +1,171 @@
+//! Every `easyrobots` command in the README works as written, from a directory laid out like
+//! the repository (its `examples/`), and writes its outputs where the README says.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::util::*;
+
+fn readme() -> String {
+    std::fs::read_to_string(root().join("README.md")).expect("README.md")
+}
+
+const PREFIX: &str = "cargo run --release -- ";
+
+/// The README's commands: lines of its `sh` blocks (continuations joined) and inline code
+/// spans that start with `cargo run --release --`.
+fn commands(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut in_sh = false;
+    let mut pending = String::new();
+    for line in text.lines() {
+        let trimmed = line.trim();
+        if trimmed.starts_with("```") {
+            in_sh = trimmed == "```sh";
+            continue;
+        }
+        if in_sh {
+            if let Some(rest) = pending.strip_suffix('\\') {
+                pending = format!("{rest} {trimmed}");
+            } else if trimmed.starts_with(PREFIX) {
+                pending = trimmed.to_owned();
+            } else {
+                continue;
+            }
+            if !pending.ends_with('\\') {
+                out.push(std::mem::take(&mut pending));
+            }
+        } else {
+            for span in line.split('`').skip(1).step_by(2) {
+                if span.starts_with(PREFIX) {
+                    out.push(span.to_owned());
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The XML block after "Save this as `NAME`", and NAME.
+fn first_application(text: &str) -> (String, String) {
+    let (_, after) = text.split_once("Save this as `").expect("a file to save");
+    let (name, rest) = after.split_once('`').expect("its name");
+    let (_, block) = rest.split_once("```xml\n").expect("its XML");
+    let (xml, _) = block.split_once("```").expect("the end of the XML");
+    (name.to_owned(), xml.to_owned())
+}
+
+/// A scratch copy of what the README's commands read: `examples/` and the first application.
+struct Checkout(PathBuf);
+
+impl Checkout {
+    fn new() -> Checkout {
+        let dir = temp_path("readme");
+        std::fs::create_dir_all(dir.join("examples")).expect("a scratch directory");
+        for entry in std::fs::read_dir(root().join("examples")).expect("examples/") {
+            let path = entry.expect("an entry").path();
+            std::fs::copy(&path, dir.join("examples").join(path.file_name().unwrap()))
+                .expect("copy an example");
+        }
+        let (name, xml) = first_application(&readme());
+        std::fs::write(dir.join(name), xml).expect("write the first application");
+        Checkout(dir)
+    }
+
+    fn run(&self, args: &[&str]) -> std::process::Output {
+        Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+            .args(args)
+            .current_dir(&self.0)
+            .env("NO_COLOR", "1")
+            .output()
+            .expect("run the easyrobots binary")
+    }
+
+    fn path(&self, p: &str) -> PathBuf {
+        self.0.join(p)
+    }
+}
+
+impl Drop for Checkout {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// `--realtime` runs are shortened to 1 s of wall time; everything else runs as written.
+#[test]
+fn every_readme_command_works_as_written() {
+    let text = readme();
+    let commands = commands(&text);
+    assert!(commands.len() >= 10, "found only {commands:?}");
+    let checkout = Checkout::new();
+    for command in &commands {
+        let mut args: Vec<&str> = command[PREFIX.len()..].split_whitespace().collect();
+        if args.contains(&"--realtime") {
+            let at = args
+                .iter()
+                .position(|a| *a == "--for")
+                .expect("a realtime run has --for");
+            args[at + 1] = "1s";
+        }
+        let out = checkout.run(&args);
+        assert_eq!(out.status.code(), Some(0), "{command}: {}", describe(&out));
+        for flag in ["--plot", "--trace"] {
+            if let Some(at) = args.iter().position(|a| *a == flag) {
+                let written = checkout.path(args[at + 1]);
+                assert!(written.is_file(), "{command}: no {}", written.display());
+                assert!(
+                    Path::new(args[at + 1]).starts_with("out"),
+                    "{command}: outputs belong in out/"
+                );
+            }
+        }
+    }
+}
+
+/// Step 2 of "Your first application": 1 m/s forward turns the wheels at
+/// [0, sin(120°)/0.03, −sin(120°)/0.03] = [0, 28.8675, −28.8675] rad/s.
+#[test]
+fn the_first_application_gives_the_wheel_speeds_the_readme_states() {
+    let checkout = Checkout::new();
+    let out = checkout.run(&["wheels", "first.xml", "robot", "1", "0", "0"]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let speed = (120f64.to_radians()).sin() / 0.03;
+    let mut rows = stdout
+        .lines()
+        .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| l.split_whitespace().nth(1).unwrap().parse::<f64>().unwrap());
+    for want in [0.0, speed, -speed] {
+        let got = rows
+            .next()
+            .unwrap_or_else(|| panic!("too few wheels in\n{stdout}"));
+        assert!((got - want).abs() < 1e-3, "{got} vs {want}\n{stdout}");
+    }
+    assert!(readme().contains("`[0, 28.87, −28.87]` rad/s"));
+}
+
+/// Step 1: misspell `ball` in the `<dot>` and the error points at its line and column.
+#[test]
+fn the_first_application_misspelt_points_at_the_typo() {
+    let checkout = Checkout::new();
+    let original = std::fs::read_to_string(checkout.path("first.xml")).unwrap();
+    let broken = original.replace("<dot><id>ball</id></dot>", "<dot><id>bal</id></dot>");
+    assert_ne!(
+        broken, original,
+        "the README's application has no `<dot><id>ball</id></dot>`"
+    );
+    std::fs::write(checkout.path("first.xml"), &broken).unwrap();
+    let (line, text) = broken
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains("<id>bal</id>"))
+        .unwrap();
+    let column = text.find("bal<").unwrap() + 1;
+    let out = checkout.run(&["check", "first.xml"]);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let at = format!("first.xml:{}:{column}", line + 1);
+    assert!(stderr.contains(&at), "no {at} in {stderr}");
+    assert!(stderr.contains("ball"), "no did-you-mean in {stderr}");
+}
