@@ -95,8 +95,8 @@ struct Failure {
     kind: &'static str,
     message: String,
     help: Option<String>,
-    /// The load error, whose diagnostics say the rest.
-    load: Option<LoadError>,
+    /// The load error, whose diagnostics say the rest (boxed: it carries the source text).
+    load: Option<Box<LoadError>>,
 }
 
 impl Failure {
@@ -141,12 +141,12 @@ impl Failure {
             kind,
             message: e.to_string(),
             help: None,
-            load: Some(e),
+            load: Some(Box::new(e)),
         }
     }
 
     fn json(&self) -> Value {
-        let diagnostics = self.load.as_ref().map(LoadError::errors).unwrap_or(&[]);
+        let diagnostics = self.load.as_ref().map(|e| e.errors()).unwrap_or(&[]);
         let mut v = report::error_json(self.kind, &self.message, self.help.as_deref(), diagnostics);
         if let Some(e) = &self.load {
             v["warnings"] = e.warnings().iter().map(report::diagnostic_json).collect();

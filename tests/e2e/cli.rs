@@ -543,8 +543,10 @@ fn a_directory_given_as_file_says_so() {
 
 /// chase.xml's wheel 1 has β = 0 and α = 1.5707963 (not quite π/2): for 1 m/s forward its
 /// speed is cos(−1.5707963)/(0.03·sin α) ≈ 9e-7 rad/s, which used to print as `0.000001`.
-/// Wheel 2: cos(2.0943951 − 1.5707963)/0.03 = 28.8675 rad/s.
+/// Wheel 2: cos(2.0943951 − 1.5707963)/0.03 = 28.8675 rad/s. (The file's 7-decimal values, not
+/// π/2, on purpose.)
 #[test]
+#[allow(clippy::approx_constant)]
 fn wheel_speeds_print_zero_not_noise() {
     let chase = example("chase.xml");
     let out = easyrobots([
