@@ -26,7 +26,33 @@ const ID_WIDTH_MAX: usize = 24;
 
 /// A number from the file, as a person reads it: at most six significant digits.
 fn num(v: f64) -> String {
-    significant(v, 6)
+    huge_or_tiny(v).unwrap_or_else(|| significant(v, 6))
+}
+
+/// `x` with at most `decimals` decimals (see [`fixed`]), or in exponent form when huge.
+fn dec(x: f64, decimals: usize) -> String {
+    if x.is_finite() && x.abs() >= 1e9 {
+        return sci(x);
+    }
+    fixed(x, decimals)
+}
+
+/// Exponent form for numbers whose digits would fill a line (`1e300`, not 301 digits) or be
+/// mostly zeros (`2.5e-9`).
+fn huge_or_tiny(x: f64) -> Option<String> {
+    (x.is_finite() && x != 0.0 && (x.abs() >= 1e9 || x.abs() < 1e-6)).then(|| sci(x))
+}
+
+/// `1.5e300`: four significant digits, no trailing zeros.
+fn sci(x: f64) -> String {
+    let s = format!("{x:.3e}");
+    match s.split_once('e') {
+        Some((mantissa, exponent)) if mantissa.contains('.') => format!(
+            "{}e{exponent}",
+            mantissa.trim_end_matches('0').trim_end_matches('.')
+        ),
+        _ => s,
+    }
 }
 
 /// Ids joined with ", "; a long list is shortened and counted.
@@ -187,7 +213,7 @@ pub fn summary(app: &Application, file: &Path) -> String {
                 x.id,
                 sensor_kind(x),
                 human_duration(x.period),
-                significant(x.confidence, 4)
+                num(x.confidence)
             );
             match &x.kind {
                 SensorKind::Fusion(f) => {
@@ -326,7 +352,7 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
 /// decimals), so that a wheel that does not turn reads `0`, not `0.000001`.
 pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> String {
     let mut s = String::new();
-    let v = |x: f64| fixed(x, 4);
+    let v = |x: f64| dec(x, 4);
     let _ = writeln!(s, "robot {id}: {}", drive_text(&robot.drive));
     let _ = writeln!(
         s,
@@ -344,16 +370,10 @@ pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> S
             "wheel", "rad/s", "limited rad/s"
         );
         for (i, (w, l)) in c.wheels.iter().zip(&c.limited).enumerate() {
-            let _ = writeln!(
-                s,
-                "{:>5}  {:>14}  {:>14}",
-                i + 1,
-                fixed(*w, 3),
-                fixed(*l, 3)
-            );
+            let _ = writeln!(s, "{:>5}  {:>14}  {:>14}", i + 1, dec(*w, 3), dec(*l, 3));
         }
     }
-    let _ = writeln!(s, "scale: {}", significant(c.scale, 6));
+    let _ = writeln!(s, "scale: {}", num(c.scale));
     let b = c.body;
     let _ = writeln!(
         s,
@@ -466,7 +486,7 @@ pub fn sim_summary(
         .max()
         .unwrap_or(0)
         .min(ID_WIDTH_MAX);
-    let m = |v: f64| fixed(v, 3);
+    let m = |v: f64| dec(v, 3);
     let robots: Vec<(EntityHandle, &Entity)> = app.robots().map(|(h, e, _)| (h, e)).collect();
     section(
         &mut s,
@@ -639,6 +659,20 @@ mod tests {
             "    <waypoint><position>{speed}</position><position>-{speed}</position></waypoint>\n  </strategy>\n</application>\n"
         ));
         x
+    }
+
+    #[test]
+    fn huge_and_tiny_numbers_print_in_exponent_form() {
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(-1.5e300), "-1.5e300");
+        assert_eq!(num(f64::MAX), "1.798e308");
+        assert_eq!(num(2.5e-9), "2.5e-9");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1.5707963), "1.5708");
+        assert_eq!(num(123456789.123456789), "123456789");
+        assert_eq!(dec(1e300, 3), "1e300");
+        assert_eq!(dec(0.000001, 3), "0");
+        assert_eq!(dec(-28.86751, 3), "-28.868");
     }
 
     /// Long ids (up to 3000 characters, some not ASCII), up to 300 robots, extreme numbers:
