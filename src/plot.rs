@@ -662,15 +662,24 @@ fn legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// `text`, shortened with an ellipsis to fit `max_px` at `em`.
+/// `text`, shortened with an ellipsis in the middle to fit `max_px` at `em`: ids often differ
+/// only at the end (`robot-12`, `robot-13`), so the end is kept too.
 fn fit(text: &str, max_px: i32, em: f32) -> String {
     if measure(text, em).0 <= max_px {
         return text.to_owned();
     }
-    // Binary search on the number of characters kept: ids may be megabytes long.
     let chars: Vec<char> = text.chars().collect();
-    let shortened = |n: usize| chars[..n].iter().chain(['…'].iter()).collect::<String>();
-    let (mut lo, mut hi) = (0usize, chars.len());
+    let shortened = |k: usize| {
+        let tail = k / 3;
+        let head = k - tail;
+        chars[..head]
+            .iter()
+            .chain(['…'].iter())
+            .chain(chars[chars.len() - tail..].iter())
+            .collect::<String>()
+    };
+    // Binary search on the number of characters kept: ids may be megabytes long.
+    let (mut lo, mut hi) = (0usize, chars.len() - 1);
     while lo < hi {
         let mid = (lo + hi).div_ceil(2);
         if measure(&shortened(mid), em).0 <= max_px {
@@ -916,9 +925,10 @@ mod tests {
 
     #[test]
     fn long_text_is_shortened_to_fit() {
-        let long = "r".repeat(100_000);
+        let long = format!("{}-end", "r".repeat(100_000));
         let short = fit(&long, 160, LABEL_EM);
-        assert!(short.ends_with('…') && short.chars().count() > 5, "{short}");
+        assert!(short.contains('…') && short.ends_with("-end"), "{short}");
+        assert!(short.starts_with("rrrr"), "{short}");
         assert!(measure(&short, LABEL_EM).0 <= 160);
         assert_eq!(fit("ball", 160, LABEL_EM), "ball");
     }
