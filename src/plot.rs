@@ -7,13 +7,12 @@
 //! text on a machine with no fonts installed and looks the same everywhere.
 
 use std::path::Path;
-
-use easyrobots_core::text;
-use plotters::prelude::*;
 use std::sync::OnceLock;
 
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
+use easyrobots_core::text;
 use plotters::element::{Drawable, PointCollection};
+use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontTransform;
 use plotters_backend::{BackendCoord, DrawingErrorKind};
@@ -252,7 +251,7 @@ fn font() -> Result<&'static FontRef<'static>, String> {
 }
 
 /// Text laid out with the bundled font: its box and, for bitmaps, its pixels' coverage.
-struct Layout1 {
+struct Line {
     width: i32,
     height: i32,
     /// (x, y, coverage) relative to the box's top-left corner.
@@ -261,9 +260,9 @@ struct Layout1 {
 
 /// Lays out one line of text `em` pixels high. Done here rather than by plotters' own
 /// `ab_glyph` text, which drops each glyph's side bearing and so spaces letters unevenly.
-fn lay_out(text: &str, em: f32, with_pixels: bool) -> Layout1 {
+fn lay_out(text: &str, em: f32, with_pixels: bool) -> Line {
     let Ok(font) = font() else {
-        return Layout1 {
+        return Line {
             width: 0,
             height: 0,
             pixels: Vec::new(),
@@ -291,7 +290,7 @@ fn lay_out(text: &str, em: f32, with_pixels: bool) -> Layout1 {
         caret += scaled.h_advance(id);
         prev = Some(id);
     }
-    Layout1 {
+    Line {
         width: caret.ceil() as i32,
         height: (ascent - scaled.descent()).ceil() as i32,
         pixels,
