@@ -668,8 +668,8 @@ mod tests {
         assert_eq!(num(f64::MAX), "1.798e308");
         assert_eq!(num(2.5e-9), "2.5e-9");
         assert_eq!(num(0.0), "0");
-        assert_eq!(num(1.5707963), "1.5708");
-        assert_eq!(num(123456789.123456789), "123456789");
+        assert_eq!(num(1.23456789), "1.23457");
+        assert_eq!(num(123_456_789.123_456), "123456789");
         assert_eq!(dec(1e300, 3), "1e300");
         assert_eq!(dec(0.000001, 3), "0");
         assert_eq!(dec(-28.86751, 3), "-28.868");
