@@ -8,6 +8,8 @@ mod conflict;
 mod determinism;
 mod differential;
 mod examples;
+mod plots;
+mod readme;
 mod tour;
 mod util;
 mod vision_loss;
