@@ -8,7 +8,11 @@ use std::fmt;
 use std::ops::Range;
 use std::path::PathBuf;
 
-use miette::{GraphicalReportHandler, GraphicalTheme, LabeledSpan, NamedSource, SourceCode};
+use easyrobots_core::text::plural;
+use miette::{
+    GraphicalReportHandler, GraphicalTheme, LabeledSpan, MietteError, MietteSpanContents,
+    SourceCode, SourceSpan, SpanContents,
+};
 
 /// How bad a diagnostic is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -77,10 +81,17 @@ impl Diagnostic {
     }
 
     /// Renders it as compiler-style text, `color` choosing ANSI colours or plain text.
+    ///
+    /// Only the lines around the labels are given to the renderer, and a line longer than
+    /// [`MAX_LINE`] bytes is cut around its labels (`…` marks what was left out); the line and
+    /// column shown are still those of the original file. So a machine-written file that is
+    /// one line of megabytes renders quickly and readably.
     pub fn render(&self, source: &str, color: bool) -> String {
+        let excerpt = Excerpt::new(self, source);
         let view = WithSource {
             diagnostic: self,
-            source: NamedSource::new(self.file.clone(), source.to_owned()),
+            labels: &excerpt.labels,
+            source: &excerpt,
         };
         let theme = if color {
             GraphicalTheme::unicode()
@@ -92,6 +103,7 @@ impl Diagnostic {
         let _ = GraphicalReportHandler::new_themed(theme)
             .with_width(100)
             .with_links(false)
+            .with_context_lines(CONTEXT_LINES)
             .render_report(&mut out, &view);
         out
     }
@@ -135,10 +147,12 @@ impl miette::Diagnostic for Diagnostic {
     }
 }
 
-/// A diagnostic paired with the text it points into, for miette's handler.
+/// A diagnostic paired with the excerpt its labels point into, for miette's handler.
 struct WithSource<'a> {
     diagnostic: &'a Diagnostic,
-    source: NamedSource<String>,
+    /// Primary first, then related, in excerpt coordinates.
+    labels: &'a [(Range<usize>, String)],
+    source: &'a Excerpt,
 }
 
 impl fmt::Debug for WithSource<'_> {
@@ -168,10 +182,224 @@ impl miette::Diagnostic for WithSource<'_> {
         miette::Diagnostic::help(self.diagnostic)
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
-        miette::Diagnostic::labels(self.diagnostic)
+        Some(Box::new(self.labels.iter().enumerate().map(
+            |(i, (span, text))| {
+                if i == 0 {
+                    LabeledSpan::new_primary_with_span(Some(text.clone()), span.clone())
+                } else {
+                    LabeledSpan::new_with_span(Some(text.clone()), span.clone())
+                }
+            },
+        )))
     }
     fn source_code(&self) -> Option<&dyn SourceCode> {
-        Some(&self.source)
+        Some(self.source)
+    }
+}
+
+/// Lines longer than this many bytes are cut around their labels when rendered.
+pub const MAX_LINE: usize = 120;
+/// Bytes kept on either side of a label on a cut line.
+const PAD: usize = 30;
+/// Of a label longer than twice this, only this many bytes at each end are kept.
+const LABEL_END: usize = 24;
+/// Lines shown before and after each label (miette's default).
+const CONTEXT_LINES: usize = 1;
+/// What stands for the text left out of a cut line.
+const ELLIPSIS: &str = "…";
+
+/// The lines a diagnostic shows, long ones cut, as the text the renderer reads.
+///
+/// The excerpt starts at line `first_line` of the source; lines between labels that are too far
+/// apart to be shown are left empty. Spans are mapped into the excerpt, and the renderer is
+/// told the true line and column of each label, so the `file:line:column` it prints is the
+/// original file's.
+struct Excerpt {
+    name: String,
+    text: String,
+    /// 0-based source line of the excerpt's first line.
+    first_line: usize,
+    /// Every label in excerpt coordinates: the primary first.
+    labels: Vec<(Range<usize>, String)>,
+    /// For each label, its 0-based line and column in the source.
+    starts: Vec<(usize, usize)>,
+}
+
+/// A kept piece of a source line: its source byte range and where it starts in the excerpt.
+struct Piece {
+    source: Range<usize>,
+    at: usize,
+}
+
+impl Excerpt {
+    fn new(d: &Diagnostic, source: &str) -> Excerpt {
+        let spans: Vec<(Range<usize>, &str)> = std::iter::once((d.span.clone(), d.label.as_str()))
+            .chain(d.related.iter().map(|(s, t)| (s.clone(), t.as_str())))
+            .map(|(s, t)| (clamp_span(source, s), t))
+            .collect();
+        // 0-based line ranges each label needs, context included.
+        let needs: Vec<(usize, usize)> = spans
+            .iter()
+            .map(|(s, _)| {
+                let first = line_index(source, s.start);
+                let last = first + source[s.start..s.end].matches('\n').count();
+                (first.saturating_sub(CONTEXT_LINES), last + CONTEXT_LINES)
+            })
+            .collect();
+        let first_line = needs.iter().map(|n| n.0).min().unwrap_or(0);
+        let last_line = needs.iter().map(|n| n.1).max().unwrap_or(0);
+        // Walk back from the earliest label to the start of `first_line`.
+        let earliest = spans.iter().map(|(s, _)| s.start).min().unwrap_or(0);
+        let mut line_start = source[..earliest].rfind('\n').map_or(0, |i| i + 1);
+        for _ in first_line..line_index(source, earliest) {
+            line_start = source[..line_start.saturating_sub(1)]
+                .rfind('\n')
+                .map_or(0, |i| i + 1);
+        }
+        let mut text = String::new();
+        let mut pieces: Vec<Piece> = Vec::new();
+        let mut line = first_line;
+        loop {
+            let line_end = source[line_start..]
+                .find('\n')
+                .map_or(source.len(), |i| line_start + i);
+            if needs.iter().any(|&(a, b)| a <= line && line <= b) {
+                let keep = keep_ranges(source, line_start..line_end, &spans);
+                for (i, r) in keep.iter().enumerate() {
+                    if i > 0 || r.start > line_start {
+                        text.push_str(ELLIPSIS);
+                    }
+                    pieces.push(Piece {
+                        source: r.clone(),
+                        at: text.len(),
+                    });
+                    text.push_str(&source[r.clone()]);
+                }
+                if keep.last().is_some_and(|r| r.end < line_end) {
+                    text.push_str(ELLIPSIS);
+                }
+            }
+            if line_end >= source.len() || line >= last_line {
+                if line_end < source.len() {
+                    text.push('\n');
+                }
+                break;
+            }
+            text.push('\n');
+            line += 1;
+            line_start = line_end + 1;
+        }
+        let map = |o: usize| -> usize {
+            pieces
+                .iter()
+                .rev()
+                .find(|p| p.source.start <= o)
+                .map_or(0, |p| p.at + (o.min(p.source.end) - p.source.start))
+        };
+        let labels = spans
+            .iter()
+            .map(|(s, t)| (map(s.start)..map(s.end).max(map(s.start)), (*t).to_owned()))
+            .collect();
+        let starts = spans
+            .iter()
+            .map(|(s, _)| {
+                let (l, c) = line_column(source, s.start);
+                (l - 1, c - 1)
+            })
+            .collect();
+        Excerpt {
+            name: d.file.clone(),
+            text,
+            first_line,
+            labels,
+            starts,
+        }
+    }
+}
+
+/// The parts of one source line to keep: all of it when it is short; otherwise the labels on
+/// it (a long label by its two ends) with some text either side, or its start when no label is
+/// on it. Sorted, disjoint, on character boundaries.
+fn keep_ranges(
+    source: &str,
+    line: Range<usize>,
+    spans: &[(Range<usize>, &str)],
+) -> Vec<Range<usize>> {
+    if line.len() <= MAX_LINE {
+        return vec![line];
+    }
+    let mut keep: Vec<Range<usize>> = Vec::new();
+    for (s, _) in spans {
+        if s.end < line.start || s.start > line.end {
+            continue;
+        }
+        let (a, b) = (s.start.max(line.start), s.end.min(line.end));
+        if b - a > 2 * LABEL_END {
+            keep.push(a.saturating_sub(PAD)..a + LABEL_END);
+            keep.push(b - LABEL_END..b + PAD);
+        } else {
+            keep.push(a.saturating_sub(PAD)..b + PAD);
+        }
+    }
+    if keep.is_empty() {
+        keep.push(line.start..line.start + MAX_LINE);
+    }
+    let floor = |mut i: usize| {
+        while !source.is_char_boundary(i) {
+            i -= 1;
+        }
+        i
+    };
+    let ceil = |mut i: usize| {
+        while !source.is_char_boundary(i) {
+            i += 1;
+        }
+        i
+    };
+    let mut keep: Vec<Range<usize>> = keep
+        .into_iter()
+        .map(|r| floor(r.start.max(line.start))..ceil(r.end.min(line.end)))
+        .collect();
+    keep.sort_by_key(|r| r.start);
+    let mut merged: Vec<Range<usize>> = Vec::new();
+    for r in keep {
+        match merged.last_mut() {
+            // Pieces closer than an ellipsis's worth of text are joined.
+            Some(last) if r.start <= last.end + 8 => last.end = last.end.max(r.end),
+            _ => merged.push(r),
+        }
+    }
+    merged
+}
+
+impl SourceCode for Excerpt {
+    fn read_span<'a>(
+        &'a self,
+        span: &SourceSpan,
+        before: usize,
+        after: usize,
+    ) -> Result<Box<dyn SpanContents<'a> + 'a>, MietteError> {
+        let inner = self.text.as_str().read_span(span, before, after)?;
+        // The header's line and column: those of the label in the source, not in the excerpt.
+        let label = (before == 0 && after == 0)
+            .then(|| {
+                self.labels
+                    .iter()
+                    .position(|(s, _)| s.start == span.offset() && s.len() == span.len())
+            })
+            .flatten();
+        let (line, column) = match label {
+            Some(i) => self.starts[i],
+            None => (inner.line() + self.first_line, inner.column()),
+        };
+        Ok(Box::new(MietteSpanContents::new_named(
+            self.name.clone(),
+            inner.data(),
+            *inner.span(),
+            line,
+            column,
+            inner.line_count(),
+        )))
     }
 }
 
@@ -285,13 +513,12 @@ impl miette::Diagnostic for LoadError {
     }
 }
 
-/// "1 error", "3 errors".
-pub(crate) fn plural(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{n} {noun}s")
-    }
+/// 0-based index of the line holding a byte offset.
+fn line_index(source: &str, offset: usize) -> usize {
+    source.as_bytes()[..offset.min(source.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
 }
 
 /// 1-based line and character column of a byte offset.

@@ -2,6 +2,7 @@
 
 mod golden;
 mod proptests;
+mod render;
 mod rules;
 mod seed;
 
