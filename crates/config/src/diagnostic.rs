@@ -415,6 +415,14 @@ pub enum LoadError {
         #[source]
         source: std::io::Error,
     },
+    /// The path names a directory, not a file.
+    #[error("{} is a directory, not an application file{}", path.display(), hint_files(candidates))]
+    IsDirectory {
+        /// The path as given.
+        path: PathBuf,
+        /// The application files in it (by name), for the hint.
+        candidates: Vec<String>,
+    },
     /// No format is registered for the file's extension.
     #[error("{}: unknown application file type {}; known: {}", path.display(), match extension { Some(e) => format!("`.{e}`"), None => "(no extension)".to_owned() }, known.join(", "))]
     UnknownFormat {
@@ -439,7 +447,38 @@ pub enum LoadError {
     },
 }
 
+/// What kind of failure a [`LoadError`] is, for choosing an exit status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// There was no application file to read: the path is missing, unreadable, a directory or
+    /// of an unknown type (a usage or I/O error; exit status 2 in the CLI).
+    Input,
+    /// The file was read and is not a valid application (exit status 1 in the CLI).
+    Invalid,
+}
+
+fn hint_files(names: &[String]) -> String {
+    if names.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; it holds {}",
+            easyrobots_core::text::list(names.iter().map(|n| format!("`{n}`")), 6)
+        )
+    }
+}
+
 impl LoadError {
+    /// What kind of failure this is.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            LoadError::Invalid { .. } => ErrorKind::Invalid,
+            LoadError::Io { .. }
+            | LoadError::IsDirectory { .. }
+            | LoadError::UnknownFormat { .. } => ErrorKind::Input,
+        }
+    }
+
     /// The errors as diagnostics (empty for I/O and format errors, which have no source).
     pub fn errors(&self) -> &[Diagnostic] {
         match self {

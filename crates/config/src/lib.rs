@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 
 use easyrobots_core::model::Application;
 
-pub use diagnostic::{Diagnostic, LoadError, Severity};
+pub use diagnostic::{Diagnostic, ErrorKind, LoadError, Severity, MAX_LINE};
 
 /// Where a text came from: the name shown in diagnostics and the directory relative paths in
 /// it are resolved against.
@@ -115,7 +115,17 @@ pub fn format_for(path: &Path) -> Option<&'static dyn Format> {
 }
 
 /// Reads an application file and loads it with the format its extension names.
+///
+/// The file may be UTF-8 (with or without a byte-order mark) or UTF-16 with its byte-order mark
+/// (see [`decode`]). A path that is a directory, cannot be read or has an unknown extension is
+/// an error of [`ErrorKind::Input`].
 pub fn load(path: &Path) -> Result<Loaded, LoadError> {
+    if path.is_dir() {
+        return Err(LoadError::IsDirectory {
+            path: path.to_path_buf(),
+            candidates: application_files_in(path),
+        });
+    }
     let Some(format) = format_for(path) else {
         return Err(LoadError::UnknownFormat {
             path: path.to_path_buf(),
@@ -132,13 +142,96 @@ pub fn load(path: &Path) -> Result<Loaded, LoadError> {
         source,
     })?;
     let origin = Origin::file(path);
-    let text = match String::from_utf8(bytes) {
-        Ok(text) => text,
-        Err(e) => return Err(not_utf8(&origin.name, e)),
-    };
+    let text = decode(&bytes, &origin.name)?;
     let mut loaded = format.parse(&text, &origin)?;
     loaded.app.origin = Some(path.to_path_buf());
     Ok(loaded)
+}
+
+/// The pure twin of [`load`] for XML: decodes the bytes of a file (see [`decode`]) and parses
+/// them with [`parse_str`].
+pub fn parse_bytes(bytes: &[u8], origin: &Origin) -> Result<Loaded, LoadError> {
+    parse_str(&decode(bytes, &origin.name)?, origin)
+}
+
+/// The text of a file in one of the encodings every XML processor must accept: UTF-8, with or
+/// without a byte-order mark, and UTF-16 (little- or big-endian) with its byte-order mark. The
+/// mark is not part of the text. UTF-16 without a mark is recognised too, by the `<` that must
+/// open an XML file. Anything else is an error located at the first byte that is not UTF-8.
+pub fn decode(bytes: &[u8], file: &str) -> Result<String, LoadError> {
+    let utf16 = |rest: &[u8], little: bool| {
+        let units = rest.chunks(2).map(|c| match (c, little) {
+            ([a, b], true) => u16::from_le_bytes([*a, *b]),
+            ([a, b], false) => u16::from_be_bytes([*a, *b]),
+            // An odd byte at the end cannot be a whole code unit.
+            _ => 0xDC00,
+        });
+        decode_utf16(units, file, if little { "LE" } else { "BE" })
+    };
+    match bytes {
+        [0xEF, 0xBB, 0xBF, rest @ ..] => utf8(rest.to_vec(), file),
+        [0xFF, 0xFE, rest @ ..] => utf16(rest, true),
+        [0xFE, 0xFF, rest @ ..] => utf16(rest, false),
+        [b'<', 0, ..] => utf16(bytes, true),
+        [0, b'<', ..] => utf16(bytes, false),
+        _ => utf8(bytes.to_vec(), file),
+    }
+}
+
+fn utf8(bytes: Vec<u8>, file: &str) -> Result<String, LoadError> {
+    String::from_utf8(bytes).map_err(|e| not_utf8(file, e))
+}
+
+/// UTF-16 code units to text; an unpaired surrogate is located like any other error.
+fn decode_utf16(
+    units: impl Iterator<Item = u16>,
+    file: &str,
+    order: &str,
+) -> Result<String, LoadError> {
+    let mut text = String::new();
+    let mut bad: Option<(usize, u16)> = None;
+    for c in char::decode_utf16(units) {
+        match c {
+            Ok(c) => text.push(c),
+            Err(e) => {
+                bad.get_or_insert((text.len(), e.unpaired_surrogate()));
+                text.push('\u{FFFD}');
+            }
+        }
+    }
+    let Some((at, unit)) = bad else {
+        return Ok(text);
+    };
+    let mut d = Diagnostic::new(
+        Severity::Error,
+        file,
+        &text,
+        at..at + '\u{FFFD}'.len_utf8(),
+        format!("the file is not valid UTF-16 {order} text: unpaired surrogate 0x{unit:04X}"),
+        "not a character",
+    );
+    d.help = Some("save the file as UTF-8, or as UTF-16 written by a tool that knows it".into());
+    Err(LoadError::Invalid {
+        file: file.to_owned(),
+        source_text: text,
+        errors: vec![d],
+        warnings: Vec::new(),
+    })
+}
+
+/// The application files in a directory, by name, for the hint when a directory is given.
+fn application_files_in(dir: &Path) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.is_file() && format_for(p).is_some())
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    names.sort();
+    names
 }
 
 /// A file that is not UTF-8: located at the first byte that is not, like any other error.
@@ -157,17 +250,32 @@ fn not_utf8(file: &str, e: std::string::FromUtf8Error) -> LoadError {
             "the file is not UTF-8 text: byte 0x{:02X} at offset {at}",
             e.as_bytes()[at]
         ),
-        format!("{bad} invalid byte{}", if bad == 1 { "" } else { "s" }),
+        format!("{bad} invalid {}", if bad == 1 { "byte" } else { "bytes" }),
     );
-    d.help = Some(
-        "save the file as UTF-8 (the encoding XML files use unless they declare another)".into(),
-    );
+    d.help = Some(match declared_encoding(&source_text) {
+        Some(enc) => format!(
+            "the file declares encoding=\"{enc}\", which is not read here: save it as UTF-8 (or UTF-16)"
+        ),
+        None => "save the file as UTF-8 (the encoding XML files use unless they declare another)"
+            .into(),
+    });
     LoadError::Invalid {
         file: file.to_owned(),
         source_text,
         errors: vec![d],
         warnings: Vec::new(),
     }
+}
+
+/// The `encoding` of an XML declaration at the start of a text, if there is one.
+fn declared_encoding(text: &str) -> Option<&str> {
+    let decl = text.strip_prefix("<?xml")?;
+    let decl = &decl[..decl.find("?>")?];
+    let rest = &decl[decl.find("encoding")? + "encoding".len()..];
+    let rest = rest.trim_start().strip_prefix('=')?.trim_start();
+    let quote = rest.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+    let rest = &rest[1..];
+    Some(&rest[..rest.find(quote)?])
 }
 
 /// Parses and validates the text of an XML application file.
@@ -206,7 +314,21 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
             d.help = Some(
                 "fix the XML syntax first; nothing else is checked until the file parses".into(),
             );
-            if let Some((open, name)) = unclosed_start_tag(text, &e.message, e.offset) {
+            if e.at_end {
+                if let Some((open, name)) = innermost_unclosed(text) {
+                    let (line, column) = diagnostic::line_column(text, open.start - 1);
+                    d.message = format!("`<{name}>` opened at {line}:{column} is never closed");
+                    d.label = "opened here".into();
+                    d.span = open.start - 1..open.end;
+                    d.line = line;
+                    d.column = column;
+                    let end = text.len();
+                    d.related.push((end..end, "the file ends here".into()));
+                    d.help = Some(format!(
+                        "close it with `</{name}>` (or end its start tag with `/>`); the file may have been cut short"
+                    ));
+                }
+            } else if let Some((open, name)) = unclosed_start_tag(text, &e.message, e.offset) {
                 d.related
                     .push((open, format!("<{name}> opened here is never closed")));
                 d.help = Some(format!(
@@ -283,6 +405,78 @@ fn unclosed_start_tag(
         return Some((i + 1..i + 1 + name.len(), name.to_owned()));
     }
     None
+}
+
+/// The innermost element whose start tag is open when the text ends (the byte span of its
+/// name), found by a small scan that knows comments, CDATA, processing instructions and
+/// quoted attribute values. `None` when every element is closed.
+fn innermost_unclosed(text: &str) -> Option<(std::ops::Range<usize>, String)> {
+    let mut open: Vec<std::ops::Range<usize>> = Vec::new();
+    let mut i = 0;
+    while let Some(lt) = text[i..].find('<') {
+        let at = i + lt;
+        let rest = &text[at..];
+        let skip_to = |end: &str| rest.find(end).map_or(text.len(), |j| at + j + end.len());
+        if rest.starts_with("<!--") {
+            i = skip_to("-->");
+        } else if rest.starts_with("<![CDATA[") {
+            i = skip_to("]]>");
+        } else if rest.starts_with("<?") {
+            i = skip_to("?>");
+        } else if rest.starts_with("<!") {
+            i = skip_to(">");
+        } else if let Some(close) = rest.strip_prefix("</") {
+            let len = close
+                .find(|c: char| c.is_whitespace() || c == '>')
+                .unwrap_or(close.len());
+            let name = &close[..len];
+            if let Some(k) = open.iter().rposition(|r| &text[r.clone()] == name) {
+                open.truncate(k);
+            }
+            i = skip_to(">");
+        } else {
+            let name_start = at + 1;
+            let len = text[name_start..]
+                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+                .unwrap_or(text.len() - name_start);
+            // Past the start tag, minding quotes: a `>` inside a value does not end it.
+            let mut quote = None;
+            let mut end = None;
+            let mut prev = ' ';
+            for (j, c) in text[name_start + len..].char_indices() {
+                match (quote, c) {
+                    (Some(q), c) if c == q => quote = None,
+                    (Some(_), _) => {}
+                    (None, '"' | '\'') => quote = Some(c),
+                    (None, '>') => {
+                        end = Some((name_start + len + j + 1, prev == '/'));
+                        break;
+                    }
+                    _ => {}
+                }
+                prev = c;
+            }
+            match end {
+                Some((e, self_closed)) => {
+                    if !self_closed && len > 0 {
+                        open.push(name_start..name_start + len);
+                    }
+                    i = e;
+                }
+                None => {
+                    if len > 0 {
+                        open.push(name_start..name_start + len);
+                    }
+                    break;
+                }
+            }
+        }
+        if i >= text.len() {
+            break;
+        }
+    }
+    let r = open.pop()?;
+    Some((r.clone(), text[r].to_owned()))
 }
 
 /// Byte offset just after the root element's name, skipping the prolog.

@@ -50,6 +50,8 @@ pub(crate) const XSI: &str = "http://www.w3.org/2001/XMLSchema-instance";
 pub(crate) struct SyntaxError {
     pub message: String,
     pub offset: usize,
+    /// The text ended before the document did (an element left open).
+    pub at_end: bool,
 }
 
 /// Parses XML text into the raw tree of its root element.
@@ -64,6 +66,7 @@ pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
         Ok(doc) => element(text, doc.root_element(), 0).map_err(|offset| SyntaxError {
             message: format!("elements are nested more than {MAX_DEPTH} levels deep"),
             offset,
+            at_end: false,
         }),
         Err(e) => Err(syntax_error(text, &e)),
     }
@@ -82,6 +85,10 @@ fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
     SyntaxError {
         message,
         offset: offset_of(text, pos.row as usize, pos.col as usize),
+        at_end: matches!(
+            e,
+            roxmltree::Error::UnclosedRootNode | roxmltree::Error::UnexpectedEndOfStream
+        ),
     }
 }
 

@@ -1,5 +1,6 @@
 //! Integration tests of the application file loader, one binary organised by feature.
 
+mod files;
 mod golden;
 mod proptests;
 mod render;
