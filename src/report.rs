@@ -62,7 +62,7 @@ fn sensor_kind(s: &Sensor) -> &'static str {
         SensorKind::Fusion(f) => match (f.method, f.bare) {
             (FusionMethod::Average, true) => "SensorFusion",
             (FusionMethod::Average, false) => "AverageSensorFusion",
-            (FusionMethod::Fashion { .. }, _) => "FashionSensorFusion",
+            (FusionMethod::FirstFresh { .. }, _) => "FashionSensorFusion",
         },
         SensorKind::Prediction(_) => "PredictionSensor",
     }
@@ -171,7 +171,7 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         fused.join(", "),
                         app.entities[f.managed].id
                     );
-                    if let FusionMethod::Fashion { check_threshold } = f.method {
+                    if let FusionMethod::FirstFresh { check_threshold } = f.method {
                         let _ = write!(line, " (fresher than {})", ms(check_threshold));
                     }
                 }

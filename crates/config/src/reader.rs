@@ -1,9 +1,9 @@
 //! Reading one raw element: typed attribute and child access that records errors as it goes.
 //!
 //! Sub-loaders ask for what they need by name (case-insensitively); whatever they never asked
-//! for is reported at the end by [`Reader::finish`]: unknown attributes as warnings (an old
-//! file's extra attribute should not stop it loading), unknown child elements as errors (a
-//! misspelt `<wheel>` would silently change the robot).
+//! for is reported at the end by [`Reader::finish`], as an error with a did-you-mean: an
+//! unknown attribute, child element or stray text is almost always a typo, and a misspelt
+//! optional attribute (`minWidht`) would otherwise change a robot's behaviour in silence.
 
 use std::ops::Range;
 use std::path::Path;
@@ -12,6 +12,8 @@ use std::time::Duration;
 use crate::build::Want;
 use crate::diagnostic::{Diagnostic, Severity};
 use crate::raw::{Attr, Element, Spanned};
+use easyrobots_core::text::did_you_mean;
+
 use crate::values::{self, Bound};
 
 /// Where diagnostics go, with what they need to be located.
@@ -63,25 +65,6 @@ impl<'s> Cx<'s> {
         self.diagnostics
             .iter()
             .any(|d| d.severity == Severity::Error)
-    }
-}
-
-/// A help line "did you mean `x`?" or, failing a close match, the list of what is known.
-pub(crate) fn did_you_mean<'a>(
-    word: &str,
-    known: impl IntoIterator<Item = &'a str> + Clone,
-    noun: &str,
-) -> String {
-    match values::suggest(word, known.clone()) {
-        Some(s) => format!("did you mean `{s}`?"),
-        None => {
-            let list: Vec<String> = known.into_iter().map(|k| format!("`{k}`")).collect();
-            if list.is_empty() {
-                format!("there are no {noun}s")
-            } else {
-                format!("known {noun}s: {}", list.join(", "))
-            }
-        }
     }
 }
 
@@ -254,11 +237,34 @@ impl<'e> Reader<'e> {
             .collect()
     }
 
-    /// The text of each child element named `name`; an empty one is an error.
+    /// The text of each child element named `name`; an empty one is an error, and so is
+    /// anything else in it (a text element has no attributes and no children).
     pub fn text_children(&mut self, cx: &mut Cx, name: &'static str) -> Vec<Option<&'e Spanned>> {
         self.children(name)
             .into_iter()
             .map(|c| {
+                for a in &c.attrs {
+                    cx.error(
+                        a.name_span.clone(),
+                        format!("unknown attribute `{}` on <{}>", a.name, c.name),
+                        "unknown attribute",
+                    )
+                    .help = Some(format!(
+                        "<{}> takes no attributes: write its value between the tags",
+                        c.name
+                    ));
+                }
+                for g in &c.children {
+                    cx.error(
+                        g.name_span.clone(),
+                        format!("unexpected element <{}> inside <{}>", g.name, c.name),
+                        "not allowed here",
+                    )
+                    .help = Some(format!(
+                        "<{}> holds only text: write its value between the tags",
+                        c.name
+                    ));
+                }
                 if c.text.is_none() {
                     cx.error(
                         c.span.clone(),
@@ -271,33 +277,57 @@ impl<'e> Reader<'e> {
             .collect()
     }
 
-    /// Reports what was never asked for: unknown attributes (warnings) and unknown child
-    /// elements (errors).
+    /// Reports, as errors, what was never asked for: unknown attributes, unknown child
+    /// elements and text where none belongs.
     pub fn finish(self, cx: &mut Cx) {
         self.finish_with(cx, true)
     }
 
-    /// Like [`Reader::finish`] for attributes only, for elements whose children are checked
-    /// elsewhere.
+    /// Like [`Reader::finish`] for attributes and text only, for elements whose children are
+    /// checked elsewhere.
     pub fn finish_attributes_only(self, cx: &mut Cx) {
         self.finish_with(cx, false)
     }
 
     fn finish_with(self, cx: &mut Cx, children: bool) {
+        let mut known: Vec<&str> = Vec::new();
+        for a in &self.attrs_asked {
+            if !known.contains(a) {
+                known.push(a);
+            }
+        }
         for (a, used) in self.el.attrs.iter().zip(&self.used) {
             if *used {
                 continue;
             }
-            let help = did_you_mean(&a.name, self.attrs_asked.iter().copied(), "attribute");
-            cx.warning(
+            let help = if known.is_empty() {
+                format!("<{}> takes no attributes", self.el.name)
+            } else {
+                did_you_mean(&a.name, known.iter().copied(), "attribute")
+            };
+            cx.error(
                 a.name_span.clone(),
-                format!(
-                    "unknown attribute `{}` on <{}> is ignored",
-                    a.name, self.el.name
-                ),
-                "not used",
+                format!("unknown attribute `{}` on <{}>", a.name, self.el.name),
+                "unknown attribute",
             )
             .help = Some(help);
+        }
+        if let Some(t) = &self.el.text {
+            let shown: String = t.value.chars().take(40).collect();
+            let more = if t.value.chars().count() > 40 {
+                "…"
+            } else {
+                ""
+            };
+            cx.error(
+                t.span.clone(),
+                format!("unexpected text `{shown}{more}` inside <{}>", self.el.name),
+                "not allowed here",
+            )
+            .help = Some(format!(
+                "<{}> holds attributes and elements, not text; remove it or make it a comment (<!-- … -->)",
+                self.el.name
+            ));
         }
         for c in self.el.children.iter().filter(|_| children) {
             if self
@@ -344,7 +374,7 @@ pub(crate) fn parse_number(cx: &mut Cx, v: &Spanned, name: &str, bound: Bound) -
 
 fn parse_duration(cx: &mut Cx, v: &Spanned, name: &str, positive: bool) -> Option<Duration> {
     match values::duration(&v.value) {
-        Ok(p) if positive && p.duration.is_zero() => {
+        Ok((d, _)) if positive && d.is_zero() => {
             cx.error(
                 v.span.clone(),
                 format!("invalid `{name}`: `{}`", v.value.trim()),
@@ -353,8 +383,8 @@ fn parse_duration(cx: &mut Cx, v: &Spanned, name: &str, positive: bool) -> Optio
             .help = Some("write a positive duration such as `16` (milliseconds) or `0.1s`".into());
             None
         }
-        Ok(p) => {
-            if p.bare && !p.duration.is_zero() && p.duration < Duration::from_millis(1) {
+        Ok((d, bare)) => {
+            if bare && !d.is_zero() && d < Duration::from_millis(1) {
                 let t = v.value.trim();
                 cx.warning(
                     v.span.clone(),
@@ -363,10 +393,10 @@ fn parse_duration(cx: &mut Cx, v: &Spanned, name: &str, positive: bool) -> Optio
                 )
                 .help = Some(format!(
                     "did you mean `{t}s` ({} ms)? write `{t}ms` to keep {t} milliseconds and silence this warning",
-                    p.duration.as_nanos() as f64 / 1e3
+                    easyrobots_core::text::significant(d.as_nanos() as f64 / 1e3, 6)
                 ));
             }
-            Some(p.duration)
+            Some(d)
         }
         Err(bad) => {
             cx.error(

@@ -1,46 +1,113 @@
-//! Parsing of attribute and text values: numbers with ranges, durations, booleans, host names,
-//! and the did-you-mean that every "unknown name" error uses.
+//! Parsing of attribute and text values: numbers with ranges, durations, booleans, host names.
 //!
 //! These are small pure functions returning a message on failure; the element reader attaches
-//! the location.
+//! the location. Every number has an upper bound as well as a lower one, so that an absurd
+//! value (`fieldLength="1e300"`) is refused where it is written instead of overflowing the
+//! simulator or the kinematics later; the bounds are listed in `docs/application-file.md`.
 
 use std::time::Duration;
 
+use easyrobots_core::text::{parse_duration, DefaultUnit};
+
+/// The largest field side, m: a sports hall or a warehouse floor, with room to spare.
+pub(crate) const MAX_FIELD_M: f64 = 1_000.0;
+/// The largest coordinate or distance (dots, waypoints, start poses, field windows), m.
+pub(crate) const MAX_DISTANCE_M: f64 = 10_000.0;
+/// The largest robot dimension (wheel radius and distance, a differential robot's sizes), m.
+pub(crate) const MAX_BODY_M: f64 = 10.0;
+/// The largest linear speed (limits, field magnitudes, cruising and start speeds), m/s.
+pub(crate) const MAX_SPEED_M_S: f64 = 100.0;
+/// The largest angular speed, rad/s.
+pub(crate) const MAX_ANGULAR_SPEED_RAD_S: f64 = 1_000.0;
+/// The largest angle, rad (about 160 turns; larger values only lose precision).
+pub(crate) const MAX_ANGLE_RAD: f64 = 1_000.0;
+/// The longest duration (periods, thresholds, latencies, timeouts): a day.
+pub(crate) const MAX_DURATION: Duration = Duration::from_secs(24 * 3600);
+
+/// Where a range starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Low {
+    /// At −max.
+    Symmetric,
+    /// At 0, included.
+    Zero,
+    /// Above 0.
+    AboveZero,
+}
+
 /// The range a number must fall in, with the words that describe it to a user.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum Bound {
-    /// Any finite number.
-    Finite,
-    /// ≥ 0.
-    NonNegative,
-    /// > 0.
-    Positive,
-    /// In [0, 1].
-    Unit,
+pub(crate) struct Bound {
+    low: Low,
+    max: f64,
+    unit: &'static str,
 }
 
 impl Bound {
-    fn accepts(self, v: f64) -> bool {
-        match self {
-            Bound::Finite => true,
-            Bound::NonNegative => v >= 0.0,
-            Bound::Positive => v > 0.0,
-            Bound::Unit => (0.0..=1.0).contains(&v),
+    const fn new(low: Low, max: f64, unit: &'static str) -> Bound {
+        Bound { low, max, unit }
+    }
+
+    /// Any finite number (for values checked further by the caller).
+    pub const FINITE: Bound = Bound::new(Low::Symmetric, f64::MAX, "");
+    /// A probability or a confidence, in [0, 1].
+    pub const UNIT: Bound = Bound::new(Low::Zero, 1.0, "");
+    /// A field side, in (0, [`MAX_FIELD_M`]].
+    pub const FIELD: Bound = Bound::new(Low::AboveZero, MAX_FIELD_M, "m");
+    /// A coordinate, in ±[`MAX_DISTANCE_M`].
+    pub const COORDINATE: Bound = Bound::new(Low::Symmetric, MAX_DISTANCE_M, "m");
+    /// A distance, in [0, [`MAX_DISTANCE_M`]].
+    pub const DISTANCE: Bound = Bound::new(Low::Zero, MAX_DISTANCE_M, "m");
+    /// A positive distance, in (0, [`MAX_DISTANCE_M`]].
+    pub const POSITIVE_DISTANCE: Bound = Bound::new(Low::AboveZero, MAX_DISTANCE_M, "m");
+    /// A robot dimension, in (0, [`MAX_BODY_M`]].
+    pub const BODY: Bound = Bound::new(Low::AboveZero, MAX_BODY_M, "m");
+    /// A robot dimension that may be zero, in [0, [`MAX_BODY_M`]].
+    pub const BODY_OR_ZERO: Bound = Bound::new(Low::Zero, MAX_BODY_M, "m");
+    /// A velocity component, in ±[`MAX_SPEED_M_S`].
+    pub const VELOCITY: Bound = Bound::new(Low::Symmetric, MAX_SPEED_M_S, "m/s");
+    /// A speed limit, in [0, [`MAX_SPEED_M_S`]].
+    pub const SPEED: Bound = Bound::new(Low::Zero, MAX_SPEED_M_S, "m/s");
+    /// A speed that must move, in (0, [`MAX_SPEED_M_S`]].
+    pub const POSITIVE_SPEED: Bound = Bound::new(Low::AboveZero, MAX_SPEED_M_S, "m/s");
+    /// An angular velocity, in ±[`MAX_ANGULAR_SPEED_RAD_S`].
+    pub const ANGULAR_VELOCITY: Bound =
+        Bound::new(Low::Symmetric, MAX_ANGULAR_SPEED_RAD_S, "rad/s");
+    /// An angular speed limit, in [0, [`MAX_ANGULAR_SPEED_RAD_S`]].
+    pub const ANGULAR_SPEED: Bound = Bound::new(Low::Zero, MAX_ANGULAR_SPEED_RAD_S, "rad/s");
+    /// An angle, in ±[`MAX_ANGLE_RAD`].
+    pub const ANGLE: Bound = Bound::new(Low::Symmetric, MAX_ANGLE_RAD, "rad");
+    /// An angle that is a spread (a standard deviation), in [0, [`MAX_ANGLE_RAD`]].
+    pub const ANGLE_SPREAD: Bound = Bound::new(Low::Zero, MAX_ANGLE_RAD, "rad");
+
+    fn above_low(self, v: f64) -> bool {
+        match self.low {
+            Low::Symmetric => v >= -self.max,
+            Low::Zero => v >= 0.0,
+            Low::AboveZero => v > 0.0,
         }
     }
 
     /// How the expected range reads in a message.
-    pub fn describe(self) -> &'static str {
-        match self {
-            Bound::Finite => "a finite number",
-            Bound::NonNegative => "a number >= 0",
-            Bound::Positive => "a number > 0",
-            Bound::Unit => "a number in [0, 1]",
+    pub fn describe(self) -> String {
+        let unit = if self.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        if self.max == f64::MAX {
+            return "a finite number".to_owned();
+        }
+        let max = self.max;
+        match self.low {
+            Low::Symmetric => format!("a number from -{max} to {max}{unit}"),
+            Low::Zero => format!("a number from 0 to {max}{unit}"),
+            Low::AboveZero => format!("a number > 0, at most {max}{unit}"),
         }
     }
 }
 
-/// A number that failed to parse: the label under it and a help line.
+/// A value that failed to parse: the label under it and a help line.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Bad {
     pub label: String,
@@ -59,6 +126,7 @@ impl Bad {
 /// Parses a finite number in `bound`.
 pub(crate) fn number(text: &str, bound: Bound) -> Result<f64, Bad> {
     let t = text.trim();
+    let expected = || Some(format!("expected {}", bound.describe()));
     let v: f64 = t.parse().map_err(|_| {
         Bad::new(
             "not a number",
@@ -66,10 +134,7 @@ pub(crate) fn number(text: &str, bound: Bound) -> Result<f64, Bad> {
         )
     })?;
     if v.is_nan() {
-        return Err(Bad::new(
-            "NaN is not allowed",
-            Some(format!("expected {}", bound.describe())),
-        ));
+        return Err(Bad::new("NaN is not allowed", expected()));
     }
     if v.is_infinite() {
         let what = if t.to_ascii_lowercase().contains("inf") {
@@ -77,55 +142,40 @@ pub(crate) fn number(text: &str, bound: Bound) -> Result<f64, Bad> {
         } else {
             "too large: overflows to infinity"
         };
-        return Err(Bad::new(
-            what,
-            Some(format!("expected {}", bound.describe())),
-        ));
+        return Err(Bad::new(what, expected()));
     }
-    if !bound.accepts(v) {
+    if !bound.above_low(v) {
+        return Err(Bad::new(format!("{t} is out of range"), expected()));
+    }
+    if v.abs() > bound.max {
         return Err(Bad::new(
-            format!("{v} is out of range"),
-            Some(format!("expected {}", bound.describe())),
+            format!(
+                "too large: at most {}{}",
+                bound.max,
+                if bound.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", bound.unit)
+                }
+            ),
+            expected(),
         ));
     }
     Ok(v)
 }
 
-/// A parsed duration and whether it was a bare number (milliseconds by default).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct ParsedDuration {
-    pub duration: Duration,
-    pub bare: bool,
-}
-
-/// Parses `33`, `33ms`, `0.033s` or `33000us` (a bare number is milliseconds).
-pub(crate) fn duration(text: &str) -> Result<ParsedDuration, Bad> {
-    let t = text.trim();
-    let (num, scale, bare) = if let Some(n) = t.strip_suffix("ms") {
-        (n, 1e-3, false)
-    } else if let Some(n) = t.strip_suffix("us").or_else(|| t.strip_suffix("µs")) {
-        (n, 1e-6, false)
-    } else if let Some(n) = t.strip_suffix('s') {
-        (n, 1.0, false)
-    } else {
-        (t, 1e-3, true)
-    };
-    let help = || {
-        Some("a duration is a number of milliseconds, optionally with a unit: `33`, `33ms`, `0.033s`, `33000us`".to_owned())
-    };
-    let v: f64 = num
-        .trim_end()
-        .parse()
-        .map_err(|_| Bad::new("not a duration", help()))?;
-    if !v.is_finite() {
-        return Err(Bad::new("not a finite duration", help()));
+/// A duration as the file writes it: a bare number is milliseconds (SPEC §2), and no
+/// duration is longer than [`MAX_DURATION`]. `bare` says whether it had no unit.
+pub(crate) fn duration(text: &str) -> Result<(Duration, bool), Bad> {
+    let p =
+        parse_duration(text, DefaultUnit::Millis).map_err(|e| Bad::new(e.label, Some(e.help)))?;
+    if p.duration > MAX_DURATION {
+        return Err(Bad::new(
+            "too long: at most 24 h",
+            Some("periods, thresholds, latencies and timeouts are at most a day (`86400s`)".into()),
+        ));
     }
-    if v < 0.0 {
-        return Err(Bad::new("a duration cannot be negative", help()));
-    }
-    let duration = Duration::try_from_secs_f64(v * scale)
-        .map_err(|_| Bad::new("duration too large", help()))?;
-    Ok(ParsedDuration { duration, bare })
+    Ok((p.duration, p.bare))
 }
 
 /// `true` / `false` (any case), also `1` / `0`.
@@ -169,52 +219,52 @@ pub(crate) fn is_host(text: &str) -> bool {
         && !name.split('.').all(|l| l.chars().all(|c| c.is_ascii_digit()))
 }
 
-/// The candidate closest to `word`, if one is close enough to be a likely typo.
-pub(crate) fn suggest<'a>(
-    word: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Option<&'a str> {
-    let w = word.to_lowercase();
-    candidates
-        .into_iter()
-        .filter(|c| *c != word)
-        .map(|c| (c, strsim::jaro_winkler(&w, &c.to_lowercase())))
-        .filter(|(_, score)| *score >= 0.8)
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(c, _)| c)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn numbers_respect_their_bounds() {
-        assert_eq!(number(" 0.5 ", Bound::Unit), Ok(0.5));
-        assert!(number("1.5", Bound::Unit).is_err());
-        assert!(number("NaN", Bound::Finite).is_err());
-        assert!(number("inf", Bound::Finite).is_err());
-        assert!(number("1e400", Bound::Finite).is_err());
-        assert!(number("0", Bound::Positive).is_err());
-        assert_eq!(number("0", Bound::NonNegative), Ok(0.0));
-        assert!(number("-0.1", Bound::NonNegative).is_err());
-        assert!(number("abc", Bound::Finite).is_err());
+        assert_eq!(number(" 0.5 ", Bound::UNIT), Ok(0.5));
+        assert!(number("1.5", Bound::UNIT).is_err());
+        assert!(number("NaN", Bound::FINITE).is_err());
+        assert!(number("inf", Bound::FINITE).is_err());
+        assert!(number("1e400", Bound::FINITE).is_err());
+        assert!(number("0", Bound::FIELD).is_err());
+        assert_eq!(number("0", Bound::DISTANCE), Ok(0.0));
+        assert!(number("-0.1", Bound::DISTANCE).is_err());
+        assert!(number("abc", Bound::FINITE).is_err());
     }
 
     #[test]
-    fn durations_take_milliseconds_or_a_unit() {
-        let d = |s| duration(s).map(|p| (p.duration, p.bare));
-        assert_eq!(d("33"), Ok((Duration::from_millis(33), true)));
-        assert_eq!(d("33ms"), Ok((Duration::from_millis(33), false)));
-        assert_eq!(d("0.03s"), Ok((Duration::from_millis(30), false)));
-        assert_eq!(d("30000us"), Ok((Duration::from_millis(30), false)));
-        assert_eq!(d("0.03"), Ok((Duration::from_micros(30), true)));
-        assert!(duration("-1").is_err());
-        assert!(duration("NaN").is_err());
-        assert!(duration("inf").is_err());
-        assert!(duration("1e300s").is_err());
-        assert!(duration("fast").is_err());
-        assert!(duration("").is_err());
+    fn absurd_numbers_are_refused_with_the_limit() {
+        let bad = number("1e300", Bound::FIELD).unwrap_err();
+        assert_eq!(bad.label, "too large: at most 1000 m");
+        assert_eq!(
+            bad.help.as_deref(),
+            Some("expected a number > 0, at most 1000 m")
+        );
+        assert_eq!(number("1000", Bound::FIELD), Ok(1000.0));
+        assert!(number("-100.5", Bound::VELOCITY).is_err());
+        assert_eq!(number("-100", Bound::VELOCITY), Ok(-100.0));
+        assert_eq!(number("1e300", Bound::FINITE), Ok(1e300));
+        assert_eq!(
+            number("-1", Bound::SPEED).unwrap_err().label,
+            "-1 is out of range"
+        );
+    }
+
+    #[test]
+    fn durations_take_milliseconds_or_a_unit_up_to_a_day() {
+        assert_eq!(duration("33"), Ok((Duration::from_millis(33), true)));
+        assert_eq!(duration("0.03s"), Ok((Duration::from_millis(30), false)));
+        assert_eq!(duration("24h"), Ok((MAX_DURATION, false)));
+        assert_eq!(duration("25h").unwrap_err().label, "too long: at most 24 h");
+        assert_eq!(
+            duration("-1").unwrap_err().label,
+            "a duration cannot be negative"
+        );
+        assert_eq!(duration("10m").unwrap_err().label, "`m` is ambiguous");
     }
 
     #[test]
@@ -226,13 +276,5 @@ mod tests {
         assert!(!is_host("300.1.1.1"));
         assert!(!is_host(""));
         assert!(!is_host("-a.b"));
-    }
-
-    #[test]
-    fn suggestions_find_typos_only() {
-        let ids = ["idRobot1", "idBall", "vision"];
-        assert_eq!(suggest("idRobot3", ids), Some("idRobot1"));
-        assert_eq!(suggest("visoin", ids), Some("vision"));
-        assert_eq!(suggest("zzz", ids), None);
     }
 }

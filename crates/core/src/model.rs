@@ -455,8 +455,8 @@ pub enum FusionMethod {
     /// `AverageSensorFusion`).
     Average,
     /// The first fused sensor, in declared order, with a measurement younger than the threshold
-    /// (`FashionSensorFusion`).
-    Fashion {
+    /// (the seed's `FashionSensorFusion`).
+    FirstFresh {
         /// `checkThreshold`.
         check_threshold: Duration,
     },
@@ -668,15 +668,99 @@ impl Default for Simulation {
     }
 }
 
-/// A `<place>`: where an entity starts in simulation.
+/// A `<place>`: how an entity starts in simulation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Place {
     /// The entity placed.
     pub entity: EntityHandle,
-    /// Start pose (θ defaults to 0).
-    pub pose: Pose,
+    /// Start pose (θ defaults to 0); `None` starts it at a default spot.
+    pub pose: Option<Pose>,
     /// Body radius in metres, if given.
     pub radius_m: Option<f64>,
+    /// Its kind of body, if declared (`body="ball"`); see [`BodyKind::default_for`].
+    pub body: Option<BodyKind>,
+    /// Global-frame velocity at t = 0 (`vx`, `vy`, `omega`): a kicked ball. Zero for robots,
+    /// which move only by their wheels.
+    pub twist: Twist,
+}
+
+impl Place {
+    /// A place with a start pose and nothing else declared.
+    pub fn at(entity: EntityHandle, pose: Pose) -> Place {
+        Place {
+            entity,
+            pose: Some(pose),
+            radius_m: None,
+            body: None,
+            twist: Twist::ZERO,
+        }
+    }
+}
+
+/// What kind of physical body an entity is in the simulator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum BodyKind {
+    /// A commandable disc: every robot, and only robots.
+    Robot,
+    /// A light ball that rolls, bounces and slows down by rolling friction.
+    Ball,
+    /// A heavy, strongly damped disc.
+    Obstacle,
+}
+
+impl BodyKind {
+    /// The kind of an entity whose `<place>` declares none: a robot is a robot; an object whose
+    /// id contains "ball" (in any case) is a ball, as in the seed's `idBall`; any other object
+    /// is an obstacle.
+    pub fn default_for(entity: &Entity) -> BodyKind {
+        match entity.kind {
+            EntityKind::Robot(_) => BodyKind::Robot,
+            EntityKind::Object { .. } if entity.id.to_ascii_lowercase().contains("ball") => {
+                BodyKind::Ball
+            }
+            EntityKind::Object { .. } => BodyKind::Obstacle,
+        }
+    }
+
+    /// Body radius without a `<place radius=…>`, metres: a small-size-league robot (0.09), a
+    /// golf ball (0.0215), an obstacle (0.1).
+    pub const fn default_radius_m(self) -> f64 {
+        match self {
+            BodyKind::Robot => 0.09,
+            BodyKind::Ball => 0.0215,
+            BodyKind::Obstacle => 0.1,
+        }
+    }
+
+    /// The name the file uses (`body="ball"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            BodyKind::Robot => "robot",
+            BodyKind::Ball => "ball",
+            BodyKind::Obstacle => "obstacle",
+        }
+    }
+}
+
+impl Simulation {
+    /// The `<place>` of an entity, if it has one.
+    pub fn place(&self, entity: EntityHandle) -> Option<&Place> {
+        self.places.iter().find(|p| p.entity == entity)
+    }
+
+    /// An entity's kind of body: declared in its `<place>`, or [`BodyKind::default_for`].
+    pub fn body_kind(&self, app: &Application, entity: EntityHandle) -> BodyKind {
+        self.place(entity)
+            .and_then(|p| p.body)
+            .unwrap_or_else(|| BodyKind::default_for(&app.entities[entity]))
+    }
+
+    /// An entity's body radius: declared in its `<place>`, or its kind's default.
+    pub fn radius_m(&self, app: &Application, entity: EntityHandle) -> f64 {
+        self.place(entity)
+            .and_then(|p| p.radius_m)
+            .unwrap_or_else(|| self.body_kind(app, entity).default_radius_m())
+    }
 }
 
 /// A `<vision>`: how simulated vision measures for one sensor.
@@ -692,4 +776,55 @@ pub struct VisionNoise {
     pub latency: Duration,
     /// Probability that a measurement is lost, [0, 1].
     pub drop_rate: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn object(id: &str) -> Entity {
+        Entity {
+            id: id.into(),
+            sensor: Handle::from_index(0),
+            kind: EntityKind::Object { general: false },
+        }
+    }
+
+    #[test]
+    fn undeclared_bodies_are_balls_when_their_id_says_so() {
+        assert_eq!(BodyKind::default_for(&object("idBall")), BodyKind::Ball);
+        assert_eq!(BodyKind::default_for(&object("BALL2")), BodyKind::Ball);
+        assert_eq!(
+            BodyKind::default_for(&object("obstacle1")),
+            BodyKind::Obstacle
+        );
+        let robot = Entity {
+            kind: EntityKind::Robot(Robot {
+                drive: Drive::Holonomic,
+                limits: Limits::default(),
+                physical: None,
+            }),
+            ..object("ballbot")
+        };
+        assert_eq!(BodyKind::default_for(&robot), BodyKind::Robot);
+    }
+
+    #[test]
+    fn a_declared_body_and_radius_win_over_the_defaults() {
+        let mut app = Application::default();
+        let a = app.entities.insert(object("idBall"));
+        let b = app.entities.insert(object("crate"));
+        let sim = Simulation {
+            places: vec![Place {
+                body: Some(BodyKind::Ball),
+                radius_m: Some(0.05),
+                ..Place::at(b, Pose::new(0.0, 0.0, 0.0))
+            }],
+            ..Simulation::default()
+        };
+        assert_eq!(sim.body_kind(&app, a), BodyKind::Ball);
+        assert_eq!(sim.radius_m(&app, a), 0.0215);
+        assert_eq!(sim.body_kind(&app, b), BodyKind::Ball);
+        assert_eq!(sim.radius_m(&app, b), 0.05);
+    }
 }

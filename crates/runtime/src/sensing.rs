@@ -174,11 +174,9 @@ impl Sensing {
                         .map(|(p, at)| (p, at, app.sensors[s].confidence))
                 });
                 let (pose, measured_at) = match f.method {
-                    FusionMethod::Fashion { check_threshold } => {
-                        inputs
-                            .map(|(p, at, _)| (p, at))
-                            .find(|(_, at)| t.saturating_sub(*at) < check_threshold)?
-                    }
+                    FusionMethod::FirstFresh { check_threshold } => inputs
+                        .map(|(p, at, _)| (p, at))
+                        .find(|(_, at)| t.saturating_sub(*at) < check_threshold)?,
                     FusionMethod::Average => {
                         let fresh: Vec<(Pose, Duration, f64)> = inputs
                             .filter(|(_, at, _)| t.saturating_sub(*at) <= app.safety.stale_after)

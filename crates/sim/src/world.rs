@@ -8,14 +8,15 @@
 //! simulator's motion exactly the one the kinematics predicts in free space, which is what a
 //! user checking a wheel declaration wants to see.
 //!
-//! Non-robot entities are either a ball (an id containing "ball") or an obstacle; see the crate
-//! documentation for their physical constants and why they were chosen.
+//! Non-robot entities are balls or obstacles, as the `<simulation>` declares them
+//! ([`Simulation::body_kind`]); see the crate documentation for their physical constants and why
+//! they were chosen.
 
 use std::time::Duration;
 
 use easyrobots_core::geometry::wrap_angle;
 use easyrobots_core::kinematics::Drive;
-use easyrobots_core::model::{Application, EntityHandle, EntityKind, Simulation};
+use easyrobots_core::model::{Application, EntityHandle, Simulation};
 use easyrobots_core::{Pose, Twist};
 use rapier2d::prelude::{
     CoefficientCombineRule, ColliderBuilder, IntegrationParameters, PhysicsWorld, Pose as Pose2,
@@ -23,11 +24,11 @@ use rapier2d::prelude::{
 };
 
 /// Body radius of a robot without a `<place radius=…>`, metres.
-pub const ROBOT_RADIUS_M: f64 = 0.09;
+pub const ROBOT_RADIUS_M: f64 = BodyKind::Robot.default_radius_m();
 /// Mass of a robot, kg (a small-size-league robot).
 pub const ROBOT_MASS_KG: f64 = 2.5;
 /// Radius of a ball, metres (a golf ball, as in the RoboCup small-size league).
-pub const BALL_RADIUS_M: f64 = 0.0215;
+pub const BALL_RADIUS_M: f64 = BodyKind::Ball.default_radius_m();
 /// Mass of a ball, kg.
 pub const BALL_MASS_KG: f64 = 0.046;
 /// Rolling resistance of the ball: a constant deceleration while it rolls, m/s².
@@ -40,7 +41,7 @@ pub const BALL_LINEAR_DAMPING: f64 = 0.2;
 /// Restitution of the ball against walls and robots.
 pub const BALL_RESTITUTION: f64 = 0.6;
 /// Body radius of an obstacle without a `<place radius=…>`, metres.
-pub const OBSTACLE_RADIUS_M: f64 = 0.1;
+pub const OBSTACLE_RADIUS_M: f64 = BodyKind::Obstacle.default_radius_m();
 /// Mass of an obstacle, kg: heavy, so that robots push it only slowly.
 pub const OBSTACLE_MASS_KG: f64 = 20.0;
 /// Linear and angular damping of an obstacle, 1/s: it stops soon after it stops being pushed.
@@ -59,35 +60,9 @@ const SPOT_GAP_M: f64 = 0.05;
 /// Smallest spacing of the default start spots, metres: unplaced bodies start well apart.
 pub const SPOT_PITCH_M: f64 = 0.6;
 
-/// What kind of physical body an entity is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BodyKind {
-    /// A commandable disc.
-    Robot,
-    /// A light ball that rolls, bounces and slows down by rolling friction.
-    Ball,
-    /// A heavy, strongly damped disc.
-    Obstacle,
-}
-
-impl BodyKind {
-    /// The kind of a non-robot entity with this id: a ball if the id says so.
-    pub fn of_object(id: &str) -> BodyKind {
-        if id.to_ascii_lowercase().contains("ball") {
-            BodyKind::Ball
-        } else {
-            BodyKind::Obstacle
-        }
-    }
-
-    fn default_radius_m(self) -> f64 {
-        match self {
-            BodyKind::Robot => ROBOT_RADIUS_M,
-            BodyKind::Ball => BALL_RADIUS_M,
-            BodyKind::Obstacle => OBSTACLE_RADIUS_M,
-        }
-    }
-}
+/// What kind of physical body an entity is: declared in the model, so that the loader can
+/// check that the bodies fit on the field.
+pub use easyrobots_core::model::BodyKind;
 
 /// One entity's body.
 #[derive(Debug, Clone)]
@@ -135,18 +110,15 @@ impl World {
 
         let kinds: Vec<BodyKind> = app
             .entities
-            .iter()
-            .map(|(_, e)| match &e.kind {
-                EntityKind::Robot(_) => BodyKind::Robot,
-                EntityKind::Object { .. } => BodyKind::of_object(&e.id),
-            })
+            .handles()
+            .map(|h| settings.body_kind(app, h))
             .collect();
         let mut radii: Vec<f64> = kinds.iter().map(|k| k.default_radius_m()).collect();
         let mut poses: Vec<Option<Pose>> = vec![None; kinds.len()];
         for place in &settings.places {
             let i = place.entity.index();
             if i < kinds.len() && poses[i].is_none() {
-                poses[i] = Some(place.pose);
+                poses[i] = place.pose;
                 if let Some(r) = place.radius_m.filter(|r| r.is_finite() && *r > 0.0) {
                     radii[i] = r;
                 }
@@ -173,7 +145,7 @@ impl World {
         let of_kind = |k: BodyKind| -> Vec<usize> {
             (0..bodies.len()).filter(|&i| bodies[i].kind == k).collect()
         };
-        World {
+        let mut world = World {
             robots: of_kind(BodyKind::Robot),
             balls: of_kind(BodyKind::Ball),
             bodies,
@@ -185,7 +157,14 @@ impl World {
             physics_steps: 0,
             free_steps: 0,
             scratch: Vec::new(),
+        };
+        // A kicked ball: the start velocities the file declares (never for robots).
+        for place in &settings.places {
+            if place.entity.index() < world.bodies.len() && place.twist != Twist::ZERO {
+                world.set_twist(place.entity, place.twist);
+            }
         }
+        world
     }
 
     /// Commands a robot by wheel speeds (rad/s, in the robot's wheel order): the body moves by
@@ -538,13 +517,6 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn balls_are_named_balls() {
-        assert_eq!(BodyKind::of_object("idBall"), BodyKind::Ball);
-        assert_eq!(BodyKind::of_object("BALL2"), BodyKind::Ball);
-        assert_eq!(BodyKind::of_object("obstacle1"), BodyKind::Obstacle);
-    }
 
     fn near(p: Pose, x: f64, y: f64) -> bool {
         (p.x - x).abs() < 1e-12 && (p.y - y).abs() < 1e-12 && p.theta == 0.0

@@ -3,9 +3,10 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use easyrobots_core::model::{Behaviour, Window};
+use easyrobots_core::model::{Behaviour, BehaviourKind, Dot, Field, Waypoints, Window};
 use easyrobots_core::Vec2;
 
+use super::link::{handle, Linker};
 use super::{lookup_type, Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
@@ -110,10 +111,10 @@ pub(super) fn fields(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
 }
 
 fn window(r: &mut Reader, cx: &mut Cx) -> Option<Window> {
-    let min = r.number_or(cx, "minWidth", Bound::NonNegative, 0.0);
-    let max = r.number(cx, "maxWidth", Bound::NonNegative);
-    let pow_start = r.number(cx, "powStart", Bound::Finite);
-    let pow_end = r.number(cx, "powEnd", Bound::Finite);
+    let min = r.number_or(cx, "minWidth", Bound::DISTANCE, 0.0);
+    let max = r.number(cx, "maxWidth", Bound::DISTANCE);
+    let pow_start = r.number(cx, "powStart", Bound::VELOCITY);
+    let pow_end = r.number(cx, "powEnd", Bound::VELOCITY);
     let (min, max) = (min?, max?);
     if min > max {
         let min_span = r
@@ -176,15 +177,15 @@ fn circle(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
 }
 
 fn uniform(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
-    let vx = r.number(cx, "vX", Bound::Finite);
-    let vy = r.number(cx, "vY", Bound::Finite);
+    let vx = r.number(cx, "vX", Bound::VELOCITY);
+    let vy = r.number(cx, "vY", Bound::VELOCITY);
     Some(FieldDecl::Uniform {
         value: Vec2::new(vx?, vy?),
     })
 }
 
 fn semi_plane(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
-    let angle = r.number(cx, "angle", Bound::Finite);
+    let angle = r.number(cx, "angle", Bound::ANGLE);
     let window = window(r, cx);
     let (elements, dots) = dots(r, cx);
     if elements.len() < 2 {
@@ -259,7 +260,7 @@ fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
         (2, 0) => {
             let xy: Vec<Option<f64>> = positions
                 .iter()
-                .map(|p| p.and_then(|p| parse_number(cx, p, "position", Bound::Finite)))
+                .map(|p| p.and_then(|p| parse_number(cx, p, "position", Bound::COORDINATE)))
                 .collect();
             Some(DotDecl::Static(Vec2::new(xy[0]?, xy[1]?)))
         }
@@ -294,7 +295,7 @@ fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
 }
 
 pub(super) fn waypoints(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
-    let epsilon = r.number(cx, "epsilon", Bound::Positive);
+    let epsilon = r.number(cx, "epsilon", Bound::POSITIVE_DISTANCE);
     let laps = match r.text_opt("laps") {
         None => Some(1),
         Some(v) => match values::count(&v.value) {
@@ -325,7 +326,7 @@ pub(super) fn waypoints(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
             }
         },
     };
-    let speed = r.number(cx, "speed", Bound::Positive);
+    let speed = r.number(cx, "speed", Bound::POSITIVE_SPEED);
     let elements = r.children("waypoint");
     if elements.is_empty() {
         cx.error(r.here(), "a WaypointsStrategy needs at least one <waypoint>", "no <waypoint>")
@@ -370,4 +371,103 @@ pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
         }
     });
     common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
+}
+
+impl Linker<'_, '_> {
+    pub(super) fn dot(&mut self, d: DotDecl, role: &str) -> Option<Dot> {
+        match d {
+            DotDecl::Static(v) => Some(Dot::Static(v)),
+            DotDecl::Entity(r) => self
+                .resolve(&r, Want::Entity, role)
+                .map(|h| Dot::Entity(handle(h))),
+        }
+    }
+
+    pub(super) fn behaviour(&mut self, id: Spanned, b: BehaviourDecl) -> Option<Behaviour> {
+        let controlled: Vec<Option<usize>> = b
+            .controlled
+            .iter()
+            .map(|r| self.resolve(r, Want::Robot, "controlledRobot"))
+            .collect();
+        let referenced: Vec<Option<usize>> = b
+            .referenced
+            .iter()
+            .map(|r| self.resolve(r, Want::Entity, "referencedEntity"))
+            .collect();
+        let kind = match b.kind {
+            BehaviourDeclKind::Hold => Some(BehaviourKind::Hold),
+            BehaviourDeclKind::Java { file } => Some(BehaviourKind::Java { file }),
+            BehaviourDeclKind::Fields(fields) => {
+                let mut out = Vec::new();
+                let mut all = true;
+                for f in fields {
+                    let f = match f {
+                        FieldDecl::Uniform { value } => Some(Field::Uniform { value }),
+                        FieldDecl::Circle { center, window } => self
+                            .dot(center, "dot id")
+                            .map(|center| Field::Circle { center, window }),
+                        FieldDecl::SemiPlane {
+                            p1,
+                            p2,
+                            angle,
+                            window,
+                        } => {
+                            let p1 = self.dot(p1, "dot id");
+                            let p2 = self.dot(p2, "dot id");
+                            match (p1, p2) {
+                                (Some(p1), Some(p2)) => Some(Field::SemiPlane {
+                                    p1,
+                                    p2,
+                                    angle,
+                                    window,
+                                }),
+                                _ => None,
+                            }
+                        }
+                    };
+                    match f {
+                        Some(f) => out.push(f),
+                        None => all = false,
+                    }
+                }
+                all.then_some(BehaviourKind::Fields(out))
+            }
+            BehaviourDeclKind::Waypoints {
+                epsilon,
+                laps,
+                looping,
+                speed,
+                waypoints,
+            } => {
+                let dots: Vec<Option<Dot>> = waypoints
+                    .into_iter()
+                    .map(|w| self.dot(w, "waypoint id"))
+                    .collect();
+                dots.into_iter()
+                    .collect::<Option<Vec<Dot>>>()
+                    .map(|waypoints| {
+                        BehaviourKind::Waypoints(Waypoints {
+                            epsilon,
+                            laps,
+                            looping,
+                            speed,
+                            waypoints,
+                        })
+                    })
+            }
+        };
+        Some(Behaviour {
+            id: id.value,
+            period: b.period,
+            controlled: controlled
+                .into_iter()
+                .map(|h| h.map(handle))
+                .collect::<Option<_>>()?,
+            referenced: referenced
+                .into_iter()
+                .map(|h| h.map(handle))
+                .collect::<Option<_>>()?,
+            kind: kind?,
+        })
+    }
 }

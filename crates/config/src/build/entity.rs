@@ -2,9 +2,10 @@
 //! and physical robot. Wheel sets are checked here, at load, by building their kinematics.
 
 use easyrobots_core::kinematics::{Differential, Drive, KinematicsError, Omni, Wheel};
-use easyrobots_core::model::{Limits, MacAddress};
+use easyrobots_core::model::{Entity, EntityKind, Limits, MacAddress, PhysicalRobot, Robot};
 use easyrobots_core::Twist;
 
+use super::link::{handle, Linker};
 use super::{lookup_type, Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
@@ -173,8 +174,8 @@ fn drive(r: &Reader, cx: &mut Cx, elements: &[&Element], wheels: Vec<Wheel>) -> 
 
 pub(super) fn bi_wheeled_robot(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     let position = r.reference(cx, "positionId", Want::Sensor);
-    let track = r.number(cx, "robotRadius", Bound::Positive);
-    let wheel = r.number(cx, "robotWheelRadius", Bound::Positive);
+    let track = r.number(cx, "robotRadius", Bound::BODY);
+    let wheel = r.number(cx, "robotWheelRadius", Bound::BODY);
     let limits = limits(r, cx);
     let physical = physical(r, cx);
     Some(Decl::Entity(EntityDecl {
@@ -199,11 +200,20 @@ fn robot_name(r: &Reader) -> String {
 
 /// `maxwheelrotation` and the `<maxspeed>` triple.
 fn limits(r: &mut Reader, cx: &mut Cx) -> Option<Limits> {
-    let rim = r.number_or(cx, "maxwheelrotation", Bound::NonNegative, 0.0);
+    let rim = r.number_or(cx, "maxwheelrotation", Bound::SPEED, 0.0);
     let texts = r.text_children(cx, "maxspeed");
+    // vx and vy are speeds; the third is omega.
     let values: Vec<Option<f64>> = texts
         .iter()
-        .map(|t| t.and_then(|t| parse_number(cx, t, "maxspeed", Bound::NonNegative)))
+        .enumerate()
+        .map(|(i, t)| {
+            let bound = if i == 2 {
+                Bound::ANGULAR_SPEED
+            } else {
+                Bound::SPEED
+            };
+            t.and_then(|t| parse_number(cx, t, "maxspeed", bound))
+        })
         .collect();
     let max_speed = match values.len() {
         0 => Some(None),
@@ -282,11 +292,11 @@ fn nxt_robot(r: &mut Reader, cx: &mut Cx) -> Option<(MacAddress, Spanned)> {
 
 fn wheel(el: &Element, cx: &mut Cx) -> Option<Wheel> {
     let mut r = Reader::new(el, cx);
-    let alpha = r.number(cx, "alpha", Bound::Finite);
-    let beta = r.number(cx, "beta", Bound::Finite);
-    let gamma = r.number(cx, "gamma", Bound::Finite);
-    let d = r.number(cx, "d", Bound::NonNegative);
-    let radius = r.number(cx, "radius", Bound::Positive);
+    let alpha = r.number(cx, "alpha", Bound::ANGLE);
+    let beta = r.number(cx, "beta", Bound::ANGLE);
+    let gamma = r.number(cx, "gamma", Bound::ANGLE);
+    let d = r.number(cx, "d", Bound::BODY_OR_ZERO);
+    let radius = r.number(cx, "radius", Bound::BODY);
     r.finish(cx);
     Some(Wheel {
         gamma: gamma?,
@@ -295,4 +305,42 @@ fn wheel(el: &Element, cx: &mut Cx) -> Option<Wheel> {
         d_m: d?,
         radius_m: radius?,
     })
+}
+
+impl Linker<'_, '_> {
+    pub(super) fn entity(&mut self, id: Spanned, e: EntityDecl) -> Option<Entity> {
+        let sensor = self.resolve(&e.position, Want::Sensor, "positionId");
+        let kind = match e.kind {
+            EntityDeclKind::Object { general } => Some(EntityKind::Object { general }),
+            EntityDeclKind::Robot {
+                drive,
+                limits,
+                physical,
+            } => {
+                let physical = match physical {
+                    None => Some(None),
+                    Some((mac, controller)) => self
+                        .resolve(&controller, Want::Controller, "physicalControllerId")
+                        .map(|c| {
+                            Some(PhysicalRobot::Nxt {
+                                mac,
+                                controller: handle(c),
+                            })
+                        }),
+                };
+                physical.map(|physical| {
+                    EntityKind::Robot(Robot {
+                        drive,
+                        limits,
+                        physical,
+                    })
+                })
+            }
+        };
+        Some(Entity {
+            id: id.value,
+            sensor: handle(sensor?),
+            kind: kind?,
+        })
+    }
 }

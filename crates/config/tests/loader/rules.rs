@@ -156,7 +156,7 @@ fn the_simulation_element_loads_with_defaults() {
     )));
     let s = l.app.simulation.unwrap();
     assert_eq!((s.seed, s.field_length, s.field_width), (7, 9.0, 4.0));
-    assert_eq!(s.places[0].pose.to_array(), [1.0, -0.5, 0.0]);
+    assert_eq!(s.places[0].pose.unwrap().to_array(), [1.0, -0.5, 0.0]);
     assert_eq!(s.places[0].radius_m, Some(0.09));
     assert_eq!(s.vision[0].latency, Duration::from_millis(10));
     assert_eq!(s.vision[0].drop_rate, 0.1);
@@ -177,13 +177,50 @@ fn simulation_values_are_checked() {
 }
 
 #[test]
-fn unknown_attributes_warn_with_a_suggestion() {
-    let l = ok(&app("  <sensor id=\"a\" confidance=\"0.5\" />\n"));
-    assert_eq!(l.warnings.len(), 1);
-    let w = &l.warnings[0];
-    assert_eq!(w.severity, Severity::Warning);
-    assert_eq!((w.line, w.column), (2, 18));
-    assert_eq!(w.help.as_deref(), Some("did you mean `confidence`?"));
+fn unknown_attributes_are_errors_with_a_suggestion() {
+    let e = err(&app("  <sensor id=\"a\" confidance=\"0.5\" />\n"));
+    assert_eq!(e.errors().len(), 1);
+    let d = &e.errors()[0];
+    assert_eq!(d.severity, Severity::Error);
+    assert_eq!(d.message, "unknown attribute `confidance` on <sensor>");
+    assert_eq!((d.line, d.column), (2, 18));
+    assert_eq!(d.help.as_deref(), Some("did you mean `confidence`?"));
+}
+
+#[test]
+fn issue_6_minwidht_on_a_field_is_an_error_not_a_different_chase() {
+    // A misspelt optional attribute used to load with a warning and a minWidth of 0.
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"vision\" />\n  <strategy xsi:type=\"PotentialFieldsStrategy\" id=\"chase\">\n    <controlledRobot>r</controlledRobot>\n    <field xsi:type=\"FieldCircle\" minWidht=\"0.5\" maxWidth=\"5\" powStart=\"-1\" powEnd=\"-1\"><dot><id>ball</id></dot></field>\n  </strategy>\n"
+    ));
+    let e = err(&text);
+    assert_eq!(e.errors().len(), 1, "{}", e.render(false));
+    let d = &e.errors()[0];
+    assert_eq!(d.message, "unknown attribute `minWidht` on <field>");
+    assert_eq!(&text[d.span.clone()], "minWidht");
+    assert_eq!(d.line, 7);
+    assert_eq!(d.help.as_deref(), Some("did you mean `minWidth`?"));
+}
+
+#[test]
+fn text_elements_take_no_attributes_or_children_and_other_elements_no_text() {
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\">oops</entity>\n  <strategy id=\"s\"><controlledRobot team=\"blue\">r<x/></controlledRobot></strategy>\n"
+    ));
+    let e = err(&text);
+    let got: Vec<(&str, &str)> = e
+        .errors()
+        .iter()
+        .map(|d| (d.message.as_str(), &text[d.span.clone()]))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("unexpected text `oops` inside <entity>", "oops"),
+            ("unknown attribute `team` on <controlledRobot>", "team"),
+            ("unexpected element <x> inside <controlledRobot>", "x"),
+        ]
+    );
 }
 
 #[test]

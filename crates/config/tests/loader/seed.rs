@@ -135,7 +135,7 @@ fn sensors_xml_loads_every_fusion_kind_in_declared_order() {
     let fashion = fusion("idSensorFashion");
     assert_eq!(
         fashion.method,
-        FusionMethod::Fashion {
+        FusionMethod::FirstFresh {
             check_threshold: Duration::from_millis(50)
         }
     );

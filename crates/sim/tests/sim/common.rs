@@ -59,11 +59,7 @@ impl Scene {
 
     fn place(&mut self, entity: EntityHandle, pose: Option<Pose>) {
         if let Some(pose) = pose {
-            self.sim.places.push(Place {
-                entity,
-                pose,
-                radius_m: None,
-            });
+            self.sim.places.push(Place::at(entity, pose));
         }
     }
 
