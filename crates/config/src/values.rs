@@ -144,20 +144,18 @@ pub(crate) fn number(text: &str, bound: Bound) -> Result<f64, Bad> {
         };
         return Err(Bad::new(what, expected()));
     }
-    if !bound.above_low(v) {
+    // A symmetric range is about magnitude: -1e300 is too large too.
+    if !bound.above_low(v) && bound.low != Low::Symmetric {
         return Err(Bad::new(format!("{t} is out of range"), expected()));
     }
     if v.abs() > bound.max {
+        let unit = if bound.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", bound.unit)
+        };
         return Err(Bad::new(
-            format!(
-                "too large: at most {}{}",
-                bound.max,
-                if bound.unit.is_empty() {
-                    String::new()
-                } else {
-                    format!(" {}", bound.unit)
-                }
-            ),
+            format!("too large: at most {}{unit}", bound.max),
             expected(),
         ));
     }
@@ -245,7 +243,10 @@ mod tests {
             Some("expected a number > 0, at most 1000 m")
         );
         assert_eq!(number("1000", Bound::FIELD), Ok(1000.0));
-        assert!(number("-100.5", Bound::VELOCITY).is_err());
+        assert_eq!(
+            number("-100.5", Bound::VELOCITY).unwrap_err().label,
+            "too large: at most 100 m/s"
+        );
         assert_eq!(number("-100", Bound::VELOCITY), Ok(-100.0));
         assert_eq!(number("1e300", Bound::FINITE), Ok(1e300));
         assert_eq!(

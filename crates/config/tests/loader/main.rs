@@ -6,6 +6,7 @@ mod proptests;
 mod render;
 mod rules;
 mod seed;
+mod simulation;
 
 use std::path::{Path, PathBuf};
 

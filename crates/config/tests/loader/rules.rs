@@ -317,3 +317,47 @@ fn a_file_that_is_not_utf8_is_located_like_any_error() {
     assert!(errors[0].message.contains("0xE9"), "{}", errors[0].message);
     assert!(err.render(false).contains("latin1.xml:2:18"));
 }
+
+#[test]
+fn absurd_sizes_and_speeds_are_refused_where_they_are_written() {
+    // Each attribute set to 1e300 is an error at its value, saying the limit.
+    let cases = [
+        ("fieldLength", "<simulation fieldLength=\"V\" />", "at most 1000 m"),
+        ("radius", "<simulation><place entity=\"r\" x=\"0\" y=\"0\" radius=\"V\" /></simulation>", "at most 10000 m"),
+        ("x", "<simulation><place entity=\"r\" x=\"V\" y=\"0\" /></simulation>", "at most 10000 m"),
+        ("vx", "<simulation><place entity=\"r\" vx=\"V\" /></simulation>", "at most 100 m/s"),
+        ("maxwheelrotation", "<entity xsi:type=\"AbstractRobot\" id=\"q\" positionId=\"vision\" maxwheelrotation=\"V\" />", "at most 100 m/s"),
+        ("robotRadius", "<entity xsi:type=\"BiWheeledRobot\" id=\"q\" positionId=\"vision\" robotRadius=\"V\" robotWheelRadius=\"0.03\" />", "at most 10 m"),
+        ("speed", "<strategy xsi:type=\"WaypointsStrategy\" id=\"w\" epsilon=\"0.1\" speed=\"V\"><waypoint><position>0</position><position>0</position></waypoint></strategy>", "at most 100 m/s"),
+        ("powStart", "<strategy xsi:type=\"PotentialFieldsStrategy\" id=\"f\"><field xsi:type=\"FieldCircle\" maxWidth=\"1\" powStart=\"-V\" powEnd=\"0\"><dot><id>r</id></dot></field></strategy>", "at most 100 m/s"),
+        ("noise", "<simulation><vision sensor=\"vision\" noise=\"V\" /></simulation>", "at most 10000 m"),
+    ];
+    for (name, element, limit) in cases {
+        let text = app(&format!(
+            "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  {}\n",
+            element.replace('V', "1e300")
+        ));
+        let e = err(&text);
+        assert_eq!(e.errors().len(), 1, "{name}: {}", e.render(false));
+        let d = &e.errors()[0];
+        assert_eq!(
+            d.message,
+            format!("invalid `{name}`: `{}`", &text[d.span.clone()]),
+            "{name}"
+        );
+        assert!(text[d.span.clone()].ends_with("1e300"), "{name}");
+        assert_eq!(d.label, format!("too large: {limit}"), "{name}");
+        assert_eq!(d.line, 4, "{name}");
+        let _ = e.render(true);
+    }
+}
+
+#[test]
+fn durations_longer_than_a_day_are_refused() {
+    let e = err(&app(
+        "  <sensor id=\"a\" period=\"25h\" />\n  <sensor id=\"b\" period=\"1e300s\" />\n",
+    ));
+    let labels: Vec<&str> = e.errors().iter().map(|d| d.label.as_str()).collect();
+    assert_eq!(labels, vec!["too long: at most 24 h", "duration too large"]);
+    ok(&app("  <sensor id=\"a\" period=\"24h\" />\n"));
+}

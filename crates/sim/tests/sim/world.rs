@@ -395,3 +395,22 @@ fn contacts_run_rapier() {
     // And the contact happened: the ball was pushed along +X.
     assert!(w.pose(ball).x > 0.6);
 }
+
+#[test]
+fn a_body_declared_a_ball_rolls_from_its_start_velocity() {
+    let mut s = Scene::new();
+    let crate_ = s.object("crate", Some(Pose::new(0.0, 0.0, 0.0)));
+    let kicked = s.object("puck", Some(Pose::new(0.0, 1.0, 0.0)));
+    let place = s.sim.places.last_mut().unwrap();
+    place.body = Some(easyrobots_core::model::BodyKind::Ball);
+    place.twist = Twist::new(1.0, 0.0, 0.0);
+    let mut w = s.world();
+    assert_eq!(w.kind(crate_), easyrobots_sim::BodyKind::Obstacle);
+    assert_eq!(w.kind(kicked), easyrobots_sim::BodyKind::Ball);
+    w.step(Duration::from_millis(500));
+    // Rolling at 1 m/s and slowing by at most 0.3 m/s² of rolling friction plus 0.2/s of drag:
+    // between 1 − 0.5·t and 1 m/s over the half second, so 0.4375 ≤ x ≤ 0.5 m.
+    let x = w.pose(kicked).x;
+    assert!((0.4375..=0.5).contains(&x), "x = {x}");
+    assert_eq!(w.pose(crate_).x, 0.0);
+}
