@@ -270,18 +270,52 @@ fn java_strategy_xml_resolves_its_source_file() {
     assert_eq!(period_warning_lines(&l), vec![15]);
 }
 
+/// The seed fixtures as the specification ships them (`shared/fixtures/seed`): name, length and
+/// FNV-1a 64 hash of the bytes, pinned so that the comparison runs in every clone.
+const SHARED_FIXTURES: [(&str, usize, u64); 5] = [
+    ("entities.xml", 1729, 0xe09bfa94439b4c85),
+    ("sensors.xml", 2076, 0x9e9f951abc101a77),
+    ("strategies.xml", 2751, 0xa20f8afa4f3d7025),
+    ("java-strategy.xml", 732, 0x2faed9567d9c31be),
+    ("Clase.java", 1053, 0xcaa8c7276d1e3195),
+];
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
+    })
+}
+
 #[test]
 fn the_fixtures_are_the_shared_ones_byte_for_byte() {
-    // Guards against an editor "fixing" a fixture: these sizes are those of shared/fixtures/seed.
-    for name in [
-        "entities.xml",
-        "sensors.xml",
-        "strategies.xml",
-        "java-strategy.xml",
-        "Clase.java",
-    ] {
-        let text = std::fs::read(data("fixtures/seed").join(name)).unwrap();
-        assert!(!text.is_empty(), "{name}");
-        assert!(!text.contains(&b'\r'), "{name} must keep LF line endings");
+    // Guards against an editor "fixing" a fixture (line endings, a trailing newline, a typo):
+    // the seed examples must load verbatim, so the copies here must be the spec's bytes.
+    for (name, len, hash) in SHARED_FIXTURES {
+        let ours = std::fs::read(data("fixtures/seed").join(name)).unwrap();
+        assert_eq!(
+            (ours.len(), fnv1a(&ours)),
+            (len, hash),
+            "tests/fixtures/seed/{name} differs from the specification's copy"
+        );
+    }
+    // Where the specification sits beside the clone (CI), compare with it directly, so that a
+    // change there is noticed too; a user's clone has no copy, and the pinned hashes suffice.
+    let shared =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/fixtures/seed");
+    if !shared.is_dir() {
+        eprintln!(
+            "note: {} not found; compared against the pinned hashes only",
+            shared.display()
+        );
+        return;
+    }
+    for (name, ..) in SHARED_FIXTURES {
+        let ours = std::fs::read(data("fixtures/seed").join(name)).unwrap();
+        let theirs = std::fs::read(shared.join(name)).unwrap();
+        assert!(
+            ours == theirs,
+            "tests/fixtures/seed/{name} differs from {}",
+            shared.join(name).display()
+        );
     }
 }
