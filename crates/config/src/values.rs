@@ -9,8 +9,10 @@ use std::time::Duration;
 
 use easyrobots_core::text::{parse_duration, DefaultUnit};
 
-/// The largest field side, m: a sports hall or a warehouse floor, with room to spare.
-pub(crate) const MAX_FIELD_M: f64 = 1_000.0;
+/// The largest field side, m: a warehouse floor or a sports ground, with room to spare. The
+/// simulator lays its default start spots on a grid over the whole field, so the field's area
+/// bounds its memory and start-up time (500 × 500 m: under a million spots).
+pub(crate) const MAX_FIELD_M: f64 = 500.0;
 /// The largest coordinate or distance (dots, waypoints, start poses, field windows), m.
 pub(crate) const MAX_DISTANCE_M: f64 = 10_000.0;
 /// The largest robot dimension (wheel radius and distance, a differential robot's sizes), m.
@@ -237,12 +239,13 @@ mod tests {
     #[test]
     fn absurd_numbers_are_refused_with_the_limit() {
         let bad = number("1e300", Bound::FIELD).unwrap_err();
-        assert_eq!(bad.label, "too large: at most 1000 m");
+        assert_eq!(bad.label, "too large: at most 500 m");
         assert_eq!(
             bad.help.as_deref(),
-            Some("expected a number > 0, at most 1000 m")
+            Some("expected a number > 0, at most 500 m")
         );
-        assert_eq!(number("1000", Bound::FIELD), Ok(1000.0));
+        assert_eq!(number("500", Bound::FIELD), Ok(500.0));
+        assert!(number("500.1", Bound::FIELD).is_err());
         assert_eq!(
             number("-100.5", Bound::VELOCITY).unwrap_err().label,
             "too large: at most 100 m/s"

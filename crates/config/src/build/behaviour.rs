@@ -1,4 +1,4 @@
-//! Sub-loaders for `<strategy>` and the typed `<field>`s inside a potential-fields strategy.
+//! `<strategy>` (a behaviour) and the typed `<field>`s of potential fields: reading and linking.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -12,7 +12,7 @@ use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
 use crate::values::{self, Bound};
 
-/// A strategy before linking.
+/// A behaviour (`<strategy>`) before linking.
 pub(crate) struct BehaviourDecl {
     pub period: Duration,
     pub controlled: Vec<Spanned>,
@@ -58,7 +58,7 @@ pub(crate) enum DotDecl {
     Entity(Spanned),
 }
 
-/// What every strategy has: `period`, `controlledRobot`s and `referencedEntity`s.
+/// What every behaviour has: `period`, `controlledRobot`s and `referencedEntity`s.
 fn common(r: &mut Reader, cx: &mut Cx, kind: Option<BehaviourDeclKind>) -> Option<Decl> {
     let period = r.duration_or(cx, "period", Behaviour::DEFAULT_PERIOD, true);
     let controlled = r.reference_children(cx, "controlledRobot", Want::Robot);

@@ -1,5 +1,5 @@
-//! Sub-loaders for `<entity>`: tracked objects and the robot kinds, with their wheels, limits
-//! and physical robot. Wheel sets are checked here, at load, by building their kinematics.
+//! `<entity>`: tracked objects and the robot kinds, with their wheels, limits and physical
+//! robot, read and linked. Wheel sets are checked here, at load, by building their kinematics.
 
 use easyrobots_core::kinematics::{Differential, Drive, KinematicsError, Omni, Wheel};
 use easyrobots_core::model::{Entity, EntityKind, Limits, MacAddress, PhysicalRobot, Robot};

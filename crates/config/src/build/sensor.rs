@@ -1,4 +1,5 @@
-//! Sub-loaders for `<sensor>`: plain and global sensors, the fusions and the predictor.
+//! `<sensor>`: plain and global sensors, the fusions and the predictor, read and linked, and
+//! the check for sensor cycles.
 
 use std::ops::Range;
 use std::time::Duration;

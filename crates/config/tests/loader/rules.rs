@@ -322,7 +322,7 @@ fn a_file_that_is_not_utf8_is_located_like_any_error() {
 fn absurd_sizes_and_speeds_are_refused_where_they_are_written() {
     // Each attribute set to 1e300 is an error at its value, saying the limit.
     let cases = [
-        ("fieldLength", "<simulation fieldLength=\"V\" />", "at most 1000 m"),
+        ("fieldLength", "<simulation fieldLength=\"V\" />", "at most 500 m"),
         ("radius", "<simulation><place entity=\"r\" x=\"0\" y=\"0\" radius=\"V\" /></simulation>", "at most 10000 m"),
         ("x", "<simulation><place entity=\"r\" x=\"V\" y=\"0\" /></simulation>", "at most 10000 m"),
         ("vx", "<simulation><place entity=\"r\" vx=\"V\" /></simulation>", "at most 100 m/s"),
