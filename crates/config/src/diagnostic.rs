@@ -237,11 +237,15 @@ impl Excerpt {
             .chain(d.related.iter().map(|(s, t)| (s.clone(), t.as_str())))
             .map(|(s, t)| (clamp_span(source, s), t))
             .collect();
+        let lines: Vec<usize> = spans
+            .iter()
+            .map(|(s, _)| line_index(source, s.start))
+            .collect();
         // 0-based line ranges each label needs, context included.
         let needs: Vec<(usize, usize)> = spans
             .iter()
-            .map(|(s, _)| {
-                let first = line_index(source, s.start);
+            .zip(&lines)
+            .map(|((s, _), &first)| {
                 let last = first + source[s.start..s.end].matches('\n').count();
                 (first.saturating_sub(CONTEXT_LINES), last + CONTEXT_LINES)
             })
@@ -249,9 +253,14 @@ impl Excerpt {
         let first_line = needs.iter().map(|n| n.0).min().unwrap_or(0);
         let last_line = needs.iter().map(|n| n.1).max().unwrap_or(0);
         // Walk back from the earliest label to the start of `first_line`.
-        let earliest = spans.iter().map(|(s, _)| s.start).min().unwrap_or(0);
+        let (earliest, earliest_line) = spans
+            .iter()
+            .zip(&lines)
+            .map(|((s, _), &l)| (s.start, l))
+            .min()
+            .unwrap_or((0, 0));
         let mut line_start = source[..earliest].rfind('\n').map_or(0, |i| i + 1);
-        for _ in first_line..line_index(source, earliest) {
+        for _ in first_line..earliest_line {
             line_start = source[..line_start.saturating_sub(1)]
                 .rfind('\n')
                 .map_or(0, |i| i + 1);
@@ -554,10 +563,8 @@ impl miette::Diagnostic for LoadError {
 
 /// 0-based index of the line holding a byte offset.
 fn line_index(source: &str, offset: usize) -> usize {
-    source.as_bytes()[..offset.min(source.len())]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count()
+    // `matches` on a char runs on memchr: fast even in debug builds, which the tests use.
+    source[..offset.min(source.len())].matches('\n').count()
 }
 
 /// 1-based line and character column of a byte offset.

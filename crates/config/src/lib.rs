@@ -64,9 +64,24 @@ impl Origin {
 pub struct Loaded {
     /// The validated, linked application.
     pub app: Application,
-    /// Things that load but are probably not what was meant (unknown attributes, periods
-    /// written without a unit that look like seconds, …).
+    /// Things that load but are probably not what was meant (periods written without a unit
+    /// that look like seconds, …).
     pub warnings: Vec<Diagnostic>,
+    /// The text the warnings point into: the file as decoded (a UTF-16 file's text is not its
+    /// bytes, so render from this rather than from a second read of the file).
+    pub source_text: String,
+}
+
+impl Loaded {
+    /// Every warning as compiler-style text, each followed by a blank line.
+    pub fn render_warnings(&self, color: bool) -> String {
+        let mut out = String::new();
+        for w in &self.warnings {
+            out.push_str(&w.render(&self.source_text, color));
+            out.push('\n');
+        }
+        out
+    }
 }
 
 /// An application file format: how a text becomes an [`Application`].
@@ -344,7 +359,11 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
         .into_iter()
         .partition(|d| d.severity == Severity::Error);
     match app {
-        Some(app) if errors.is_empty() => Ok(Loaded { app, warnings }),
+        Some(app) if errors.is_empty() => Ok(Loaded {
+            app,
+            warnings,
+            source_text: text.to_owned(),
+        }),
         _ => Err(LoadError::Invalid {
             file: origin.name.clone(),
             source_text: text.to_owned(),

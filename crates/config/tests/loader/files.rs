@@ -185,3 +185,14 @@ fn a_truncated_file_points_at_the_element_left_open() {
         "`<application>` opened at 1:1 is never closed"
     );
 }
+
+#[test]
+fn warnings_of_a_utf16_file_render_from_its_decoded_text() {
+    let text = APP.replace("id=\"vision\"", "id=\"vision\" period=\"0.03\"");
+    let l = parse_bytes(&utf16(&text, true, true), &Origin::named("le.xml")).unwrap();
+    assert_eq!(l.warnings.len(), 1);
+    let out = l.render_warnings(false);
+    assert!(out.contains("le.xml:3:"), "{out}");
+    assert!(out.contains("period=\"0.03\""), "{out}");
+    assert_eq!(l.source_text, text.replace("\u{FEFF}", ""));
+}
