@@ -265,7 +265,7 @@ fn not_utf8(file: &str, e: std::string::FromUtf8Error) -> LoadError {
             "the file is not UTF-8 text: byte 0x{:02X} at offset {at}",
             e.as_bytes()[at]
         ),
-        format!("{bad} invalid {}", if bad == 1 { "byte" } else { "bytes" }),
+        format!("{} invalid", easyrobots_core::text::plural(bad, "byte")),
     );
     d.help = Some(match declared_encoding(&source_text) {
         Some(enc) => format!(
@@ -337,8 +337,12 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
                     d.span = open.start - 1..open.end;
                     d.line = line;
                     d.column = column;
-                    let end = text.len();
-                    d.related.push((end..end, "the file ends here".into()));
+                    // At the last visible character: a label after the final newline would
+                    // not be shown.
+                    let end = text.trim_end().len();
+                    let last = text[..end].chars().next_back().map_or(0, char::len_utf8);
+                    d.related
+                        .push((end - last..end, "the file ends here".into()));
                     d.help = Some(format!(
                         "close it with `</{name}>` (or end its start tag with `/>`); the file may have been cut short"
                     ));

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use easyrobots_core::model::{Behaviour, BehaviourKind, Dot, Field, Waypoints, Window};
+use easyrobots_core::text::plural;
 use easyrobots_core::Vec2;
 
 use super::link::{handle, Linker};
@@ -193,7 +194,7 @@ fn semi_plane(r: &mut Reader, cx: &mut Cx) -> Option<FieldDecl> {
         cx.error(
             elements.first().map_or(r.here(), |e| e.name_span.clone()),
             format!("a FieldSemiPlane needs two <dot>s for its line, this one has {n}"),
-            format!("{n} <dot>{}", if n == 1 { "" } else { "s" }),
+            plural(n, "<dot>"),
         )
         .help = Some("the field acts on one side of the line through the first two dots".into());
         return None;
@@ -230,8 +231,8 @@ fn extra_dots(cx: &mut Cx, elements: &[&Element], used: usize, kind: &str) {
         cx.warning(
             extra.name_span.clone(),
             format!(
-                "a {kind} uses only its first {used} <dot>{}; the rest are ignored",
-                if used == 1 { "" } else { "s" }
+                "a {kind} uses only its first {}; the rest are ignored",
+                plural(used, "<dot>")
             ),
             "ignored",
         );
@@ -273,11 +274,11 @@ fn dot(el: &Element, cx: &mut Cx) -> Option<DotDecl> {
                 ),
                 (_, 0) => (
                     format!(
-                        "<{}> has {p} <position>{}; a point needs exactly 2 (x, y)",
+                        "<{}> has {}; a point needs exactly 2 (x, y)",
                         el.name,
-                        if p == 1 { "" } else { "s" }
+                        plural(p, "<position>")
                     ),
-                    format!("{p} <position>{}", if p == 1 { "" } else { "s" }),
+                    plural(p, "<position>"),
                 ),
                 (0, _) => (
                     format!("<{}> has {i} <id>s; expected one", el.name),

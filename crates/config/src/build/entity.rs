@@ -3,6 +3,7 @@
 
 use easyrobots_core::kinematics::{Differential, Drive, KinematicsError, Omni, Wheel};
 use easyrobots_core::model::{Entity, EntityKind, Limits, MacAddress, PhysicalRobot, Robot};
+use easyrobots_core::text::plural;
 use easyrobots_core::Twist;
 
 use super::link::{handle, Linker};
@@ -114,10 +115,10 @@ fn drive(r: &Reader, cx: &mut Cx, elements: &[&Element], wheels: Vec<Wheel>) -> 
             let d = cx.error(
                 span,
                 format!(
-                    "robot `{name}` has {n} wheel{}; an omnidirectional robot needs at least 3",
-                    if n == 1 { "" } else { "s" }
+                    "robot `{name}` has {}; an omnidirectional robot needs at least 3",
+                    plural(n, "wheel")
                 ),
-                format!("only {n} wheel{} declared", if n == 1 { "" } else { "s" }),
+                format!("only {} declared", plural(n, "wheel")),
             );
             d.help = Some(
                 if r.el
@@ -230,7 +231,7 @@ fn limits(r: &mut Reader, cx: &mut Cx) -> Option<Limits> {
             let d = cx.error(
                 spans[0].span.start..spans[n - 1].span.end,
                 format!("{n} <maxspeed> values given; expected exactly 3 (vx, vy, omega) or none"),
-                format!("{n} value{}", if n == 1 { "" } else { "s" }),
+                plural(n, "value"),
             );
             d.help = Some("write <maxspeed>vx</maxspeed><maxspeed>vy</maxspeed><maxspeed>omega</maxspeed> (m/s, m/s, rad/s), or leave them out for no limit".into());
             None
