@@ -761,6 +761,32 @@ impl Simulation {
             .and_then(|p| p.radius_m)
             .unwrap_or_else(|| self.body_kind(app, entity).default_radius_m())
     }
+
+    /// Every entity's kind of body and radius, by entity index, as [`Simulation::body_kind`]
+    /// and [`Simulation::radius_m`] give them, in one pass (for thousands of bodies). Places
+    /// of entities the application does not have are ignored; the first place of an entity
+    /// counts.
+    pub fn bodies(&self, app: &Application) -> Vec<(BodyKind, f64)> {
+        let mut declared: Vec<Option<&Place>> = vec![None; app.entities.len()];
+        for p in &self.places {
+            if let Some(slot) = declared.get_mut(p.entity.index()) {
+                slot.get_or_insert(p);
+            }
+        }
+        app.entities
+            .iter()
+            .zip(declared)
+            .map(|((_, e), place)| {
+                let kind = place
+                    .and_then(|p| p.body)
+                    .unwrap_or_else(|| BodyKind::default_for(e));
+                let radius = place
+                    .and_then(|p| p.radius_m)
+                    .unwrap_or(kind.default_radius_m());
+                (kind, radius)
+            })
+            .collect()
+    }
 }
 
 /// A `<vision>`: how simulated vision measures for one sensor.
@@ -826,5 +852,9 @@ mod tests {
         assert_eq!(sim.radius_m(&app, a), 0.0215);
         assert_eq!(sim.body_kind(&app, b), BodyKind::Ball);
         assert_eq!(sim.radius_m(&app, b), 0.05);
+        assert_eq!(
+            sim.bodies(&app),
+            vec![(BodyKind::Ball, 0.0215), (BodyKind::Ball, 0.05)]
+        );
     }
 }

@@ -108,11 +108,7 @@ impl World {
         };
         add_walls(&mut physics, length, width);
 
-        let kinds: Vec<BodyKind> = app
-            .entities
-            .handles()
-            .map(|h| settings.body_kind(app, h))
-            .collect();
+        let kinds: Vec<BodyKind> = settings.bodies(app).iter().map(|b| b.0).collect();
         let mut radii: Vec<f64> = kinds.iter().map(|k| k.default_radius_m()).collect();
         let mut poses: Vec<Option<Pose>> = vec![None; kinds.len()];
         for place in &settings.places {

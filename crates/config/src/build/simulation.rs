@@ -216,14 +216,7 @@ fn n(x: f64) -> String {
 /// When the discs of every entity, at their declared or default radii, cover more than the
 /// field: their number and total area.
 pub(super) fn crowded(app: &Application, sim: &Simulation) -> Option<(usize, f64)> {
-    let area: f64 = app
-        .entities
-        .handles()
-        .map(|h| {
-            let r = sim.radius_m(app, h);
-            PI * r * r
-        })
-        .sum();
+    let area: f64 = sim.bodies(app).iter().map(|(_, r)| PI * r * r).sum();
     (area > sim.field_length * sim.field_width).then_some((app.entities.len(), area))
 }
 
