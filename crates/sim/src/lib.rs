@@ -18,10 +18,12 @@
 //!   so a robot commanded into a wall stops at the wall and a robot pushes what it drives into.
 //!   A robot never commanded holds still (as if braked) but can be shoved during a step.
 //! - **Balls** (`<place body="ball">`; undeclared, an object whose id contains "ball", any
-//!   case): 0.0215 m, 0.046 kg, a golf ball as in the RoboCup small-size league. Rolling friction is a constant deceleration of
-//!   0.3 m/s² plus a light 0.2/s drag, so a kicked ball stops after a finite distance;
-//!   restitution 0.6 against walls and robots; rotation locked (a ball's heading means nothing).
-//! - **Obstacles** (`body="obstacle"`, or other objects): 0.1 m unless placed with a radius, 20 kg, damping 10/s, so
+//!   case): 0.0215 m, 0.046 kg, a golf ball as in the RoboCup small-size league. Rolling
+//!   friction is a constant deceleration of 0.3 m/s² plus a light 0.2/s drag, so a kicked ball
+//!   stops after a finite distance; restitution 0.6 against walls and robots; rotation locked
+//!   (a ball's heading means nothing).
+//! - **Obstacles** (`body="obstacle"`, or other objects): 0.1 m unless placed with a radius,
+//!   20 kg, damping 10/s, so
 //!   robots can push them only slowly and they stop once released.
 //!
 //! Unplaced entities start on a grid from the field's (−X, −Y) corner, skipping spots that
