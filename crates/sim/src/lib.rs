@@ -23,8 +23,7 @@
 //!   stops after a finite distance; restitution 0.6 against walls and robots; rotation locked
 //!   (a ball's heading means nothing).
 //! - **Obstacles** (`body="obstacle"`, or other objects): 0.1 m unless placed with a radius,
-//!   20 kg, damping 10/s, so
-//!   robots can push them only slowly and they stop once released.
+//!   20 kg, damping 10/s, so robots can push them only slowly and they stop once released.
 //!
 //! Unplaced entities start on a grid from the field's (−X, −Y) corner, skipping spots that
 //! overlap placed bodies ([`world::default_spots`]).
