@@ -20,6 +20,7 @@ pub(crate) enum Class {
 }
 
 impl Class {
+    /// The word a user reads: the file format's, so a behaviour is a "strategy".
     pub fn noun(self) -> &'static str {
         match self {
             Class::Controller => "physical controller",
