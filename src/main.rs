@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use easyrobots::{plot, report, trace};
-use easyrobots_config::{Diagnostic, LoadError, Loaded};
+use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
 use easyrobots_sim::Session;
@@ -132,10 +132,10 @@ impl Failure {
     }
 
     fn load(e: LoadError) -> Failure {
-        let (status, kind) = match &e {
-            LoadError::Invalid { .. } => (FAILED, "invalid"),
-            LoadError::Io { .. } => (USAGE, "io"),
-            _ => (USAGE, "usage"),
+        let (status, kind) = match (&e, e.kind()) {
+            (_, ErrorKind::Invalid) => (FAILED, "invalid"),
+            (LoadError::Io { .. }, _) => (USAGE, "io"),
+            (_, ErrorKind::Input) => (USAGE, "usage"),
         };
         Failure {
             status,
@@ -287,25 +287,11 @@ fn color() -> bool {
 
 /// Loads a file; warnings go to stderr.
 fn load(file: &Path) -> Result<Loaded, Failure> {
-    if file.is_dir() {
-        return Err(Failure::usage(
-            format!("{} is a directory, not an application file", file.display()),
-            Some("give the path of an .xml file, e.g. examples/chase.xml".to_owned()),
-        ));
-    }
     let loaded = easyrobots_config::load(file).map_err(Failure::load)?;
-    print_warnings(file, &loaded.warnings);
+    if !loaded.warnings.is_empty() {
+        eprint!("{}", loaded.render_warnings(color()));
+    }
     Ok(loaded)
-}
-
-fn print_warnings(file: &Path, warnings: &[Diagnostic]) {
-    if warnings.is_empty() {
-        return;
-    }
-    let source = std::fs::read_to_string(file).unwrap_or_default();
-    for w in warnings {
-        eprintln!("{}", w.render(&source, color()));
-    }
 }
 
 fn check(file: &Path, json: bool) -> Result<(), Failure> {
@@ -313,9 +299,6 @@ fn check(file: &Path, json: bool) -> Result<(), Failure> {
         let loaded = load(file)?;
         print!("{}", report::summary(&loaded.app, file));
         return Ok(());
-    }
-    if file.is_dir() {
-        return load(file).map(|_| ());
     }
     match easyrobots_config::load(file) {
         Ok(loaded) => {

@@ -105,7 +105,7 @@ fn sensor_kind(s: &Sensor) -> &'static str {
         SensorKind::Fusion(f) => match (f.method, f.bare) {
             (FusionMethod::Average, true) => "SensorFusion",
             (FusionMethod::Average, false) => "AverageSensorFusion",
-            (FusionMethod::Fashion { .. }, _) => "FashionSensorFusion",
+            (FusionMethod::FirstFresh { .. }, _) => "FashionSensorFusion",
         },
         SensorKind::Prediction(_) => "PredictionSensor",
     }
@@ -221,7 +221,7 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         "sensor",
                     );
                     let _ = write!(line, "; fuses {fused} for {}", app.entities[f.managed].id);
-                    if let FusionMethod::Fashion { check_threshold } = f.method {
+                    if let FusionMethod::FirstFresh { check_threshold } = f.method {
                         let _ = write!(line, " (fresher than {})", human_duration(check_threshold));
                     }
                 }
@@ -555,19 +555,29 @@ mod tests {
 
     use super::*;
 
-    /// Numbers a machine-written file might hold: positive ones, tiny to huge, which load.
-    const POSITIVE: [&str; 8] = [
+    /// Numbers a machine-written file might hold: positive ones, tiny to the largest the loader
+    /// takes, which load.
+    const POSITIVE: [&str; 7] = [
         "0.03",
         "0.08",
         "1.5",
         "1e-300",
         "4.9e-324",
+        "99.99999999999999",
+        "0.000001",
+    ];
+    /// And ones that may not: out of their ranges (the loader's limits are at most 100 m/s for
+    /// a speed), unparsable, not finite.
+    const HOSTILE: [&str; 8] = [
+        "0",
+        "-1e300",
+        "-0.000001",
+        "1e400",
+        "NaN",
         "1e300",
         "1.7976931348623157e308",
         "123456789.123456789",
     ];
-    /// And ones that may not.
-    const HOSTILE: [&str; 5] = ["0", "-1e300", "-0.000001", "1e400", "NaN"];
 
     fn number() -> impl Strategy<Value = &'static str> {
         prop::sample::select(POSITIVE.to_vec())

@@ -46,10 +46,21 @@ fn sim(file: &std::path::Path, extra: &[&OsStr]) -> std::process::Output {
 }
 
 /// At the old 100 pixels per metre a 20 km field asked for a bitmap 2,000,060 pixels wide
-/// (4 GB): the run hung. Now both fields give pictures of at most 1280 × 800 pixels.
+/// (4 GB): the run hung. Now a 20 km field is refused where it is written (the loader's limit
+/// is 500 m a side), and every field that loads, up to that limit, gives a picture of at most
+/// 1280 × 800 pixels.
 #[test]
-fn a_20_km_field_plots_in_a_bounded_picture() {
-    for length in [9.0, 20_000.0] {
+fn a_20_km_field_is_refused_and_the_largest_field_plots_in_a_bounded_picture() {
+    let file = TempFile::with("field.xml", &field_xml(20_000.0));
+    let png = TempFile::new("field.png");
+    let out = sim(file.path(), &["--plot".as_ref(), png.path().as_os_str()]);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("fieldLength"), "{stderr}");
+    assert!(stderr.contains("500"), "names the limit: {stderr}");
+    assert!(!png.path().exists(), "no plot for a file that does not load");
+
+    for length in [9.0, 500.0] {
         let file = TempFile::with("field.xml", &field_xml(length));
         let png = TempFile::new("field.png");
         let out = sim(file.path(), &["--plot".as_ref(), png.path().as_os_str()]);

@@ -1,9 +1,12 @@
 //! Integration tests of the application file loader, one binary organised by feature.
 
+mod files;
 mod golden;
 mod proptests;
+mod render;
 mod rules;
 mod seed;
+mod simulation;
 
 use std::path::{Path, PathBuf};
 

@@ -156,7 +156,7 @@ fn the_simulation_element_loads_with_defaults() {
     )));
     let s = l.app.simulation.unwrap();
     assert_eq!((s.seed, s.field_length, s.field_width), (7, 9.0, 4.0));
-    assert_eq!(s.places[0].pose.to_array(), [1.0, -0.5, 0.0]);
+    assert_eq!(s.places[0].pose.unwrap().to_array(), [1.0, -0.5, 0.0]);
     assert_eq!(s.places[0].radius_m, Some(0.09));
     assert_eq!(s.vision[0].latency, Duration::from_millis(10));
     assert_eq!(s.vision[0].drop_rate, 0.1);
@@ -177,13 +177,50 @@ fn simulation_values_are_checked() {
 }
 
 #[test]
-fn unknown_attributes_warn_with_a_suggestion() {
-    let l = ok(&app("  <sensor id=\"a\" confidance=\"0.5\" />\n"));
-    assert_eq!(l.warnings.len(), 1);
-    let w = &l.warnings[0];
-    assert_eq!(w.severity, Severity::Warning);
-    assert_eq!((w.line, w.column), (2, 18));
-    assert_eq!(w.help.as_deref(), Some("did you mean `confidence`?"));
+fn unknown_attributes_are_errors_with_a_suggestion() {
+    let e = err(&app("  <sensor id=\"a\" confidance=\"0.5\" />\n"));
+    assert_eq!(e.errors().len(), 1);
+    let d = &e.errors()[0];
+    assert_eq!(d.severity, Severity::Error);
+    assert_eq!(d.message, "unknown attribute `confidance` on <sensor>");
+    assert_eq!((d.line, d.column), (2, 18));
+    assert_eq!(d.help.as_deref(), Some("did you mean `confidence`?"));
+}
+
+#[test]
+fn issue_6_minwidht_on_a_field_is_an_error_not_a_different_chase() {
+    // A misspelt optional attribute used to load with a warning and a minWidth of 0.
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"vision\" />\n  <strategy xsi:type=\"PotentialFieldsStrategy\" id=\"chase\">\n    <controlledRobot>r</controlledRobot>\n    <field xsi:type=\"FieldCircle\" minWidht=\"0.5\" maxWidth=\"5\" powStart=\"-1\" powEnd=\"-1\"><dot><id>ball</id></dot></field>\n  </strategy>\n"
+    ));
+    let e = err(&text);
+    assert_eq!(e.errors().len(), 1, "{}", e.render(false));
+    let d = &e.errors()[0];
+    assert_eq!(d.message, "unknown attribute `minWidht` on <field>");
+    assert_eq!(&text[d.span.clone()], "minWidht");
+    assert_eq!(d.line, 7);
+    assert_eq!(d.help.as_deref(), Some("did you mean `minWidth`?"));
+}
+
+#[test]
+fn text_elements_take_no_attributes_or_children_and_other_elements_no_text() {
+    let text = app(&format!(
+        "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\">oops</entity>\n  <strategy id=\"s\"><controlledRobot team=\"blue\">r<x/></controlledRobot></strategy>\n"
+    ));
+    let e = err(&text);
+    let got: Vec<(&str, &str)> = e
+        .errors()
+        .iter()
+        .map(|d| (d.message.as_str(), &text[d.span.clone()]))
+        .collect();
+    assert_eq!(
+        got,
+        vec![
+            ("unexpected text `oops` inside <entity>", "oops"),
+            ("unknown attribute `team` on <controlledRobot>", "team"),
+            ("unexpected element <x> inside <controlledRobot>", "x"),
+        ]
+    );
 }
 
 #[test]
@@ -279,4 +316,48 @@ fn a_file_that_is_not_utf8_is_located_like_any_error() {
     assert_eq!((errors[0].line, errors[0].column), (2, 18));
     assert!(errors[0].message.contains("0xE9"), "{}", errors[0].message);
     assert!(err.render(false).contains("latin1.xml:2:18"));
+}
+
+#[test]
+fn absurd_sizes_and_speeds_are_refused_where_they_are_written() {
+    // Each attribute set to 1e300 is an error at its value, saying the limit.
+    let cases = [
+        ("fieldLength", "<simulation fieldLength=\"V\" />", "at most 500 m"),
+        ("radius", "<simulation><place entity=\"r\" x=\"0\" y=\"0\" radius=\"V\" /></simulation>", "at most 10000 m"),
+        ("x", "<simulation><place entity=\"r\" x=\"V\" y=\"0\" /></simulation>", "at most 10000 m"),
+        ("vx", "<simulation><place entity=\"r\" vx=\"V\" /></simulation>", "at most 100 m/s"),
+        ("maxwheelrotation", "<entity xsi:type=\"AbstractRobot\" id=\"q\" positionId=\"vision\" maxwheelrotation=\"V\" />", "at most 100 m/s"),
+        ("robotRadius", "<entity xsi:type=\"BiWheeledRobot\" id=\"q\" positionId=\"vision\" robotRadius=\"V\" robotWheelRadius=\"0.03\" />", "at most 10 m"),
+        ("speed", "<strategy xsi:type=\"WaypointsStrategy\" id=\"w\" epsilon=\"0.1\" speed=\"V\"><waypoint><position>0</position><position>0</position></waypoint></strategy>", "at most 100 m/s"),
+        ("powStart", "<strategy xsi:type=\"PotentialFieldsStrategy\" id=\"f\"><field xsi:type=\"FieldCircle\" maxWidth=\"1\" powStart=\"-V\" powEnd=\"0\"><dot><id>r</id></dot></field></strategy>", "at most 100 m/s"),
+        ("noise", "<simulation><vision sensor=\"vision\" noise=\"V\" /></simulation>", "at most 10000 m"),
+    ];
+    for (name, element, limit) in cases {
+        let text = app(&format!(
+            "{VISION}  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\" />\n  {}\n",
+            element.replace('V', "1e300")
+        ));
+        let e = err(&text);
+        assert_eq!(e.errors().len(), 1, "{name}: {}", e.render(false));
+        let d = &e.errors()[0];
+        assert_eq!(
+            d.message,
+            format!("invalid `{name}`: `{}`", &text[d.span.clone()]),
+            "{name}"
+        );
+        assert!(text[d.span.clone()].ends_with("1e300"), "{name}");
+        assert_eq!(d.label, format!("too large: {limit}"), "{name}");
+        assert_eq!(d.line, 4, "{name}");
+        let _ = e.render(true);
+    }
+}
+
+#[test]
+fn durations_longer_than_a_day_are_refused() {
+    let e = err(&app(
+        "  <sensor id=\"a\" period=\"25h\" />\n  <sensor id=\"b\" period=\"1e300s\" />\n",
+    ));
+    let labels: Vec<&str> = e.errors().iter().map(|d| d.label.as_str()).collect();
+    assert_eq!(labels, vec!["too long: at most 24 h", "duration too large"]);
+    ok(&app("  <sensor id=\"a\" period=\"24h\" />\n"));
 }
