@@ -1,5 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<!-- A three-wheel omnidirectional robot chases the ball; the four walls push it back.
+<!-- A three-wheel omnidirectional robot chases a kicked ball; the walls' fields push it back
+     when the ball takes it near them.
      Run it:  easyrobots sim examples/chase.xml -->
 <application name="chase" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
              staleAfter="250ms" commandTimeout="500ms">
@@ -50,7 +51,9 @@
 
   <simulation seed="7" fieldLength="9" fieldWidth="6">
     <place entity="striker" x="-3" y="-2" theta="0.5" />
-    <place entity="ball" x="2" y="1.5" />
+    <!-- The ball is kicked at the start: it rolls to the right-hand wall, bounces off it and
+         comes to rest by the wall, where the wall's field holds the striker back from it. -->
+    <place entity="ball" x="2" y="1.5" vx="1.5" vy="1.2" />
     <vision sensor="vision" noise="0.002" angleNoise="0.005" latency="10" dropRate="0.02" />
   </simulation>
 </application>

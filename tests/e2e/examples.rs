@@ -17,10 +17,15 @@ struct Frame {
 
 /// Runs an example through the binary for `seconds` and returns its trace.
 fn run_example(name: &str, seconds: u32) -> Vec<Frame> {
-    let trace = TempFile::new(&format!("{name}.jsonl"));
+    run_file(&format!("examples/{name}"), seconds)
+}
+
+/// Runs an application file (relative to the repository root, or absolute) through the binary.
+fn run_file(file: &str, seconds: u32) -> Vec<Frame> {
+    let trace = TempFile::new("trace.jsonl");
     let out = easyrobots([
         "sim".to_owned(),
-        format!("examples/{name}"),
+        file.to_owned(),
         "--for".to_owned(),
         format!("{seconds}s"),
         "--trace".to_owned(),
@@ -91,6 +96,96 @@ fn travelled(frames: &[Frame], id: &str) -> f64 {
         .windows(2)
         .map(|w| d2(w[1].truth[id], (w[0].truth[id][0], w[0].truth[id][1])))
         .sum()
+}
+
+/// Distance from a point to the nearest wall of the 9 m × 6 m field.
+fn to_wall(p: [f64; 3]) -> f64 {
+    (4.5 - p[0].abs()).min(3.0 - p[1].abs())
+}
+
+#[test]
+fn chase_the_kicked_ball_bounces_off_the_walls_and_the_walls_hold_the_striker_back() {
+    let frames = run_example("chase.xml", 20);
+    let last = frames.len() - 1;
+    // The ball moves: kicked at (1.5, 1.2) m/s it rolls metres, touching walls on the way
+    // (ball radius 0.0215 m), and comes to rest.
+    assert!(travelled(&frames, "ball") > 2.0, "the ball hardly moved");
+    let ball_wall = frames
+        .iter()
+        .map(|f| to_wall(f.truth["ball"]))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        ball_wall < 0.03,
+        "the ball never reached a wall: {ball_wall} m"
+    );
+    let ball_end = at(&frames, "ball", last);
+    let one_before = frames
+        .iter()
+        .position(|f| f.t >= frames[last].t - 1.0)
+        .unwrap();
+    let settled = d2(ball_end, {
+        let p = at(&frames, "ball", one_before);
+        (p[0], p[1])
+    });
+    assert!(
+        settled < 0.01,
+        "the ball still rolls: {settled} m in the last second"
+    );
+    // The striker follows it there and never touches a wall (robot radius 0.09 m) …
+    let striker_end = at(&frames, "striker", last);
+    let held = d2(striker_end, (ball_end[0], ball_end[1]));
+    assert!(held < 0.4, "the striker did not reach the ball: {held} m");
+    let striker_wall = frames
+        .iter()
+        .map(|f| to_wall(f.truth["striker"]))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        striker_wall > 0.09,
+        "the striker hit a wall: {striker_wall} m"
+    );
+
+    // … because the walls' fields push it back: the same file without them lets it go right
+    // up to the ball (the attraction stops 0.15 m from its centre) and closer to the wall.
+    let xml = std::fs::read_to_string(example("chase.xml")).expect("read chase.xml");
+    let mut without = String::new();
+    let mut skipping = false;
+    for line in xml.lines() {
+        if line.contains("FieldSemiPlane") {
+            skipping = true;
+        }
+        if !skipping {
+            without.push_str(line);
+            without.push('\n');
+        }
+        if skipping && line.contains("</field>") {
+            skipping = false;
+        }
+    }
+    assert!(!without.contains("FieldSemiPlane") && without.contains("FieldCircle"));
+    let file = TempFile::with("chase-without-walls.xml", &without);
+    let free = run_file(&file.path().display().to_string(), 20);
+    let free_last = free.len() - 1;
+    let free_ball = at(&free, "ball", free_last);
+    let free_held = d2(
+        at(&free, "striker", free_last),
+        (free_ball[0], free_ball[1]),
+    );
+    assert!(
+        free_held < 0.17,
+        "without walls it reaches the ball: {free_held} m"
+    );
+    assert!(
+        held > free_held + 0.05,
+        "the walls held it back: {held} m with them, {free_held} m without"
+    );
+    let free_wall = free
+        .iter()
+        .map(|f| to_wall(f.truth["striker"]))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        free_wall < striker_wall - 0.05,
+        "without the walls' fields it goes closer to the wall: {free_wall} vs {striker_wall} m"
+    );
 }
 
 #[test]

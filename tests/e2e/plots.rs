@@ -58,7 +58,10 @@ fn a_20_km_field_is_refused_and_the_largest_field_plots_in_a_bounded_picture() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("fieldLength"), "{stderr}");
     assert!(stderr.contains("500"), "names the limit: {stderr}");
-    assert!(!png.path().exists(), "no plot for a file that does not load");
+    assert!(
+        !png.path().exists(),
+        "no plot for a file that does not load"
+    );
 
     for length in [9.0, 500.0] {
         let file = TempFile::with("field.xml", &field_xml(length));
