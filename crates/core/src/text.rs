@@ -236,17 +236,7 @@ pub fn significant(x: f64, digits: u32) -> String {
     }
     let magnitude = x.abs().log10().floor() as i32;
     let decimals = (digits as i32 - 1 - magnitude).max(0) as usize;
-    let s = format!("{x:.decimals$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_owned()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".to_owned()
-    } else {
-        s
-    }
+    without_noise(format!("{x:.decimals$}"))
 }
 
 /// `x` with at most `decimals` decimals, trailing zeros dropped, and anything that rounds to
@@ -255,7 +245,11 @@ pub fn fixed(x: f64, decimals: usize) -> String {
     if !x.is_finite() {
         return format!("{x}");
     }
-    let s = format!("{x:.decimals$}");
+    without_noise(format!("{x:.decimals$}"))
+}
+
+/// A formatted decimal without trailing zeros, and `0` for a negative zero.
+fn without_noise(s: String) -> String {
     let s = if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_owned()
     } else {
