@@ -27,8 +27,8 @@
 //! - **Obstacles** (`body="obstacle"`, or other objects): 0.1 m unless placed with a radius,
 //!   20 kg, damping 10/s, so robots can push them only slowly and they stop once released.
 //!
-//! Unplaced entities start on a grid from the field's (−X, −Y) corner, skipping spots that
-//! overlap placed bodies ([`world::default_spots`]).
+//! Unplaced entities start at the free spots nearest the field's centre on a 0.6 m grid,
+//! skipping spots that overlap placed bodies ([`world::default_spots`]).
 //!
 //! # Speed
 //!
