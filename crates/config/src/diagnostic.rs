@@ -167,7 +167,8 @@ impl fmt::Display for WithSource<'_> {
         write!(
             f,
             "{}: {}",
-            self.diagnostic.severity, self.diagnostic.message
+            self.diagnostic.severity,
+            printable(&self.diagnostic.message, false)
         )
     }
 }
@@ -179,7 +180,10 @@ impl miette::Diagnostic for WithSource<'_> {
         miette::Diagnostic::severity(self.diagnostic)
     }
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        miette::Diagnostic::help(self.diagnostic)
+        self.diagnostic
+            .help
+            .as_ref()
+            .map(|h| Box::new(printable(h, true)) as Box<dyn fmt::Display>)
     }
     fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
         Some(Box::new(self.labels.iter().enumerate().map(
@@ -225,10 +229,76 @@ struct Excerpt {
     starts: Vec<(usize, usize)>,
 }
 
-/// A kept piece of a source line: its source byte range and where it starts in the excerpt.
+/// A kept piece of a source line: its source byte range, where it starts in the excerpt and
+/// how long it is there. A piece is either text copied as is, or one control character shown
+/// as a printable stand-in (see [`stand_in`]).
 struct Piece {
     source: Range<usize>,
     at: usize,
+    len: usize,
+    copied: bool,
+}
+
+/// What a control character (other than tab) is shown as, so that a binary file cannot write
+/// terminal escapes or break the excerpt's lines: the Control Pictures symbol for C0 and DEL
+/// (`␁`, one column wide like the character it stands for on the line), `\u{85}` for C1.
+fn stand_in(c: char) -> Option<String> {
+    match c as u32 {
+        0x09 => None,
+        n @ 0..=0x1F => char::from_u32(0x2400 + n).map(String::from),
+        0x7F => Some("\u{2421}".into()),
+        n if c.is_control() => Some(format!("\\u{{{n:x}}}")),
+        _ => None,
+    }
+}
+
+/// A message, label or help line with its control characters shown by [`stand_in`] (line
+/// breaks kept when `lines`).
+fn printable(text: &str, lines: bool) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(|c| stand_in(c).is_some()) {
+        return text.into();
+    }
+    text.chars()
+        .map(|c| match stand_in(c) {
+            Some(s) if !(lines && c == '\n') => s,
+            _ => c.to_string(),
+        })
+        .collect::<String>()
+        .into()
+}
+
+/// Appends `source[r]` to the excerpt as pieces, control characters replaced, except a
+/// carriage return that ends its line (a CRLF file's), which the renderer understands.
+fn push_pieces(text: &mut String, pieces: &mut Vec<Piece>, source: &str, r: Range<usize>) {
+    let mut run = r.start;
+    let flush = |text: &mut String, pieces: &mut Vec<Piece>, a: usize, b: usize| {
+        if a < b {
+            pieces.push(Piece {
+                source: a..b,
+                at: text.len(),
+                len: b - a,
+                copied: true,
+            });
+            text.push_str(&source[a..b]);
+        }
+    };
+    for (i, c) in source[r.clone()].char_indices() {
+        let i = r.start + i;
+        let line_end = matches!(source.as_bytes().get(i + 1), None | Some(b'\n'));
+        let Some(shown) = stand_in(c).filter(|_| !(c == '\r' && line_end)) else {
+            continue;
+        };
+        flush(text, pieces, run, i);
+        pieces.push(Piece {
+            source: i..i + c.len_utf8(),
+            at: text.len(),
+            len: shown.len(),
+            copied: false,
+        });
+        text.push_str(&shown);
+        run = i + c.len_utf8();
+    }
+    flush(text, pieces, run, r.end);
 }
 
 impl Excerpt {
@@ -278,11 +348,7 @@ impl Excerpt {
                     if i > 0 || r.start > line_start {
                         text.push_str(ELLIPSIS);
                     }
-                    pieces.push(Piece {
-                        source: r.clone(),
-                        at: text.len(),
-                    });
-                    text.push_str(&source[r.clone()]);
+                    push_pieces(&mut text, &mut pieces, source, r.clone());
                 }
                 if keep.last().is_some_and(|r| r.end < line_end) {
                     text.push_str(ELLIPSIS);
@@ -303,11 +369,18 @@ impl Excerpt {
                 .iter()
                 .rev()
                 .find(|p| p.source.start <= o)
-                .map_or(0, |p| p.at + (o.min(p.source.end) - p.source.start))
+                .map_or(0, |p| match o {
+                    o if o >= p.source.end => p.at + p.len,
+                    o if p.copied => p.at + (o - p.source.start),
+                    _ => p.at,
+                })
         };
         let labels = spans
             .iter()
-            .map(|(s, t)| (map(s.start)..map(s.end).max(map(s.start)), (*t).to_owned()))
+            .map(|(s, t)| {
+                let label = printable(t, false).into_owned();
+                (map(s.start)..map(s.end).max(map(s.start)), label)
+            })
             .collect();
         let starts = spans
             .iter()

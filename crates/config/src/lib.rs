@@ -175,13 +175,13 @@ pub fn parse_bytes(bytes: &[u8], origin: &Origin) -> Result<Loaded, LoadError> {
 /// open an XML file. Anything else is an error located at the first byte that is not UTF-8.
 pub fn decode(bytes: &[u8], file: &str) -> Result<String, LoadError> {
     let utf16 = |rest: &[u8], little: bool| {
-        let units = rest.chunks(2).map(|c| match (c, little) {
-            ([a, b], true) => u16::from_le_bytes([*a, *b]),
-            ([a, b], false) => u16::from_be_bytes([*a, *b]),
-            // An odd byte at the end cannot be a whole code unit.
-            _ => 0xDC00,
+        // An odd byte at the end cannot be a whole code unit; it is reported on its own.
+        let units = rest.chunks_exact(2).map(|c| match little {
+            true => u16::from_le_bytes([c[0], c[1]]),
+            false => u16::from_be_bytes([c[0], c[1]]),
         });
-        decode_utf16(units, file, if little { "LE" } else { "BE" })
+        let cut = rest.len() % 2 == 1;
+        decode_utf16(units, cut, file, if little { "LE" } else { "BE" })
     };
     match bytes {
         [0xEF, 0xBB, 0xBF, rest @ ..] => utf8(rest.to_vec(), file),
@@ -197,9 +197,11 @@ fn utf8(bytes: Vec<u8>, file: &str) -> Result<String, LoadError> {
     String::from_utf8(bytes).map_err(|e| not_utf8(file, e))
 }
 
-/// UTF-16 code units to text; an unpaired surrogate is located like any other error.
+/// UTF-16 code units to text; an unpaired surrogate is located like any other error, and a
+/// text `cut` after an odd number of bytes is reported at its end.
 fn decode_utf16(
     units: impl Iterator<Item = u16>,
+    cut: bool,
     file: &str,
     order: &str,
 ) -> Result<String, LoadError> {
@@ -214,22 +216,48 @@ fn decode_utf16(
             }
         }
     }
-    let Some((at, unit)) = bad else {
+    let mut errors = Vec::new();
+    if let Some((at, unit)) = bad {
+        // A high surrogate as the last unit of a cut file is the same cut, not a second error.
+        let last = at + '\u{FFFD}'.len_utf8() == text.len() && (0xD800..0xDC00).contains(&unit);
+        if !(cut && last) {
+            let mut d = Diagnostic::new(
+                Severity::Error,
+                file,
+                &text,
+                at..at + '\u{FFFD}'.len_utf8(),
+                format!(
+                    "the file is not valid UTF-16 {order} text: unpaired surrogate 0x{unit:04X}"
+                ),
+                "not a character",
+            );
+            d.help =
+                Some("save the file as UTF-8, or as UTF-16 written by a tool that knows it".into());
+            errors.push(d);
+        }
+    }
+    if cut {
+        // At the last visible character: a label after a final newline would not be shown.
+        let end = text.trim_end().len();
+        let last = text[..end].chars().next_back().map_or(0, char::len_utf8);
+        let mut d = Diagnostic::new(
+            Severity::Error,
+            file,
+            &text,
+            end - last..end,
+            "the file ends in the middle of a UTF-16 character (odd number of bytes)",
+            "the file ends here",
+        );
+        d.help = Some("the file was probably cut short: save it again, whole".into());
+        errors.push(d);
+    }
+    if errors.is_empty() {
         return Ok(text);
-    };
-    let mut d = Diagnostic::new(
-        Severity::Error,
-        file,
-        &text,
-        at..at + '\u{FFFD}'.len_utf8(),
-        format!("the file is not valid UTF-16 {order} text: unpaired surrogate 0x{unit:04X}"),
-        "not a character",
-    );
-    d.help = Some("save the file as UTF-8, or as UTF-16 written by a tool that knows it".into());
+    }
     Err(LoadError::Invalid {
         file: file.to_owned(),
         source_text: text,
-        errors: vec![d],
+        errors,
         warnings: Vec::new(),
     })
 }
@@ -329,7 +357,26 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
             d.help = Some(
                 "fix the XML syntax first; nothing else is checked until the file parses".into(),
             );
-            if e.at_end {
+            if e.no_root {
+                // roxmltree's "the document does not have a root node" says too little.
+                let blank = text.trim_start_matches('\u{FEFF}').trim().is_empty();
+                d.message = if blank {
+                    "the file is empty: an application file starts with <application …>"
+                } else {
+                    "the file holds no element: an application file starts with <application …>"
+                }
+                .into();
+                d.label = if blank {
+                    "empty file"
+                } else {
+                    "no <application> in the file"
+                }
+                .into();
+                d.help = Some(format!(
+                    "write <application xmlns:xsi=\"{}\"> with the robots, sensors and strategies inside, then </application>",
+                    raw::XSI
+                ));
+            } else if e.at_end {
                 if let Some((open, name)) = innermost_unclosed(text) {
                     let (line, column) = diagnostic::line_column(text, open.start - 1);
                     d.message = format!("`<{name}>` opened at {line}:{column} is never closed");
@@ -540,6 +587,12 @@ fn unshift(el: &mut raw::Element, at: usize, len: usize) {
     for a in &mut el.attrs {
         fix(&mut a.name_span);
         fix(&mut a.value.span);
+    }
+    for p in &mut el.xsi_problems {
+        fix(&mut p.span);
+        if let raw::XsiProblemKind::Twice(first) = &mut p.kind {
+            fix(first);
+        }
     }
     for c in &mut el.children {
         unshift(c, at, len);

@@ -34,9 +34,16 @@ pub(crate) struct Element {
     pub span: Range<usize>,
     /// The `xsi:type` attribute, if present.
     pub xsi_type: Option<Spanned>,
-    /// Other attributes, in source order (namespace declarations and other `xsi:` attributes
-    /// excluded).
+    /// Other attributes, in source order (namespace declarations and attributes of the XSI
+    /// namespace excluded, and so is any attribute named `type`: see `xsi_problems`).
     pub attrs: Vec<Attr>,
+    /// Attributes that are a misspelt or misplaced XSI attribute, reported wherever the
+    /// element is (`build::report_xsi_problems`).
+    pub xsi_problems: Vec<XsiProblem>,
+    /// No `xsi:type`, but an attribute that was probably meant to be one (an unknown `xsi:`
+    /// name, or a `type` outside the XSI namespace): the element's kind is unknown, so its
+    /// attributes and children cannot be checked.
+    pub type_broken: bool,
     /// Child elements, in source order.
     pub children: Vec<Element>,
     /// The element's own text, trimmed, if it has any that is not whitespace.
@@ -46,12 +53,45 @@ pub(crate) struct Element {
 /// The XML Schema instance namespace, where `type` lives.
 pub(crate) const XSI: &str = "http://www.w3.org/2001/XMLSchema-instance";
 
+/// The attributes of the XSI namespace that an application file accepts: `type`, and the two
+/// schema hints that editors and generators write (accepted and ignored). `xsi:nil` is refused:
+/// no element of an application can be nil.
+pub(crate) const XSI_ACCEPTED: &[&str] = &["type", "schemaLocation", "noNamespaceSchemaLocation"];
+
+/// An attribute that is a misspelt or misplaced XSI attribute.
+#[derive(Debug, Clone)]
+pub(crate) struct XsiProblem {
+    /// The name as written, prefix included (`xsi:typo`).
+    pub qname: String,
+    /// The prefix as written, if any.
+    pub prefix: Option<String>,
+    /// The local name (`typo`).
+    pub local: String,
+    /// Span of the qualified name.
+    pub span: Range<usize>,
+    pub kind: XsiProblemKind,
+}
+
+/// What is wrong with an [`XsiProblem`].
+#[derive(Debug, Clone)]
+pub(crate) enum XsiProblemKind {
+    /// In the XSI namespace, but not a name it accepts (`xsi:typo`, `xsi:nil`).
+    Unknown,
+    /// A second `xsi:type` (in another case); the span of the first.
+    Twice(Range<usize>),
+    /// Named `type` but not in the XSI namespace: the namespace its prefix is bound to (`None`
+    /// without a prefix).
+    ForeignType(Option<String>),
+}
+
 /// Why a text did not parse as XML: a message and the byte offset where the parser stopped.
 pub(crate) struct SyntaxError {
     pub message: String,
     pub offset: usize,
     /// The text ended before the document did (an element left open).
     pub at_end: bool,
+    /// The text holds no element at all (it is empty, blank, or only a prolog and comments).
+    pub no_root: bool,
 }
 
 /// Parses XML text into the raw tree of its root element.
@@ -67,6 +107,7 @@ pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
             message: format!("elements are nested more than {MAX_DEPTH} levels deep"),
             offset,
             at_end: false,
+            no_root: false,
         }),
         Err(e) => Err(syntax_error(text, &e)),
     }
@@ -89,6 +130,7 @@ fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
             e,
             roxmltree::Error::UnclosedRootNode | roxmltree::Error::UnexpectedEndOfStream
         ),
+        no_root: matches!(e, roxmltree::Error::NoRootNode),
     }
 }
 
@@ -121,23 +163,52 @@ fn element(text: &str, node: roxmltree::Node, depth: usize) -> Result<Element, u
         .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
         .map_or(span.end, |i| span.start + i);
     let name_span = (qname_end - name.len()).max(span.start)..qname_end;
-    let mut xsi_type = None;
+    let mut xsi_type: Option<Spanned> = None;
+    let mut type_span: Option<Range<usize>> = None;
     let mut attrs = Vec::new();
+    let mut xsi_problems = Vec::new();
     for a in node.attributes() {
         let value = Spanned {
             value: a.value().to_owned(),
             span: a.range_value(),
         };
+        let span = a.range_qname();
+        let qname = text.get(span.clone()).unwrap_or(a.name()).to_owned();
+        let problem = |kind| XsiProblem {
+            prefix: qname.split_once(':').map(|(p, _)| p.to_owned()),
+            qname: qname.clone(),
+            local: a.name().to_owned(),
+            span: span.clone(),
+            kind,
+        };
+        // Attribute names are case-insensitive in an application file, XSI's included.
+        let is = |n: &str| a.name().eq_ignore_ascii_case(n);
         match a.namespace() {
-            Some(XSI) if a.name() == "type" => xsi_type = Some(value),
-            Some(XSI) => {}
+            Some(XSI) if is("type") => match &type_span {
+                Some(first) => xsi_problems.push(problem(XsiProblemKind::Twice(first.clone()))),
+                None => {
+                    type_span = Some(span.clone());
+                    xsi_type = Some(value);
+                }
+            },
+            Some(XSI) if XSI_ACCEPTED.iter().any(|n| is(n)) => {}
+            Some(XSI) => xsi_problems.push(problem(XsiProblemKind::Unknown)),
+            ns if is("type") => {
+                xsi_problems.push(problem(XsiProblemKind::ForeignType(ns.map(str::to_owned))))
+            }
             _ => attrs.push(Attr {
                 name: a.name().to_owned(),
-                name_span: a.range_qname(),
+                name_span: span,
                 value,
             }),
         }
     }
+    let type_broken = xsi_type.is_none()
+        && xsi_problems.iter().any(|p| match p.kind {
+            XsiProblemKind::Unknown => !p.local.eq_ignore_ascii_case("nil"),
+            XsiProblemKind::ForeignType(_) => true,
+            XsiProblemKind::Twice(_) => false,
+        });
     let children = node
         .children()
         .filter(|c| c.is_element())
@@ -149,6 +220,8 @@ fn element(text: &str, node: roxmltree::Node, depth: usize) -> Result<Element, u
         span,
         xsi_type,
         attrs,
+        xsi_problems,
+        type_broken,
         children,
         text: own_text(text, node),
     })

@@ -100,9 +100,13 @@ pub(super) fn fields(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     let mut fields = Vec::new();
     let mut all = true;
     for el in elements {
-        let load = lookup_type(cx, el, FIELDS);
         let mut fr = Reader::new(el, cx);
-        match load.and_then(|load| load(&mut fr, cx)) {
+        // A field of unknown kind is left unchecked (see `lookup_type`).
+        let Some(load) = lookup_type(cx, el, FIELDS) else {
+            all = false;
+            continue;
+        };
+        match load(&mut fr, cx) {
             Some(f) => fields.push(f),
             None => all = false,
         }

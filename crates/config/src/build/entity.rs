@@ -262,10 +262,13 @@ fn physical(r: &mut Reader, cx: &mut Cx) -> Option<Option<(MacAddress, Spanned)>
     let Some(el) = elements.first() else {
         return Some(None);
     };
-    let load = lookup_type(cx, el, PHYSICAL_ROBOTS);
     let mut pr = Reader::new(el, cx);
-    let out = load.and_then(|load| load(&mut pr, cx));
-    pr.finish(cx);
+    // One of unknown kind is left unchecked (see `lookup_type`).
+    let out = lookup_type(cx, el, PHYSICAL_ROBOTS).and_then(|load| {
+        let out = load(&mut pr, cx);
+        pr.finish(cx);
+        out
+    });
     if elements.len() > 1 {
         return None;
     }

@@ -7,7 +7,7 @@ use std::ops::Range;
 use easyrobots_core::text::closest;
 
 use super::Kind;
-use crate::raw::{Element, Spanned};
+use crate::raw::{Element, Spanned, XsiProblemKind, XSI, XSI_ACCEPTED};
 use crate::reader::Cx;
 
 /// The kinds of thing an id can name.
@@ -198,12 +198,16 @@ impl Linker<'_, '_> {
 }
 /// Finds the registered entry for `name` among `(name, value)` pairs, or reports the unknown
 /// `xsi:type` with the known ones. Shared by the top-level kinds and nested typed elements
-/// (fields, physical robots).
+/// (fields, physical robots). On `None` the caller leaves the element unchecked: its
+/// attributes and children cannot be checked against a kind that is not known.
 pub(crate) fn lookup_type<'t, T>(
     cx: &mut Cx,
     el: &Element,
     table: &'t [(&'static str, T)],
 ) -> Option<&'t T> {
+    if el.type_broken {
+        return None; // reported by `report_xsi_problems`
+    }
     let known = table.iter().map(|(n, _)| *n);
     let Some(ty) = &el.xsi_type else {
         cx.error(
@@ -249,6 +253,60 @@ pub(super) fn unknown_type<'a>(
         "unknown xsi:type",
     )
     .help = Some(help);
+}
+
+/// Reports, everywhere in the tree, the attributes that are misspelt or misplaced XSI ones: an
+/// unknown `xsi:` name, a second `xsi:type`, a `type` outside the XSI namespace.
+pub(super) fn report_xsi_problems(cx: &mut Cx, el: &Element) {
+    for p in &el.xsi_problems {
+        let prefix = p.prefix.as_deref().unwrap_or("xsi");
+        let unknown = format!("unknown attribute `{}` on <{}>", p.qname, el.name);
+        match &p.kind {
+            XsiProblemKind::Unknown => {
+                let help = if p.local.eq_ignore_ascii_case("nil") {
+                    format!(
+                        "no element of an application file can be nil: remove `{}`",
+                        p.qname
+                    )
+                } else {
+                    match closest(&p.local, XSI_ACCEPTED.iter().copied()) {
+                        Some(s) => format!("did you mean `{prefix}:{s}`?"),
+                        None => format!(
+                            "the XSI attributes read here are `{prefix}:type`, and `{prefix}:schemaLocation` and `{prefix}:noNamespaceSchemaLocation`, which are ignored"
+                        ),
+                    }
+                };
+                cx.error(p.span.clone(), unknown, "unknown attribute").help = Some(help);
+            }
+            XsiProblemKind::Twice(first) => {
+                cx.error(
+                    p.span.clone(),
+                    format!("attribute `{}` is given twice on <{}>", p.qname, el.name),
+                    "second definition",
+                )
+                .related
+                .push((first.clone(), "first given here".into()));
+            }
+            XsiProblemKind::ForeignType(None) => {
+                cx.error(p.span.clone(), unknown, "unknown attribute").help = Some(format!(
+                    "an element's kind is its `xsi:type`, with xmlns:xsi=\"{XSI}\" declared on <application>"
+                ));
+            }
+            XsiProblemKind::ForeignType(Some(uri)) => {
+                cx.error(
+                    p.span.clone(),
+                    format!("{unknown}: `{prefix}` is not bound to the XSI namespace"),
+                    "not the XSI type attribute",
+                )
+                .help = Some(format!(
+                    "`{prefix}` is bound to \"{uri}\"; an element's kind is read from `type` in the namespace \"{XSI}\": declare xmlns:{prefix}=\"{XSI}\""
+                ));
+            }
+        }
+    }
+    for c in &el.children {
+        report_xsi_problems(cx, c);
+    }
 }
 
 pub(super) fn handle<T>(index: usize) -> easyrobots_core::model::Handle<T> {

@@ -29,7 +29,7 @@ use crate::reader::{Cx, Reader};
 
 pub(crate) use behaviour::BehaviourDecl;
 pub(crate) use entity::EntityDecl;
-use link::{declare, unknown_type, Linker, Symbol};
+use link::{declare, report_xsi_problems, unknown_type, Linker, Symbol};
 pub(crate) use link::{lookup_type, Class, Want};
 pub(crate) use sensor::SensorDecl;
 pub(crate) use simulation::SimulationDecl;
@@ -193,6 +193,7 @@ pub(crate) fn build(cx: &mut Cx, root: &Element) -> Option<Application> {
         );
         return None;
     }
+    report_xsi_problems(cx, root);
     let root_decl = application::root(cx, root);
 
     let mut symbols: HashMap<String, Symbol> = HashMap::new();
@@ -318,7 +319,9 @@ fn push<T>(list: &mut Vec<(Spanned, T)>, id: Spanned, item: T) -> usize {
     list.len() - 1
 }
 
-/// The registered kind of a top-level element, or an error saying why there is none.
+/// The registered kind of a top-level element, or an error saying why there is none. An element
+/// without one is left unchecked: a kind that is not known says nothing of its attributes and
+/// children, and guessing would bury the one real error under false ones.
 fn select_kind(cx: &mut Cx, el: &Element) -> Option<&'static Kind> {
     let candidates: Vec<&'static Kind> = KINDS
         .iter()
@@ -326,6 +329,9 @@ fn select_kind(cx: &mut Cx, el: &Element) -> Option<&'static Kind> {
         .collect();
     if candidates.is_empty() {
         return None; // reported with the root's children
+    }
+    if el.type_broken {
+        return None; // reported by `report_xsi_problems`; the element cannot be checked
     }
     let ty = el.xsi_type.as_ref().map(|t| t.value.trim());
     if let Some(k) = candidates.iter().find(|k| k.type_name == ty) {

@@ -196,3 +196,116 @@ fn warnings_of_a_utf16_file_render_from_its_decoded_text() {
     assert!(out.contains("period=\"0.03\""), "{out}");
     assert_eq!(l.source_text, text.replace("\u{FEFF}", ""));
 }
+
+#[test]
+fn utf16_cut_by_one_byte_says_the_file_ends_mid_character() {
+    const CUT: &str = "the file ends in the middle of a UTF-16 character (odd number of bytes)";
+    for little in [true, false] {
+        let mut bytes = utf16(APP, little, true);
+        bytes.pop();
+        assert_eq!(bytes.len() % 2, 1);
+        let e = parse_bytes(&bytes, &Origin::named("cut16.xml")).unwrap_err();
+        let messages: Vec<&str> = e.errors().iter().map(|d| d.message.as_str()).collect();
+        assert_eq!(messages, [CUT], "little endian: {little}");
+        // At the last character left: the `>` of `</application>` (the newline lost a byte).
+        let d = &e.errors()[0];
+        assert_eq!((d.line, d.column), (5, "</application".len() + 1));
+        assert!(e.render(false).contains("the file ends here"));
+    }
+    // Cut inside a surrogate pair: the same single error, not an unpaired surrogate as well.
+    let mut bytes = utf16("<application name=\"🤖", true, true);
+    bytes.pop();
+    let e = parse_bytes(&bytes, &Origin::named("cut16.xml")).unwrap_err();
+    let messages: Vec<&str> = e.errors().iter().map(|d| d.message.as_str()).collect();
+    assert_eq!(messages, [CUT]);
+}
+
+#[test]
+fn an_empty_or_blank_file_says_it_is_empty() {
+    const EMPTY: &str = "the file is empty: an application file starts with <application …>";
+    for text in ["", "   ", "\n\n\t \r\n"] {
+        let e = parse_str(text, &Origin::named("empty.xml")).unwrap_err();
+        assert_eq!(e.errors().len(), 1, "{text:?}");
+        assert_eq!(e.errors()[0].message, EMPTY, "{text:?}");
+        let out = e.render(false);
+        assert!(out.contains("empty.xml:1:1"), "{out}");
+        assert!(out.contains("help: write <application xmlns:xsi="), "{out}");
+    }
+    // Only byte-order marks.
+    for bom in [&[0xEF, 0xBB, 0xBF][..], &[0xFF, 0xFE], &[0xFE, 0xFF]] {
+        let e = parse_bytes(bom, &Origin::named("empty.xml")).unwrap_err();
+        assert_eq!(e.errors()[0].message, EMPTY, "{bom:?}");
+    }
+    // A prolog and a comment, but no element.
+    let e = parse_str(
+        "<?xml version=\"1.0\"?>\n<!-- to do -->\n",
+        &Origin::named("empty.xml"),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.errors()[0].message,
+        "the file holds no element: an application file starts with <application …>"
+    );
+}
+
+/// The rendered source line starting with `gutter` and the column (in characters) where the
+/// label's underline starts under it.
+fn line_and_underline<'a>(out: &'a str, gutter: &str) -> (&'a str, usize) {
+    let lines: Vec<&str> = out.lines().collect();
+    let at = lines.iter().position(|l| l.starts_with(gutter)).unwrap();
+    let under = lines[at + 1];
+    let col = under[..under.find(['─', '┬', '▲']).unwrap()]
+        .chars()
+        .count();
+    (lines[at], col)
+}
+
+#[test]
+fn control_characters_are_shown_as_symbols_and_labels_stay_under_their_text() {
+    // Binary garbage after a start tag: a terminal escape and other C0 characters.
+    let text = "<application>\u{1}\u{1b}[31mred\u{7}\u{0}</application>\n";
+    let e = parse_str(text, &Origin::named("bin.xml")).unwrap_err();
+    let d = &e.errors()[0];
+    assert_eq!(&text[d.span.clone()], "\u{1}", "{}", d.message);
+    let out = e.render(false);
+    assert!(out.chars().all(|c| c == '\n' || !c.is_control()), "{out:?}");
+    let (line, col) = line_and_underline(&out, " 1 │ ");
+    assert!(
+        line.contains("<application>␁␛[31mred␇␀</application>"),
+        "{out}"
+    );
+    // The underline starts under the `␁`.
+    assert_eq!(
+        col,
+        line[..line.find('␁').unwrap()].chars().count(),
+        "{out}"
+    );
+    let coloured = e.render(true);
+    assert!(
+        !coloured.contains('\u{1}') && !coloured.contains('\u{7}'),
+        "{coloured:?}"
+    );
+
+    // A C1 character (allowed in XML 1.0) in a value: escaped in the message and the excerpt,
+    // and the label after it on the line still sits under its own text.
+    let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor id=\"v\u{9b}\" period=\"x\u{9b}1\" />\n</application>\n";
+    let e = parse_str(text, &Origin::named("c1.xml")).unwrap_err();
+    let d = &e.errors()[0];
+    assert_eq!(d.message, "invalid `period`: `x\u{9b}1`");
+    let out = e.render(false);
+    assert!(
+        out.contains("error: invalid `period`: `x\\u{9b}1`"),
+        "{out}"
+    );
+    assert!(!out.contains('\u{9b}'), "{out:?}");
+    let (line, col) = line_and_underline(&out, " 2 │ ");
+    assert!(
+        line.contains("id=\"v\\u{9b}\" period=\"x\\u{9b}1\""),
+        "{out}"
+    );
+    assert_eq!(
+        col,
+        line[..line.find("x\\u{9b}1").unwrap()].chars().count(),
+        "{out}"
+    );
+}

@@ -361,3 +361,196 @@ fn durations_longer_than_a_day_are_refused() {
     assert_eq!(labels, vec!["too long: at most 24 h", "duration too large"]);
     ok(&app("  <sensor id=\"a\" period=\"24h\" />\n"));
 }
+
+/// `examples/chase.xml` with one edit, as a user would make it.
+fn chase_with(from: &str, to: &str) -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/chase.xml");
+    let text = std::fs::read_to_string(path).unwrap();
+    assert_eq!(text.matches(from).count(), 1, "`{from}` must occur once");
+    text.replacen(from, to, 1)
+}
+
+/// The messages of every error, for asserting that there is exactly the one expected.
+fn messages(e: &easyrobots_config::LoadError) -> Vec<&str> {
+    e.errors().iter().map(|d| d.message.as_str()).collect()
+}
+
+#[test]
+fn a_misspelt_xsi_attribute_is_one_error_that_names_it() {
+    let text = chase_with(
+        "<sensor xsi:type=\"GlobalPositionSensor\"",
+        "<sensor xsi:typo=\"GlobalPositionSensor\"",
+    );
+    // It used to load, the camera silently a plain sensor.
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        ["unknown attribute `xsi:typo` on <sensor>"],
+        "{}",
+        e.render(false)
+    );
+    let d = &e.errors()[0];
+    assert_eq!(&text[d.span.clone()], "xsi:typo");
+    assert_eq!(d.help.as_deref(), Some("did you mean `xsi:type`?"));
+
+    // It used to draw only follow-on errors about the strategy's attributes and fields.
+    let text = chase_with(
+        "<strategy xsi:type=\"PotentialFieldsStrategy\"",
+        "<strategy xsi:typ=\"PotentialFieldsStrategy\"",
+    );
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        ["unknown attribute `xsi:typ` on <strategy>"],
+        "{}",
+        e.render(false)
+    );
+    assert_eq!(
+        e.errors()[0].help.as_deref(),
+        Some("did you mean `xsi:type`?")
+    );
+
+    // On an entity, which has no untyped kind: no "needs an `xsi:type`" on top.
+    let text = chase_with("<entity xsi:type=\"Entity\"", "<entity xsi:tipe=\"Entity\"");
+    assert_eq!(
+        messages(&err(&text)),
+        ["unknown attribute `xsi:tipe` on <entity>"]
+    );
+}
+
+#[test]
+fn the_schema_hints_are_accepted_and_nil_is_refused() {
+    let l = ok(
+        "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" xsi:noNamespaceSchemaLocation=\"app.xsd\" xsi:schemaLocation=\"urn:x app.xsd\">\n  <sensor xsi:TYPE=\"GlobalPositionSensor\" id=\"vision\" />\n</application>\n",
+    );
+    // Attribute names are case-insensitive, XSI's too.
+    let s = &l.app.sensors[l.app.sensors.find("vision").unwrap()];
+    assert!(matches!(s.kind, SensorKind::Global(_)), "{:?}", s.kind);
+    assert!(l.warnings.is_empty(), "{:?}", l.warnings);
+
+    let e = err(&app(
+        "  <sensor xsi:nil=\"true\" xsi:type=\"GlobalPositionSensor\" id=\"vision\" />\n",
+    ));
+    assert_eq!(messages(&e), ["unknown attribute `xsi:nil` on <sensor>"]);
+    assert!(
+        e.errors()[0]
+            .help
+            .as_deref()
+            .unwrap()
+            .contains("can be nil"),
+        "{:?}",
+        e.errors()[0].help
+    );
+
+    // Nothing close: the accepted ones are listed.
+    let e = err(&app("  <sensor xsi:zzz=\"1\" id=\"vision\" />\n"));
+    assert_eq!(messages(&e), ["unknown attribute `xsi:zzz` on <sensor>"]);
+    let help = e.errors()[0].help.as_deref().unwrap();
+    assert!(help.contains("`xsi:type`"), "{help}");
+    assert!(help.contains("`xsi:schemaLocation`"), "{help}");
+
+    // The type given twice, in two cases.
+    let text = app(
+        "  <sensor xsi:type=\"GlobalPositionSensor\" xsi:Type=\"AbstractSensor\" id=\"v\" />\n",
+    );
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        ["attribute `xsi:Type` is given twice on <sensor>"]
+    );
+    assert_eq!(&text[e.errors()[0].related[0].0.clone()], "xsi:type");
+}
+
+#[test]
+fn a_type_outside_the_xsi_namespace_says_which_namespace_it_is_in() {
+    // One letter missing from the namespace: every `xsi:type` is in the wrong namespace.
+    let wrong = "http://www.w3.org/2001/XMLSchema-instanc\"";
+    let text = chase_with("http://www.w3.org/2001/XMLSchema-instance\"", wrong);
+    let e = err(&text);
+    let typed = text.matches(" xsi:type=").count();
+    assert_eq!(e.errors().len(), typed, "{}", e.render(false));
+    for d in e.errors() {
+        assert_eq!(&text[d.span.clone()], "xsi:type");
+        assert!(
+            d.message
+                .ends_with("`xsi` is not bound to the XSI namespace"),
+            "{}",
+            d.message
+        );
+        let help = d.help.as_deref().unwrap();
+        assert!(
+            help.contains("\"http://www.w3.org/2001/XMLSchema-instanc\";"),
+            "{help}"
+        );
+        assert!(
+            help.contains("xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\""),
+            "{help}"
+        );
+    }
+    assert_eq!(
+        e.errors()[0].message,
+        "unknown attribute `xsi:type` on <sensor>: `xsi` is not bound to the XSI namespace"
+    );
+
+    // No prefix at all.
+    let e = err(&app(
+        "  <sensor type=\"GlobalPositionSensor\" id=\"vision\" />\n",
+    ));
+    assert_eq!(messages(&e), ["unknown attribute `type` on <sensor>"]);
+    assert!(e.errors()[0]
+        .help
+        .as_deref()
+        .unwrap()
+        .contains("`xsi:type`"));
+}
+
+#[test]
+fn an_unknown_nested_type_is_one_error_and_other_errors_remain() {
+    // `FieldCircel` used to draw five more errors: its attributes and its <dot>.
+    let text = chase_with(
+        "<field xsi:type=\"FieldCircle\" minWidth=\"1.0\"",
+        "<field xsi:type=\"FieldCircel\" minWidth=\"1.0\"",
+    );
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        ["unknown type `FieldCircel` for <field>"],
+        "{}",
+        e.render(false)
+    );
+    assert!(e.errors()[0]
+        .help
+        .as_deref()
+        .unwrap()
+        .starts_with("did you mean `FieldCircle`?"));
+
+    // A broken type attribute on a field, and an unrelated typo elsewhere that must remain.
+    let text = chase_with(
+        "<field xsi:type=\"FieldCircle\" minWidth=\"0.15\"",
+        "<field xsi:typr=\"FieldCircle\" minWidth=\"0.15\"",
+    )
+    .replacen(
+        "positionId=\"vision\" maxwheelrotation",
+        "positionId=\"visoin\" maxwheelrotation",
+        1,
+    );
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        [
+            "`positionId` names `visoin`, which is not defined",
+            "unknown attribute `xsi:typr` on <field>",
+        ],
+        "{}",
+        e.render(false)
+    );
+
+    // A physical robot of an unknown type.
+    let e = err(&app(&format!(
+        "{VISION}  <physicalController xsi:type=\"NXTController\" id=\"c\" ipServer=\"h\" portServer=\"9000\" />\n  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"vision\">\n    <physicalRobot xsi:type=\"NXTRobbot\" physicalAddress=\"00:16:53:01:4E:3B\" physicalControllerId=\"c\"><extra/></physicalRobot>\n  </entity>\n"
+    )));
+    assert_eq!(
+        messages(&e),
+        ["unknown type `NXTRobbot` for <physicalRobot>"]
+    );
+}

@@ -1,0 +1,5 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<application name="broken" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:typo="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+</application>
