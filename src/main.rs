@@ -237,21 +237,25 @@ fn clap_error(e: clap::Error, json: bool) -> ExitCode {
     if !json || informational {
         e.exit();
     }
-    // Clap's text is "error: MESSAGE", maybe continued on indented lines, then "Usage: …" and a
-    // hint: the message is what comes before the usage, the rest is the help.
+    // Clap's text is "error: MESSAGE" (maybe continued on indented lines), then paragraphs:
+    // a tip, the usage, "For more information, try '--help'.". The message is the first
+    // paragraph alone; a "help:" line in it (our duration parser's) and the rest are the help.
     let rendered = e.render().to_string();
-    let (message, rest) = rendered
-        .split_once("\nUsage:")
-        .map(|(m, r)| (m, format!("Usage:{r}")))
-        .unwrap_or((rendered.as_str(), String::new()));
-    let message = message
-        .trim_start_matches("error: ")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ");
-    let help: Vec<&str> = rest
+    let mut paragraphs = rendered.split("\n\n");
+    let first = paragraphs.next().unwrap_or_default();
+    let (hints, sentence): (Vec<&str>, Vec<&str>) = first
         .lines()
         .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .partition(|l| l.starts_with("help:") || l.starts_with("tip:"));
+    let message = sentence.join(" ");
+    let message = message
+        .strip_prefix("error: ")
+        .unwrap_or(&message)
+        .to_owned();
+    let help: Vec<&str> = hints
+        .into_iter()
+        .chain(paragraphs.flat_map(str::lines).map(str::trim))
         .filter(|l| !l.is_empty())
         .collect();
     let f = Failure::usage(message, (!help.is_empty()).then(|| help.join("\n")));
@@ -315,22 +319,17 @@ fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), Fail
     let robot_ids: Vec<&str> = app.robots().map(|r| r.1.id.as_str()).collect();
     let Some(handle) = app.entities.find(robot) else {
         return Err(Failure::usage(
-            format!("there is no robot {robot:?}"),
-            Some(text::did_you_mean(
-                robot,
-                robot_ids.iter().copied(),
-                "robot",
-            )),
+            format!("there is no robot {:?}", report::short(robot)),
+            Some(suggest(robot, &robot_ids, "robot")),
         ));
     };
     let Some(spec) = app.entities[handle].robot() else {
         return Err(Failure::usage(
-            format!("{robot:?} is a tracked object, not a robot"),
-            Some(text::did_you_mean(
-                robot,
-                robot_ids.iter().copied(),
-                "robot",
-            )),
+            format!(
+                "{:?} is a tracked object, not a robot",
+                report::short(robot)
+            ),
+            Some(suggest(robot, &robot_ids, "robot")),
         ));
     };
     let command = spec.drive.command(twist, &spec.limits);
@@ -347,6 +346,12 @@ fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), Fail
         print!("{}", report::wheels_text(robot, spec, twist, &command));
     }
     Ok(())
+}
+
+/// Did-you-mean over ids as the messages show them: shortened when long.
+fn suggest(word: &str, known: &[&str], noun: &str) -> String {
+    let known: Vec<_> = known.iter().map(|k| report::short(k)).collect();
+    text::did_you_mean(&report::short(word), known.iter().map(|k| k.as_ref()), noun)
 }
 
 /// Creates the parent directory of an output file if it is missing, so that `--plot
@@ -380,16 +385,10 @@ fn sim(
     let app = std::sync::Arc::new(loaded.app.clone());
     for id in activate {
         if app.behaviours.find(id).is_none() {
+            let known: Vec<&str> = app.behaviours.iter().map(|(_, b)| b.id.as_str()).collect();
             return Err(Failure::usage(
-                format!("there is no behaviour {id:?}"),
-                Some(text::did_you_mean(
-                    id,
-                    app.behaviours
-                        .iter()
-                        .map(|(_, b)| b.id.as_str())
-                        .collect::<Vec<_>>(),
-                    "behaviour",
-                )),
+                format!("there is no behaviour {:?}", report::short(id)),
+                Some(suggest(id, &known, "behaviour")),
             ));
         }
     }
@@ -409,14 +408,18 @@ fn sim(
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
             if let Err(e) = session.activate(&b.id) {
-                eprintln!("note: not activating {:?}: {e}", b.id);
+                eprintln!(
+                    "note: not activating {:?}: {}",
+                    report::short(&b.id),
+                    report::runtime_error(&e)
+                );
             }
         }
     } else {
         for id in activate {
             session
                 .activate(id)
-                .map_err(|e| Failure::failed(e.to_string()))?;
+                .map_err(|e| Failure::failed(report::runtime_error(&e)))?;
         }
     }
     let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, &mut session.runtime));
@@ -490,7 +493,7 @@ fn sim(
         .behaviours()
         .into_iter()
         .filter(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)))
-        .map(|b| b.id)
+        .map(|b| report::short(&b.id).into_owned())
         .collect();
     if failed.is_empty() {
         Ok(())

@@ -6,11 +6,14 @@
 //! 9 m one. Text is drawn with a bundled font (DejaVu Sans, `assets/fonts/`), so a PNG has
 //! text on a machine with no fonts installed and looks the same everywhere.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::OnceLock;
 
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use easyrobots_core::text;
+
+use crate::report;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -207,8 +210,10 @@ fn finite_half(v: f64) -> f64 {
     }
 }
 
-// The tab10 palette without its orange (the ball's) and grey (other objects').
-const PALETTE: [RGBColor; 8] = [
+// Robots' colours: the tab10 palette without its orange (the ball's) and grey (other
+// objects'), then twelve more of other hues or darkness, all clear of the pale field. With more
+// robots than colours, the legend names only the first PALETTE.len() of them.
+const PALETTE: [RGBColor; 20] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -217,6 +222,18 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(0, 0, 117),
+    RGBColor(128, 0, 0),
+    RGBColor(0, 128, 128),
+    RGBColor(240, 50, 230),
+    RGBColor(255, 215, 0),
+    RGBColor(0, 0, 0),
+    RGBColor(130, 200, 20),
+    RGBColor(96, 40, 160),
+    RGBColor(110, 170, 255),
+    RGBColor(255, 90, 120),
+    RGBColor(90, 50, 20),
+    RGBColor(0, 190, 130),
 ];
 const BALL: RGBColor = RGBColor(255, 127, 14);
 const OBJECT: RGBColor = RGBColor(90, 90, 90);
@@ -236,6 +253,21 @@ fn colours(tracks: &[Track]) -> Vec<RGBColor> {
             }
             Kind::Ball => BALL,
             Kind::Object => OBJECT,
+        })
+        .collect()
+}
+
+/// The tracks the legend can name, by index: balls, objects and the first `PALETTE.len()`
+/// robots.
+fn listed(tracks: &[Track]) -> Vec<usize> {
+    let mut robots = 0;
+    (0..tracks.len())
+        .filter(|&i| {
+            if tracks[i].kind != Kind::Robot {
+                return true;
+            }
+            robots += 1;
+            robots <= PALETTE.len()
         })
         .collect()
 }
@@ -373,6 +405,117 @@ impl<DB: DrawingBackend> Drawable<DB> for Words {
     }
 }
 
+/// A track as a bitmap draws it: a line `2 × half_width` pixels wide with round ends and
+/// joins, antialiased, rasterised here. plotters turns a wide path into one polygon, which a
+/// track that wiggles by a pixel folds onto itself: the fill cancels out and a nearly straight
+/// track breaks into dots.
+struct Stroke {
+    /// Continuous pixel coordinates: pixel (i, j) covers [i, i + 1) × [j, j + 1).
+    points: Vec<(f64, f64)>,
+    half_width: f64,
+    colour: RGBColor,
+    /// Nothing is drawn outside this box.
+    clip: Rect,
+}
+
+impl<'a> PointCollection<'a, (i32, i32)> for &'a Stroke {
+    type Point = &'a (i32, i32);
+    type IntoIter = std::iter::Once<&'a (i32, i32)>;
+    fn point_iter(self) -> Self::IntoIter {
+        std::iter::once(&(0, 0))
+    }
+}
+
+impl<DB: DrawingBackend> Drawable<DB> for Stroke {
+    fn draw<I: Iterator<Item = BackendCoord>>(
+        &self,
+        _: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        for ((x, y), c) in stroke_coverage(&self.points, self.half_width, self.clip) {
+            let colour = self.colour.mix(c.clamp(0.0, 1.0) as f64).to_backend_color();
+            backend.draw_pixel((x, y), colour)?;
+        }
+        Ok(())
+    }
+}
+
+/// How much of each pixel a polyline `2 × half_width` wide covers (0 to 1), inside `clip`.
+/// A pixel takes the most any segment gives it, so joins are not painted twice.
+fn stroke_coverage(points: &[(f64, f64)], half_width: f64, clip: Rect) -> HashMap<(i32, i32), f32> {
+    let mut cover = HashMap::new();
+    for pair in points.windows(2) {
+        cover_segment(pair[0], pair[1], half_width, clip, &mut cover);
+    }
+    cover
+}
+
+/// Adds one segment to `cover`. Walks the segment's major axis and, at each step, only the few
+/// pixels across it that its width can reach: the work is its length, not its bounding box.
+fn cover_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    half_width: f64,
+    clip: Rect,
+    cover: &mut HashMap<(i32, i32), f32>,
+) {
+    // (u, v): u along the major axis, v across it.
+    let steep = (b.1 - a.1).abs() > (b.0 - a.0).abs();
+    let uv = |p: (f64, f64)| if steep { (p.1, p.0) } else { p };
+    let (mut lo, mut hi) = (uv(a), uv(b));
+    if lo.0 > hi.0 {
+        std::mem::swap(&mut lo, &mut hi);
+    }
+    let (u_clip, v_clip) = if steep {
+        ((clip.y0, clip.y1), (clip.x0, clip.x1))
+    } else {
+        ((clip.x0, clip.x1), (clip.y0, clip.y1))
+    };
+    let slope = if hi.0 > lo.0 {
+        (hi.1 - lo.1) / (hi.0 - lo.0)
+    } else {
+        0.0
+    };
+    // A pixel whose centre is within `reach` of the segment's axis is partly covered.
+    let reach = half_width + 0.5;
+    let span = |lo: f64, hi: f64, (c0, c1): (i32, i32)| {
+        let first = ((lo - reach).floor().max(c0 as f64)) as i32;
+        let last = ((hi + reach).ceil().min(c1 as f64 - 1.0)) as i32;
+        first..=last
+    };
+    for u in span(lo.0, hi.0, u_clip) {
+        let cu = u as f64 + 0.5;
+        // The segment's v over the stretch of u this column can reach.
+        let (s0, s1) = (
+            (cu - reach).clamp(lo.0, hi.0),
+            (cu + reach).clamp(lo.0, hi.0),
+        );
+        let (va, vb) = (lo.1 + slope * (s0 - lo.0), lo.1 + slope * (s1 - lo.0));
+        for v in span(va.min(vb), va.max(vb), v_clip) {
+            let d = distance_to_segment((cu, v as f64 + 0.5), lo, hi);
+            let c = (reach - d).min(1.0) as f32;
+            if c > 0.0 {
+                let pixel = if steep { (v, u) } else { (u, v) };
+                let e = cover.entry(pixel).or_insert(0.0);
+                *e = e.max(c);
+            }
+        }
+    }
+}
+
+/// Distance from `p` to the segment from `a` to `b`.
+fn distance_to_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
+}
+
 type DrawResult<E> = Result<(), DrawingAreaErrorKind<E>>;
 
 /// Ticks for an axis from `lo` to `hi`: multiples of 1, 2 or 5 × 10ⁿ, at most `max` of them,
@@ -508,6 +651,22 @@ fn paint<DB: DrawingBackend>(
         WALL.mix(0.5).stroke_width(1),
     ))?;
 
+    // The plot's pixels, and metres to (continuous) pixels as plotters maps them: x from
+    // px.start to px.end - 1, y upwards from py.end - 1 to py.start.
+    let bounds = Rect {
+        x0: px.start,
+        y0: py.start,
+        x1: px.end,
+        y1: py.end,
+    };
+    let to_px = |(x, y): (f64, f64)| {
+        let fx = (x - layout.x.0) / (layout.x.1 - layout.x.0);
+        let fy = (y - layout.y.0) / (layout.y.1 - layout.y.0);
+        (
+            px.start as f64 + fx * (px.end - 1 - px.start) as f64,
+            (py.end - 1) as f64 - fy * (py.end - 1 - py.start) as f64,
+        )
+    };
     let colours = colours(scene.tracks);
     let body_px = |t: &Track| {
         let r = t.radius / layout.m_per_px;
@@ -525,7 +684,16 @@ fn paint<DB: DrawingBackend>(
             continue;
         };
         let r = body_px(t);
-        plot.draw(&PathElement::new(points.clone(), colour.stroke_width(2)))?;
+        if vector {
+            plot.draw(&PathElement::new(points.clone(), colour.stroke_width(2)))?;
+        } else {
+            root.draw(&Stroke {
+                points: points.iter().map(|&p| to_px(p)).collect(),
+                half_width: 1.0,
+                colour,
+                clip: bounds,
+            })?;
+        }
         plot.draw(&Circle::new(first, r, colour.stroke_width(2)))?;
         plot.draw(&Circle::new(last, r, colour.filled()))?;
         let end = chart.backend_coord(&last);
@@ -557,12 +725,6 @@ fn paint<DB: DrawingBackend>(
         });
         names.push(name);
     }
-    let bounds = Rect {
-        x0: px.start,
-        y0: py.start,
-        x1: px.end,
-        y1: py.end,
-    };
     let markers: Vec<Rect> = ends
         .iter()
         .flatten()
@@ -610,9 +772,18 @@ fn legend<DB: DrawingBackend>(
     let mut y = (TITLE_H + MARGIN) as i32 + row / 2;
     let left = (HPos::Left, VPos::Center);
     let rows = ((layout.canvas.1 as i32 - y) / row - key_rows - 1).max(1) as usize;
+    // Every ball and object (their colour is their kind's), and the robots that have a colour
+    // of their own: a robot past the palette shares its colour, so naming it would mislead.
+    let listed = listed(scene.tracks);
     let n = scene.tracks.len();
-    let shown = if n > rows { rows - 1 } else { n };
-    for (t, &c) in scene.tracks.iter().zip(colours).take(shown) {
+    // One row is kept for "… and K more" when anything is left out.
+    let shown = if listed.len() < n || listed.len() > rows {
+        listed.len().min(rows - 1)
+    } else {
+        listed.len()
+    };
+    for &i in &listed[..shown] {
+        let (t, c) = (&scene.tracks[i], colours[i]);
         root.draw(&PathElement::new(
             vec![(x, y), (x + 24, y)],
             c.stroke_width(2),
@@ -627,7 +798,12 @@ fn legend<DB: DrawingBackend>(
         y += row;
     }
     if shown < n {
-        let more = format!("… and {} more", n - shown);
+        let repeat = n > listed.len();
+        let more = format!(
+            "… and {} more{}",
+            n - shown,
+            if repeat { " (colours repeat)" } else { "" }
+        );
         root.draw(&words(more, (text_x, y), left, LABEL_EM))?;
         y += row;
     }
@@ -667,27 +843,17 @@ fn fit(text: &str, max_px: i32, em: f32) -> String {
     if measure(text, em).0 <= max_px {
         return text.to_owned();
     }
-    let chars: Vec<char> = text.chars().collect();
-    let shortened = |k: usize| {
-        let tail = k / 3;
-        let head = k - tail;
-        chars[..head]
-            .iter()
-            .chain(['…'].iter())
-            .chain(chars[chars.len() - tail..].iter())
-            .collect::<String>()
-    };
     // Binary search on the number of characters kept: ids may be megabytes long.
-    let (mut lo, mut hi) = (0usize, chars.len() - 1);
+    let (mut lo, mut hi) = (1usize, text.chars().count() - 1);
     while lo < hi {
         let mid = (lo + hi).div_ceil(2);
-        if measure(&shortened(mid), em).0 <= max_px {
+        if measure(&report::shorten(text, mid), em).0 <= max_px {
             lo = mid;
         } else {
             hi = mid - 1;
         }
     }
-    shortened(lo)
+    report::shorten(text, lo).into_owned()
 }
 
 /// Points closer than a pixel to the last kept one are dropped; non-finite ones always.
@@ -1001,6 +1167,182 @@ mod tests {
             assert!(l.x.0 <= -2.0 && l.x.1 >= 1.2, "{field:?}: {:?}", l.x);
             assert!(l.y.0 <= -1.0 && l.y.1 >= 0.6, "{field:?}: {:?}", l.y);
         }
+    }
+
+    /// The RGB pixels of a PNG, by row.
+    fn decode(png: Vec<u8>) -> (usize, usize, Vec<u8>) {
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png))
+            .read_info()
+            .expect("a PNG that decodes");
+        let mut rgb = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut rgb).expect("one frame");
+        (info.width as usize, info.height as usize, rgb)
+    }
+
+    /// A robot's track through `corners`, sampled every 5 mm as `Tracks` records it.
+    fn through(corners: &[(f64, f64)]) -> Track {
+        let mut points = vec![corners[0]];
+        for w in corners.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let n = ((b.0 - a.0).hypot(b.1 - a.1) / 0.005).ceil() as usize;
+            points.extend((1..=n).map(|i| {
+                let t = i as f64 / n as f64;
+                (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
+            }));
+        }
+        Track {
+            id: "r".into(),
+            kind: Kind::Robot,
+            radius: 0.09,
+            points,
+            heading: 0.0,
+        }
+    }
+
+    /// Which lines of a PNG (columns, or rows when `rows`) have a pixel of `colour` among the
+    /// pixels `(x, y)` with `x < x_end` and `y < y_end`, from the first such line to the last.
+    fn lines_with(png: Vec<u8>, colour: RGBColor, rows: bool, end: (f64, f64)) -> Vec<bool> {
+        let (w, h, rgb) = decode(png);
+        let (x_end, y_end) = ((w as f64 * end.0) as usize, (h as f64 * end.1) as usize);
+        let ours = |x: usize, y: usize| {
+            rgb[3 * (y * w + x)..3 * (y * w + x) + 3] == [colour.0, colour.1, colour.2]
+        };
+        let hit: Vec<bool> = if rows {
+            (0..y_end).map(|y| (0..x_end).any(|x| ours(x, y))).collect()
+        } else {
+            (0..x_end).map(|x| (0..y_end).any(|y| ours(x, y))).collect()
+        };
+        let first = hit.iter().position(|&b| b).expect("the track is drawn");
+        let last = hit.iter().rposition(|&b| b).unwrap();
+        hit[first..=last].to_vec()
+    }
+
+    fn png_of(track: Track) -> Vec<u8> {
+        let tracks = [track];
+        let scene = Scene {
+            title: String::new(),
+            field: (9.0, 6.0),
+            tracks: &tracks,
+        };
+        render_png(&scene).expect("a PNG")
+    }
+
+    /// plotters drew a 2-pixel path as one polygon and filled it even-odd: where a closed
+    /// patrol passed again, the passes cancelled out, so the defenders' edge along y = 1.5 in
+    /// team.png was a few dots; and a steep line came out broken. Every pixel column along a
+    /// flat edge (row along a steep one) must have a pixel of the track's own colour.
+    #[test]
+    fn png_tracks_are_unbroken_where_they_pass_twice_and_at_every_angle() {
+        let colour = PALETTE[0];
+        let legend = |w: f64| 1.0 - LEGEND_W as f64 / w;
+        let mut broken = Vec::new();
+        let mut check = |what: &str, hit: Vec<bool>, metres: f64| {
+            let gaps = hit.iter().filter(|&&h| !h).count();
+            if gaps > 0 || (hit.len() as f64) < 90.0 * metres {
+                broken.push(format!("{what}: {gaps} of {} lines empty", hit.len()));
+            }
+        };
+        // Twice around team.xml's patrol (its top edge broke), and a wider one (its left edge
+        // did), then off the corner, so that the end marker's label covers no edge. The top
+        // half of the picture shows the top edge, the left half the left edge; about 94
+        // pixels a metre.
+        for x1 in [-1.5, 3.5] {
+            let patrol = [
+                (-3.5, 1.5),
+                (-3.5, -1.5),
+                (x1, -1.5),
+                (x1, 1.5),
+                (-3.5, 1.5),
+            ];
+            let mut corners = [patrol, patrol].concat();
+            corners.push((-3.8, 1.8));
+            let png = png_of(through(&corners));
+            let w = decode(png.clone()).0 as f64;
+            let top = lines_with(png.clone(), colour, false, (legend(w), 0.5));
+            check(&format!("patrol to x = {x1}, top edge"), top, x1 + 3.5);
+            let left = lines_with(png, colour, true, (legend(w) / 2.0, 1.0));
+            check(&format!("patrol to x = {x1}, left edge"), left, 3.0);
+        }
+        // There and back, then aside: diagonal, steep.
+        for (to, rows, aside) in [
+            ((2.5, 2.5), false, (0.3, -0.3)),
+            ((0.5, 2.8), true, (0.3, 0.0)),
+        ] {
+            let from = (-to.0, -to.1);
+            let off = (from.0 + aside.0, from.1 + aside.1);
+            let png = png_of(through(&[from, to, from, off]));
+            let w = decode(png.clone()).0 as f64;
+            let hit = lines_with(png, colour, rows, (legend(w), 1.0));
+            let metres = if rows { 2.0 * to.1 } else { 2.0 * to.0 };
+            check(&format!("{from:?} → {to:?} and back"), hit, metres);
+        }
+        assert!(broken.is_empty(), "{}", broken.join("\n"));
+    }
+
+    /// (x, text) of every `<text>` of an SVG.
+    fn svg_texts(svg: &str) -> Vec<(i32, String)> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let x = t.split("x=\"").nth(1)?.split('"').next()?.parse().ok()?;
+                let text = t.split_once('>')?.1.split("</text>").next()?;
+                Some((x, text.trim().to_owned()))
+            })
+            .collect()
+    }
+
+    /// Ten colours made a legend of fifteen robots ambiguous. Now twenty robots have colours of
+    /// their own, and the legend names no robot past them: it counts the rest.
+    #[test]
+    fn twenty_robots_have_colours_of_their_own_and_the_legend_names_no_more() {
+        let d = |a: &RGBColor, b: &RGBColor| {
+            let sq = |x: u8, y: u8| (x as f64 - y as f64).powi(2);
+            (sq(a.0, b.0) + sq(a.1, b.1) + sq(a.2, b.2)).sqrt()
+        };
+        for (i, a) in PALETTE.iter().enumerate() {
+            for b in &PALETTE[i + 1..] {
+                assert!(d(a, b) >= 60.0, "{a:?} and {b:?} look alike");
+            }
+            for k in [BALL, OBJECT, FIELD] {
+                assert!(d(a, &k) >= 50.0, "{a:?} looks like {k:?}");
+            }
+        }
+        let mut tracks: Vec<Track> = (0..25)
+            .map(|i| Track {
+                id: format!("r{i}"),
+                kind: Kind::Robot,
+                radius: 0.09,
+                points: vec![(-4.0 + 0.3 * i as f64, -2.0), (-4.0 + 0.3 * i as f64, 2.0)],
+                heading: 0.0,
+            })
+            .collect();
+        tracks.insert(3, scene_tracks().remove(1));
+        let robot_colours: Vec<RGBColor> = colours(&tracks)
+            .into_iter()
+            .zip(&tracks)
+            .filter(|(_, t)| t.kind == Kind::Robot)
+            .map(|(c, _)| c)
+            .collect();
+        for i in 0..20 {
+            assert!(!robot_colours[..i].contains(&robot_colours[i]), "r{i}");
+        }
+        assert_eq!(robot_colours[20], robot_colours[0]);
+        let scene = Scene {
+            title: "t".into(),
+            field: (9.0, 6.0),
+            tracks: &tracks,
+        };
+        let legend_x = (Layout::of(&scene).canvas.0 - LEGEND_W) as i32;
+        let legend: Vec<String> = svg_texts(&render_svg(&scene).expect("an SVG"))
+            .into_iter()
+            .filter(|(x, _)| *x >= legend_x)
+            .map(|(_, t)| t)
+            .collect();
+        let mut want: Vec<String> = (0..20).map(|i| format!("r{i}")).collect();
+        want.insert(3, "ball".into());
+        want.push("… and 5 more (colours repeat)".into());
+        assert_eq!(legend[..want.len()], want[..], "{legend:?}");
+        assert_eq!(legend[want.len()], "start", "{legend:?}");
     }
 
     #[test]

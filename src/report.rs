@@ -1,6 +1,7 @@
 //! What the command line prints: the `check` summary and JSON, the `wheels` table, the end of a
 //! simulated run.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Duration;
@@ -19,9 +20,45 @@ use crate::plot::{Kind, Track};
 const LIST_MAX: usize = 8;
 /// Sections of the `check` summary show this many rows; `--json` has them all.
 const SECTION_MAX: usize = 50;
-/// Ids are padded to a common width up to this many characters, so that one very long id
-/// does not pad every line.
+/// Ids are padded to the width of the longest one shown, if it has at most this many
+/// characters: a longer id sticks out rather than pad every line.
 const ID_WIDTH_MAX: usize = 24;
+/// Ids (and other names from the file) longer than this are shortened in the middle in text
+/// output; JSON has them whole.
+pub const ID_MAX: usize = 48;
+
+/// `text` in at most `max` characters: when longer, its start and its end around an ellipsis,
+/// the end a third of what is kept, because ids often differ only there (`robot-12`,
+/// `robot-13`). The one shortener of the terminal output and the plot's labels.
+pub fn shorten(text: &str, max: usize) -> Cow<'_, str> {
+    let n = text.chars().count();
+    if n <= max {
+        return Cow::Borrowed(text);
+    }
+    let keep = max.saturating_sub(1);
+    let tail = keep / 3;
+    let head_end = text.char_indices().nth(keep - tail).map_or(0, |(i, _)| i);
+    let tail_start = text
+        .char_indices()
+        .nth(n - tail)
+        .map_or(text.len(), |(i, _)| i);
+    Cow::Owned(format!("{}…{}", &text[..head_end], &text[tail_start..]))
+}
+
+/// An id as text output shows it: shortened past [`ID_MAX`] characters.
+pub fn short(id: &str) -> Cow<'_, str> {
+    shorten(id, ID_MAX)
+}
+
+/// The width to pad a column of ids to: the longest of those shown, unless that is longer than
+/// [`ID_WIDTH_MAX`].
+fn id_width<'a>(shown: impl Iterator<Item = &'a str>) -> usize {
+    shown
+        .map(|id| short(id).chars().count())
+        .filter(|&n| n <= ID_WIDTH_MAX)
+        .max()
+        .unwrap_or(0)
+}
 
 /// A number from the file, as a person reads it: at most six significant digits.
 fn num(v: f64) -> String {
@@ -57,7 +94,7 @@ fn sci(x: f64) -> String {
 /// Ids joined with ", "; a long list is shortened and counted.
 fn id_list<'a>(ids: impl ExactSizeIterator<Item = &'a str>, noun: &str) -> String {
     let n = ids.len();
-    let joined = text::list(ids, LIST_MAX);
+    let joined = text::list(ids.map(short), LIST_MAX);
     if n > LIST_MAX {
         format!("{joined} ({})", count(n, noun))
     } else {
@@ -125,8 +162,40 @@ fn behaviour_kind(b: &Behaviour) -> String {
                 format!("{} laps", w.laps)
             }
         ),
-        BehaviourKind::Java { file } => format!("JavaStrategy, {}", file.display()),
+        BehaviourKind::Java { file } => {
+            format!("JavaStrategy, {}", short(&file.display().to_string()))
+        }
     }
+}
+
+/// How often a sensor is run or measured: its period, at least the runtime's (fusions,
+/// predictors) or the simulated camera's (measuring sensors) shortest.
+fn effective_sensor_period(s: &Sensor) -> Duration {
+    let min = if s.is_measuring() {
+        easyrobots_sim::vision::MIN_PERIOD
+    } else {
+        easyrobots_runtime::MIN_PERIOD
+    };
+    s.period.max(min)
+}
+
+/// "every 16 ms", or, for a period shorter than anything runs, "every 30 µs → runs every 1 ms".
+fn every(period: Duration, effective: Duration) -> String {
+    if effective == period {
+        format!("every {}", human_duration(period))
+    } else {
+        format!(
+            "every {} → runs every {}",
+            human_duration(period),
+            human_duration(effective)
+        )
+    }
+}
+
+/// A duration in milliseconds for JSON: whole nanoseconds divided once, so 30 µs is `0.03`,
+/// not the `0.030000000000000002` of seconds times a thousand.
+fn ms(d: Duration) -> f64 {
+    d.as_nanos() as f64 / 1e6
 }
 
 fn ids(app: &Application, hs: &[EntityHandle], noun: &str) -> String {
@@ -137,7 +206,7 @@ fn ids(app: &Application, hs: &[EntityHandle], noun: &str) -> String {
 pub fn summary(app: &Application, file: &Path) -> String {
     let mut s = String::new();
     let robots = app.robots().count();
-    let name = app.name.as_deref().unwrap_or("(unnamed)");
+    let name = short(app.name.as_deref().unwrap_or("(unnamed)"));
     let _ = writeln!(
         s,
         "{name} ({}): ok — {} ({}), {}, {}, {}",
@@ -148,22 +217,32 @@ pub fn summary(app: &Application, file: &Path) -> String {
         count(app.behaviours.len(), "behaviour"),
         count(app.controllers.len(), "controller")
     );
-    let width = app
-        .entities
-        .iter()
-        .map(|(_, e)| e.id.chars().count())
-        .chain(app.sensors.iter().map(|(_, x)| x.id.chars().count()))
-        .chain(app.behaviours.iter().map(|(_, x)| x.id.chars().count()))
-        .chain(app.controllers.iter().map(|(_, x)| x.id.chars().count()))
-        .max()
-        .unwrap_or(0)
-        .min(ID_WIDTH_MAX);
     let objects: Vec<&Entity> = app
         .entities
         .iter()
         .filter(|(_, e)| e.robot().is_none())
         .map(|(_, e)| e)
         .collect();
+    let robot_rows: Vec<(&Entity, &Robot)> = app.robots().map(|(_, e, r)| (e, r)).collect();
+    let sensors: Vec<(SensorHandle, &Sensor)> = app.sensors.iter().collect();
+    let behaviours: Vec<&Behaviour> = app.behaviours.iter().map(|(_, b)| b).collect();
+    let controllers: Vec<&Controller> = app.controllers.iter().map(|(_, c)| c).collect();
+    // One width for every section, from the rows each shows.
+    let width = id_width(
+        objects
+            .iter()
+            .take(SECTION_MAX)
+            .map(|e| e.id.as_str())
+            .chain(
+                robot_rows
+                    .iter()
+                    .take(SECTION_MAX)
+                    .map(|(e, _)| e.id.as_str()),
+            )
+            .chain(sensors.iter().take(SECTION_MAX).map(|(_, x)| x.id.as_str()))
+            .chain(behaviours.iter().take(SECTION_MAX).map(|b| b.id.as_str()))
+            .chain(controllers.iter().take(SECTION_MAX).map(|c| c.id.as_str())),
+    );
     section(
         &mut s,
         "entities",
@@ -171,17 +250,17 @@ pub fn summary(app: &Application, file: &Path) -> String {
         objects.iter().map(|e| {
             format!(
                 "  {:width$}  tracked object, position from {}",
-                e.id, app.sensors[e.sensor].id
+                short(&e.id),
+                short(&app.sensors[e.sensor].id)
             )
         }),
     );
-    let robot_rows: Vec<(&Entity, &Robot)> = app.robots().map(|(_, e, r)| (e, r)).collect();
     section(
         &mut s,
         "robots",
         "robot",
         robot_rows.iter().map(|(e, r)| {
-            let mut line = format!("  {:width$}  {}", e.id, drive_text(&r.drive));
+            let mut line = format!("  {:width$}  {}", short(&e.id), drive_text(&r.drive));
             if let Some(m) = r.limits.max_speed {
                 let _ = write!(
                     line,
@@ -195,23 +274,26 @@ pub fn summary(app: &Application, file: &Path) -> String {
                 let _ = write!(line, "; wheel rim ≤ {} m/s", num(w));
             }
             if let Some(PhysicalRobot::Nxt { mac, controller }) = &r.physical {
-                let _ = write!(line, "; NXT {mac} via {}", app.controllers[*controller].id);
+                let _ = write!(
+                    line,
+                    "; NXT {mac} via {}",
+                    short(&app.controllers[*controller].id)
+                );
             }
-            let _ = write!(line, "; position from {}", app.sensors[e.sensor].id);
+            let _ = write!(line, "; position from {}", short(&app.sensors[e.sensor].id));
             line
         }),
     );
-    let sensors: Vec<(SensorHandle, &Sensor)> = app.sensors.iter().collect();
     section(
         &mut s,
         "sensors",
         "sensor",
         sensors.iter().map(|&(h, x)| {
             let mut line = format!(
-                "  {:width$}  {}, every {}, confidence {}",
-                x.id,
+                "  {:width$}  {}, {}, confidence {}",
+                short(&x.id),
                 sensor_kind(x),
-                human_duration(x.period),
+                every(x.period, effective_sensor_period(x)),
                 num(x.confidence)
             );
             match &x.kind {
@@ -220,15 +302,19 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         f.fused.iter().map(|&h| app.sensors[h].id.as_str()),
                         "sensor",
                     );
-                    let _ = write!(line, "; fuses {fused} for {}", app.entities[f.managed].id);
+                    let _ = write!(
+                        line,
+                        "; fuses {fused} for {}",
+                        short(&app.entities[f.managed].id)
+                    );
                     if let FusionMethod::FirstFresh { check_threshold } = f.method {
                         let _ = write!(line, " (fresher than {})", human_duration(check_threshold));
                     }
                 }
                 SensorKind::Prediction(p) => {
-                    let _ = write!(line, "; predicts {}", app.entities[p.managed].id);
+                    let _ = write!(line, "; predicts {}", short(&app.entities[p.managed].id));
                     if let Some(r) = p.reference {
-                        let _ = write!(line, " from {}", app.sensors[r].id);
+                        let _ = write!(line, " from {}", short(&app.sensors[r].id));
                     }
                 }
                 SensorKind::Plain | SensorKind::Global(_) => {}
@@ -240,17 +326,16 @@ pub fn summary(app: &Application, file: &Path) -> String {
             line
         }),
     );
-    let behaviours: Vec<&Behaviour> = app.behaviours.iter().map(|(_, b)| b).collect();
     section(
         &mut s,
         "behaviours",
         "behaviour",
         behaviours.iter().map(|b| {
             let mut line = format!(
-                "  {:width$}  {}, every {}, controls {}",
-                b.id,
+                "  {:width$}  {}, {}, controls {}",
+                short(&b.id),
                 behaviour_kind(b),
-                human_duration(b.period),
+                every(b.period, b.period.max(easyrobots_runtime::MIN_PERIOD)),
                 ids(app, &b.controlled, "robot")
             );
             if !b.referenced.is_empty() {
@@ -259,7 +344,6 @@ pub fn summary(app: &Application, file: &Path) -> String {
             line
         }),
     );
-    let controllers: Vec<&Controller> = app.controllers.iter().map(|(_, c)| c).collect();
     section(
         &mut s,
         "controllers",
@@ -267,13 +351,35 @@ pub fn summary(app: &Application, file: &Path) -> String {
         controllers.iter().map(|c| {
             let ControllerKind::Nxt { host, port, period } = &c.kind;
             format!(
-                "  {:width$}  NXTController {host}:{port}, every {}",
-                c.id,
+                "  {:width$}  NXTController {}:{port}, every {}",
+                short(&c.id),
+                short(host),
                 human_duration(*period)
             )
         }),
     );
     s
+}
+
+/// A runtime error as text output shows it: the ids it names shortened.
+pub fn runtime_error(e: &easyrobots_runtime::RuntimeError) -> String {
+    use easyrobots_runtime::RuntimeError;
+    match e {
+        RuntimeError::Conflict {
+            wanted,
+            robot,
+            holder,
+        } => format!(
+            "cannot activate {:?}: robot {:?} is already controlled by active behaviour {:?}",
+            short(wanted),
+            short(robot),
+            short(holder)
+        ),
+        RuntimeError::Unknown { kind, id, help } => {
+            format!("there is no {kind} {:?} ({help})", short(id))
+        }
+        other => other.to_string(),
+    }
 }
 
 /// One diagnostic as JSON: severity, message, file, line, column, span, label, help.
@@ -327,14 +433,16 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
         "sensors": app.sensors.iter().map(|(h, x)| json!({
             "id": x.id,
             "type": sensor_kind(x),
-            "period_ms": x.period.as_secs_f64() * 1e3,
+            "period_ms": ms(x.period),
+            "effective_period_ms": ms(effective_sensor_period(x)),
             "confidence": x.confidence,
             "feeds": app.entities_of(h).map(|e| app.entities[e].id.clone()).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "behaviours": app.behaviours.iter().map(|(_, b)| json!({
             "id": b.id,
             "type": behaviour_kind(b),
-            "period_ms": b.period.as_secs_f64() * 1e3,
+            "period_ms": ms(b.period),
+            "effective_period_ms": ms(b.period.max(easyrobots_runtime::MIN_PERIOD)),
             "controls": b.controlled.iter().map(|&h| app.entities[h].id.clone()).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
         "controllers": app.controllers.iter().map(|(_, c)| c.id.clone()).collect::<Vec<_>>(),
@@ -352,7 +460,7 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
 pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> String {
     let mut s = String::new();
     let v = |x: f64| dec(x, 4);
-    let _ = writeln!(s, "robot {id}: {}", drive_text(&robot.drive));
+    let _ = writeln!(s, "robot {}: {}", short(id), drive_text(&robot.drive));
     let _ = writeln!(
         s,
         "body twist (vx, vy, omega): ({}, {}, {})",
@@ -477,16 +585,22 @@ pub fn sim_summary(
         significant(speedup, 3),
         count(session.steps() as usize, "step")
     );
-    let width = app
-        .entities
-        .iter()
-        .map(|(_, e)| e.id.chars().count())
-        .chain(app.behaviours.iter().map(|(_, b)| b.id.chars().count()))
-        .max()
-        .unwrap_or(0)
-        .min(ID_WIDTH_MAX);
     let m = |v: f64| dec(v, 3);
     let robots: Vec<(EntityHandle, &Entity)> = app.robots().map(|(h, e, _)| (h, e)).collect();
+    let others: Vec<(EntityHandle, &Entity)> = app
+        .entities
+        .iter()
+        .filter(|(_, e)| e.robot().is_none())
+        .collect();
+    let behaviours = session.runtime.behaviours();
+    let width = id_width(
+        robots
+            .iter()
+            .take(SECTION_MAX)
+            .map(|(_, e)| e.id.as_str())
+            .chain(others.iter().take(SECTION_MAX).map(|(_, e)| e.id.as_str()))
+            .chain(behaviours.iter().take(SECTION_MAX).map(|b| b.id.as_str())),
+    );
     section(
         &mut s,
         "robots",
@@ -495,7 +609,7 @@ pub fn sim_summary(
             let p = session.world.pose(h);
             format!(
                 "  {:width$}  travelled {} m, final pose ({}, {}, {})",
-                e.id,
+                short(&e.id),
                 m(tracks.distance(h)),
                 m(p.x),
                 m(p.y),
@@ -503,11 +617,6 @@ pub fn sim_summary(
             )
         }),
     );
-    let others: Vec<(EntityHandle, &Entity)> = app
-        .entities
-        .iter()
-        .filter(|(_, e)| e.robot().is_none())
-        .collect();
     section(
         &mut s,
         "objects",
@@ -516,14 +625,13 @@ pub fn sim_summary(
             let p = session.world.pose(h);
             format!(
                 "  {:width$}  travelled {} m, final position ({}, {})",
-                e.id,
+                short(&e.id),
                 m(tracks.distance(h)),
                 m(p.x),
                 m(p.y)
             )
         }),
     );
-    let behaviours = session.runtime.behaviours();
     section(
         &mut s,
         "behaviours",
@@ -531,7 +639,7 @@ pub fn sim_summary(
         behaviours.iter().map(|b| {
             let mut line = format!(
                 "  {:width$}  {}, {}, {}",
-                b.id,
+                short(&b.id),
                 b.state,
                 count(b.ticks as usize, "tick"),
                 count(b.failures as usize, "failure")

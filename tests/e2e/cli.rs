@@ -652,3 +652,214 @@ fn check_summaries_shorten_long_lists() {
     );
     assert!(text.lines().count() < 80, "{} lines", text.lines().count());
 }
+
+/// Clap's "For more information, try '--help'." went into `message` for a bad number and into
+/// `help` for a missing argument. The message is clap's error sentence alone, every time; the
+/// tip, the usage and the pointer to `--help` are the help.
+#[test]
+fn json_usage_errors_give_clap_s_sentence_alone_as_the_message() {
+    let chase = example("chase.xml");
+    let chase = chase.to_str().expect("a UTF-8 path");
+    let more = "For more information, try '--help'.";
+    let cases: [(&[&str], &str, &[&str]); 3] = [
+        (
+            &["wheels", chase, "striker", "x", "0", "0", "--json"],
+            "invalid value 'x' for '<VX>': \"x\" is not a number",
+            &[more],
+        ),
+        (
+            &["wheels", chase, "striker", "--json"],
+            "the following required arguments were not provided: <VX> <VY> <OMEGA>",
+            &["Usage: easyrobots wheels", more],
+        ),
+        (
+            &["check", "--frobnicate", "--json"],
+            "unexpected argument '--frobnicate' found",
+            &["tip: ", "Usage: easyrobots check", more],
+        ),
+    ];
+    for (args, message, help) in cases {
+        let out = easyrobots(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", describe(&out));
+        let v = json_of(&out);
+        assert_eq!(v["error"]["message"], message, "{args:?}: {v}");
+        let got = v["error"]["help"].as_str().unwrap_or_default();
+        for h in help {
+            assert!(got.contains(h), "{args:?}: no {h:?} in the help: {v}");
+        }
+        assert!(got.ends_with(more), "{args:?}: {v}");
+    }
+}
+
+/// A period under the runtime's 1 ms (crates/runtime's MIN_PERIOD, which fusions and
+/// predictors share, and the simulated cameras' own) was summarised as "every 30 µs" with no
+/// word that it runs every 1 ms; and `--json` said `0.030000000000000002`.
+#[test]
+fn check_shows_the_period_that_runs_and_json_periods_carry_no_float_noise() {
+    let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="fastcam" period="30us" />
+  <sensor xsi:type="GlobalPositionSensor" id="cam" period="16ms" />
+  <sensor xsi:type="PredictionSensor" id="guess" period="250us" managedEntityId="a" referenceSensorId="fastcam" />
+  <entity xsi:type="AbstractRobot" id="a" positionId="fastcam" />
+  <entity xsi:type="AbstractRobot" id="b" positionId="cam" />
+  <strategy xsi:type="Strategy" id="quick" period="30us"><controlledRobot>a</controlledRobot></strategy>
+  <strategy xsi:type="Strategy" id="calm" period="16ms"><controlledRobot>b</controlledRobot></strategy>
+</application>
+"#;
+    let file = TempFile::with("periods.xml", xml);
+    let out = easyrobots(["check".as_ref(), file.path().as_os_str()] as [&std::ffi::OsStr; 2]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = stdout(&out);
+    let line = |id: &str| {
+        text.lines()
+            .find(|l| l.split_whitespace().next() == Some(id))
+            .unwrap_or_else(|| panic!("no {id} in\n{text}"))
+            .to_owned()
+    };
+    for (id, says) in [
+        ("fastcam", "every 30 µs → runs every 1 ms"),
+        ("guess", "every 250 µs → runs every 1 ms"),
+        ("quick", "every 30 µs → runs every 1 ms"),
+        ("cam", "every 16 ms,"),
+        ("calm", "every 16 ms,"),
+    ] {
+        assert!(line(id).contains(says), "{id}: {}", line(id));
+    }
+    assert!(
+        !line("cam").contains('→') && !line("calm").contains('→'),
+        "{text}"
+    );
+
+    let out = easyrobots(
+        ["check".as_ref(), file.path().as_os_str(), "--json".as_ref()] as [&std::ffi::OsStr; 3],
+    );
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let raw = stdout(&out);
+    // 30 µs is 0.03 ms, printed as such: no binary noise in the document's text.
+    assert!(!raw.contains("00000"), "float noise in\n{raw}");
+    let v = json_of(&out);
+    let summary = &v["summary"];
+    let find = |list: &str, id: &str| {
+        summary[list]
+            .as_array()
+            .and_then(|a| a.iter().find(|x| x["id"] == id))
+            .unwrap_or_else(|| panic!("no {id} in {list}: {v}"))
+            .clone()
+    };
+    for (list, id, period, effective) in [
+        ("sensors", "fastcam", 0.03, 1.0),
+        ("sensors", "cam", 16.0, 16.0),
+        ("sensors", "guess", 0.25, 1.0),
+        ("behaviours", "quick", 0.03, 1.0),
+        ("behaviours", "calm", 16.0, 16.0),
+    ] {
+        let x = find(list, id);
+        assert_eq!(x["period_ms"].as_f64(), Some(period), "{id}: {x}");
+        assert_eq!(
+            x["effective_period_ms"].as_f64(),
+            Some(effective),
+            "{id}: {x}"
+        );
+    }
+}
+
+/// A 200,000-character robot id made `check` and `sim` print lines of 200 KB. Text output
+/// shortens it in the middle (its first 32 characters, an ellipsis, its last 15: 48 in all),
+/// JSON keeps it whole, and the other ids are padded to the widest one shown (`vision`), not
+/// to a fixed 24 columns.
+#[test]
+fn long_ids_are_shortened_in_text_output_and_whole_in_json() {
+    let long = format!("robot-{}-end-of-id-7", "x".repeat(200_000));
+    let chars: Vec<char> = long.chars().collect();
+    let shown: String = chars[..32]
+        .iter()
+        .chain(['…'].iter())
+        .chain(chars[chars.len() - 15..].iter())
+        .collect();
+    assert_eq!(shown.chars().count(), 48);
+    let xml = format!(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="AbstractRobot" id="{long}" positionId="vision" />
+  <strategy xsi:type="PotentialFieldsStrategy" id="go">
+    <controlledRobot>{long}</controlledRobot>
+    <field xsi:type="FieldCircle" minWidth="0.2" maxWidth="10" powStart="-1" powEnd="-1">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <simulation seed="1">
+    <place entity="{long}" x="-2" y="-1" />
+    <place entity="ball" x="1" y="1" />
+  </simulation>
+</application>
+"#
+    );
+    let file = TempFile::with("long-id.xml", &xml);
+    let path = file.path().as_os_str();
+    // (An id this long cannot be an argument: Linux takes at most 128 KiB of one.)
+    let unknown = easyrobots([
+        "wheels".as_ref(),
+        path,
+        "robot-x".as_ref(),
+        "1".as_ref(),
+        "0".as_ref(),
+        "0".as_ref(),
+    ] as [&std::ffi::OsStr; 6]);
+    let runs = [
+        (
+            "check",
+            easyrobots(["check".as_ref(), path] as [&std::ffi::OsStr; 2]),
+            0,
+        ),
+        (
+            "sim",
+            easyrobots(
+                ["sim".as_ref(), path, "--for".as_ref(), "0.1s".as_ref()] as [&std::ffi::OsStr; 4]
+            ),
+            0,
+        ),
+        ("wheels, unknown robot", unknown, 2),
+    ];
+    for (what, out, status) in &runs {
+        assert_eq!(
+            out.status.code(),
+            Some(*status),
+            "{what}: {:.2000}",
+            describe(out)
+        );
+        for line in stdout(out).lines().chain(stderr(out).lines()) {
+            assert!(
+                line.chars().count() < 200,
+                "{what}: a line of {} chars",
+                line.len()
+            );
+        }
+    }
+    let check = stdout(&runs[0].1);
+    assert!(
+        check.contains(&format!("  {shown}  omnidirectional"))
+            || check.contains(&format!("  {shown}  holonomic")),
+        "{check}"
+    );
+    assert!(check.contains(&format!("controls {shown}")), "{check}");
+    assert!(check.contains(&format!("feeds ball, {shown}")), "{check}");
+    // "vision" (6 characters) is the widest id that is padded: ball gets two spaces of it.
+    assert!(check.contains("\n  ball    tracked object"), "{check}");
+    assert!(
+        check.contains("\n  go      PotentialFieldsStrategy"),
+        "{check}"
+    );
+    let sim = stdout(&runs[1].1);
+    assert!(sim.contains(&format!("  {shown}  travelled")), "{sim}");
+    assert!(
+        stderr(&runs[2].1).contains(&format!("`{shown}`")),
+        "{}",
+        stderr(&runs[2].1)
+    );
+
+    let json = easyrobots(["check".as_ref(), path, "--json".as_ref()] as [&std::ffi::OsStr; 3]);
+    let v = json_of(&json);
+    assert_eq!(v["summary"]["entities"][1]["id"], long.as_str());
+    assert_eq!(v["summary"]["behaviours"][0]["controls"][0], long.as_str());
+}
