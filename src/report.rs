@@ -35,7 +35,7 @@ pub fn shorten(text: &str, max: usize) -> Cow<'_, str> {
     if n <= max {
         return Cow::Borrowed(text);
     }
-    let keep = max.saturating_sub(1);
+    let keep = max.max(1) - 1;
     let tail = keep / 3;
     let head_end = text.char_indices().nth(keep - tail).map_or(0, |(i, _)| i);
     let tail_start = text
@@ -686,6 +686,19 @@ mod tests {
         "1.7976931348623157e308",
         "123456789.123456789",
     ];
+
+    #[test]
+    fn shorten_keeps_both_ends_in_at_most_max_characters() {
+        assert_eq!(shorten("robot-12", 48), "robot-12");
+        // 10 kept: 7 of the start, 3 of the end.
+        assert_eq!(shorten("abcdefghijklmnopqrstuvwxyz", 11), "abcdefg…xyz");
+        // Characters, not bytes: no panic inside a multi-byte one.
+        assert_eq!(shorten("ééééééééé", 5), "ééé…é");
+        assert_eq!(shorten("abc", 1), "…");
+        assert_eq!(shorten("abc", 0), "…");
+        let long = "x".repeat(200_000);
+        assert_eq!(short(&long).chars().count(), ID_MAX);
+    }
 
     fn number() -> impl Strategy<Value = &'static str> {
         prop::sample::select(POSITIVE.to_vec())
