@@ -69,7 +69,7 @@ pub enum SslError {
         value: f64,
     },
     /// A number outside what the field can be.
-    #[error("{field} = {value} {unit} is outside [{min}, {max}] {unit}")]
+    #[error("{field} = {value}{unit} is outside [{min}, {max}]{unit}")]
     OutOfRange {
         /// `message.field`, as the `.proto` names them.
         field: &'static str,
@@ -79,7 +79,7 @@ pub enum SslError {
         min: f64,
         /// Largest accepted value.
         max: f64,
-        /// The wire's unit (`mm`, `rad`, `s`, or empty).
+        /// The wire's unit with a leading space (` mm`, ` rad`, ` s`), or empty.
         unit: &'static str,
     },
     /// A robot detection without an id.
@@ -293,7 +293,7 @@ fn bounded(
 /// Millimetres as sent to metres, within ±[`MAX_COORDINATE_M`].
 fn coordinate(mm: f32, field: &'static str) -> Result<f64, SslError> {
     let max_mm = MAX_COORDINATE_M * 1000.0;
-    Ok(bounded(f64::from(mm), field, -max_mm, max_mm, "mm")? / 1000.0)
+    Ok(bounded(f64::from(mm), field, -max_mm, max_mm, " mm")? / 1000.0)
 }
 
 fn confidence(c: f32, field: &'static str) -> Result<f64, SslError> {
@@ -303,7 +303,7 @@ fn confidence(c: f32, field: &'static str) -> Result<f64, SslError> {
 fn detection(f: &wire::DetectionFrame) -> Result<Detection, SslError> {
     const M: &str = "SSL_DetectionFrame";
     let time = |v: Option<f64>, name: &'static str, field: &'static str| {
-        bounded(required(v, M, name)?, field, 0.0, f64::MAX, "s")
+        bounded(required(v, M, name)?, field, 0.0, f64::MAX, " s")
     };
     let mut robots = Vec::with_capacity(f.robots_yellow.len() + f.robots_blue.len());
     for (team, list) in [
@@ -357,7 +357,7 @@ fn robot(r: &wire::DetectionRobot, team: Team) -> Result<Robot, SslError> {
             field,
             -MAX_ORIENTATION_RAD,
             MAX_ORIENTATION_RAD,
-            "rad",
+            " rad",
         )
     };
     Ok(Robot {
@@ -380,7 +380,7 @@ fn geometry(g: &wire::GeometryData) -> Result<FieldSize, SslError> {
     // The playing area must have a size; the goal and the boundary may be absent (zero).
     let dim = |v: Option<i32>, name: &'static str, field: &'static str, min: f64| {
         Ok::<_, SslError>(
-            bounded(f64::from(required(v, M, name)?), field, min, max, "mm")? / 1000.0,
+            bounded(f64::from(required(v, M, name)?), field, min, max, " mm")? / 1000.0,
         )
     };
     Ok(FieldSize {
@@ -484,3 +484,6 @@ pub fn merge(frames: &[Detection]) -> Merged {
         robots: robots.into_values().flatten().collect(),
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -69,7 +69,7 @@ pub enum DoraemonError {
         token: String,
     },
     /// A number that is NaN, infinite or outside what the field can be.
-    #[error("line {line}: {what} = {value} {unit} is outside [-{max}, {max}] {unit}")]
+    #[error("line {line}: {what} = {value}{unit} is outside [-{max}, {max}]{unit}")]
     OutOfRange {
         /// Where.
         line: usize,
@@ -79,7 +79,7 @@ pub enum DoraemonError {
         value: f64,
         /// Largest accepted magnitude, in the wire's unit.
         max: f64,
-        /// The wire's unit.
+        /// The wire's unit with a leading space (` mm`, ` rad`, ` s`, ` mm/s`).
         unit: &'static str,
     },
     /// A found flag that is none of the accepted spellings.
@@ -187,7 +187,7 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
     let declared = header.integer("object count")?;
     let frame_number = header.integer("frame number")?;
     let since_last_s =
-        header.optional_number("time since last frame", MAX_SINCE_LAST_S, 1.0, "s")?;
+        header.optional_number("time since last frame", MAX_SINCE_LAST_S, 1.0, " s")?;
     let since_last_s = match since_last_s {
         Some(s) if s < 0.0 => {
             return Err(DoraemonError::OutOfRange {
@@ -195,7 +195,7 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
                 what: "time since last frame",
                 value: s,
                 max: MAX_SINCE_LAST_S,
-                unit: "s",
+                unit: " s",
             })
         }
         s => s,
@@ -232,11 +232,11 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
         // A lost object's remaining tokens, if any, are stale values: ignored unread.
         let seen = if found {
             let position = line.point("object")?;
-            let orientation_rad = line.number("orientation", MAX_ORIENTATION_RAD, 1.0, "rad")?;
+            let orientation_rad = line.number("orientation", MAX_ORIENTATION_RAD, 1.0, " rad")?;
             let max_mm_s = MAX_SPEED_M_S * 1000.0;
-            let velocity_m_s = match line.optional_number("vx", max_mm_s, 1e-3, "mm/s")? {
+            let velocity_m_s = match line.optional_number("vx", max_mm_s, 1000.0, " mm/s")? {
                 None => None,
-                Some(vx) => Some((vx, line.number("vy", max_mm_s, 1e-3, "mm/s")?)),
+                Some(vx) => Some((vx, line.number("vy", max_mm_s, 1000.0, " mm/s")?)),
             };
             Some(Seen {
                 position,
@@ -290,28 +290,28 @@ impl<'a> Line<'a> {
         })
     }
 
-    /// A finite number within ±`max` (wire unit), times `scale`.
+    /// A finite number within ±`max` (wire unit), divided by `per` (1000 from mm to m).
     fn number(
         &mut self,
         what: &'static str,
         max: f64,
-        scale: f64,
+        per: f64,
         unit: &'static str,
     ) -> Result<f64, DoraemonError> {
         let token = self.token(what)?;
-        self.checked(token, what, max, scale, unit)
+        self.checked(token, what, max, per, unit)
     }
 
     fn optional_number(
         &mut self,
         what: &'static str,
         max: f64,
-        scale: f64,
+        per: f64,
         unit: &'static str,
     ) -> Result<Option<f64>, DoraemonError> {
         match self.optional_token() {
             None => Ok(None),
-            Some(token) => self.checked(token, what, max, scale, unit).map(Some),
+            Some(token) => self.checked(token, what, max, per, unit).map(Some),
         }
     }
 
@@ -320,7 +320,7 @@ impl<'a> Line<'a> {
         token: &str,
         what: &'static str,
         max: f64,
-        scale: f64,
+        per: f64,
         unit: &'static str,
     ) -> Result<f64, DoraemonError> {
         let value: f64 = token.parse().map_err(|_| DoraemonError::BadNumber {
@@ -338,7 +338,7 @@ impl<'a> Line<'a> {
                 unit,
             });
         }
-        Ok(value * scale)
+        Ok(value / per)
     }
 
     /// `x y z` in millimetres, to metres.
@@ -349,9 +349,12 @@ impl<'a> Line<'a> {
             _ => ["x", "y", "z"],
         };
         Ok(Point3 {
-            x_m: self.number(names[0], max_mm, 1e-3, "mm")?,
-            y_m: self.number(names[1], max_mm, 1e-3, "mm")?,
-            z_m: self.number(names[2], max_mm, 1e-3, "mm")?,
+            x_m: self.number(names[0], max_mm, 1000.0, " mm")?,
+            y_m: self.number(names[1], max_mm, 1000.0, " mm")?,
+            z_m: self.number(names[2], max_mm, 1000.0, " mm")?,
         })
     }
 }
+
+#[cfg(test)]
+mod tests;
