@@ -328,8 +328,8 @@ impl<'a> Line<'a> {
             what,
             token: token.to_owned(),
         })?;
-        // `!(≤)` also refuses NaN, which Rust's parser accepts as "NaN".
-        if !(value.abs() <= max) {
+        // Rust's parser accepts "NaN" and "inf": neither is finite.
+        if !value.is_finite() || value.abs() > max {
             return Err(DoraemonError::OutOfRange {
                 line: self.n,
                 what,

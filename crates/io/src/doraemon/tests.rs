@@ -21,8 +21,11 @@ fn seen(
 
 #[test]
 fn the_documented_example_parses_to_metres() {
-    // The example of docs/protocols.md, byte for byte.
-    let text = "3 1042 0.0333\n-1500 2000 3100\nrobot1 1 1250.5 -300 0 1.5708 120 -40\nball found 0 0 21 0\nrobot2 0\n";
+    // The example of docs/protocols.md, as the page shows it.
+    let doc = include_str!("../../../../docs/protocols.md");
+    let start = doc.find("### Example\n\n```text\n").unwrap() + "### Example\n\n```text\n".len();
+    let text = &doc[start..start + doc[start..].find("```").unwrap()];
+    assert!(text.starts_with("3 1042 0.0333\n"), "{text}");
     let f = p(text).unwrap();
     assert_eq!(f.frame_number, 1042);
     assert_eq!(f.since_last_s, Some(0.0333));
@@ -39,7 +42,7 @@ fn the_documented_example_parses_to_metres() {
         vec![
             Object {
                 name: "robot1".into(),
-                seen: seen(1.2505, -0.3, 0.0, 1.5708, Some((0.12, -0.04)))
+                seen: seen(1.2505, -0.3, 0.0, 1.25, Some((0.12, -0.04)))
             },
             Object {
                 name: "ball".into(),
