@@ -69,7 +69,7 @@ pub enum DoraemonError {
         token: String,
     },
     /// A number that is NaN, infinite or outside what the field can be.
-    #[error("line {line}: {what} = {value}{unit} is outside [-{max}, {max}]{unit}")]
+    #[error("line {line}: {what} = {value}{unit} is outside [{min}, {max}]{unit}")]
     OutOfRange {
         /// Where.
         line: usize,
@@ -77,7 +77,9 @@ pub enum DoraemonError {
         what: &'static str,
         /// The value as sent, in the wire's unit.
         value: f64,
-        /// Largest accepted magnitude, in the wire's unit.
+        /// Smallest accepted value, in the wire's unit.
+        min: f64,
+        /// Largest accepted value, in the wire's unit.
         max: f64,
         /// The wire's unit with a leading space (` mm`, ` rad`, ` s`, ` mm/s`).
         unit: &'static str,
@@ -186,20 +188,7 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
     let mut header = lines.next().ok_or(DoraemonError::Empty)?;
     let declared = header.integer("object count")?;
     let frame_number = header.integer("frame number")?;
-    let since_last_s =
-        header.optional_number("time since last frame", MAX_SINCE_LAST_S, 1.0, " s")?;
-    let since_last_s = match since_last_s {
-        Some(s) if s < 0.0 => {
-            return Err(DoraemonError::OutOfRange {
-                line: header.n,
-                what: "time since last frame",
-                value: s,
-                max: MAX_SINCE_LAST_S,
-                unit: " s",
-            })
-        }
-        s => s,
-    };
+    let since_last_s = header.optional_number("time since last frame", SECONDS)?;
 
     let mut camera = lines
         .next()
@@ -232,11 +221,10 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
         // A lost object's remaining tokens, if any, are stale values: ignored unread.
         let seen = if found {
             let position = line.point("object")?;
-            let orientation_rad = line.number("orientation", MAX_ORIENTATION_RAD, 1.0, " rad")?;
-            let max_mm_s = MAX_SPEED_M_S * 1000.0;
-            let velocity_m_s = match line.optional_number("vx", max_mm_s, 1000.0, " mm/s")? {
+            let orientation_rad = line.number("orientation", RAD)?;
+            let velocity_m_s = match line.optional_number("vx", MM_S)? {
                 None => None,
-                Some(vx) => Some((vx, line.number("vy", max_mm_s, 1000.0, " mm/s")?)),
+                Some(vx) => Some((vx, line.number("vy", MM_S)?)),
             };
             Some(Seen {
                 position,
@@ -261,6 +249,40 @@ pub fn parse(bytes: &[u8]) -> Result<Frame, DoraemonError> {
         objects,
     })
 }
+
+/// A wire unit: the accepted range in it, and the divisor to ours.
+#[derive(Clone, Copy)]
+struct Unit {
+    min: f64,
+    max: f64,
+    per: f64,
+    name: &'static str,
+}
+
+const MM: Unit = Unit {
+    min: -MAX_COORDINATE_M * 1000.0,
+    max: MAX_COORDINATE_M * 1000.0,
+    per: 1000.0,
+    name: " mm",
+};
+const MM_S: Unit = Unit {
+    min: -MAX_SPEED_M_S * 1000.0,
+    max: MAX_SPEED_M_S * 1000.0,
+    per: 1000.0,
+    name: " mm/s",
+};
+const RAD: Unit = Unit {
+    min: -MAX_ORIENTATION_RAD,
+    max: MAX_ORIENTATION_RAD,
+    per: 1.0,
+    name: " rad",
+};
+const SECONDS: Unit = Unit {
+    min: 0.0,
+    max: MAX_SINCE_LAST_S,
+    per: 1.0,
+    name: " s",
+};
 
 /// One non-blank line's tokens, read left to right.
 struct Line<'a> {
@@ -290,68 +312,53 @@ impl<'a> Line<'a> {
         })
     }
 
-    /// A finite number within ±`max` (wire unit), divided by `per` (1000 from mm to m).
-    fn number(
-        &mut self,
-        what: &'static str,
-        max: f64,
-        per: f64,
-        unit: &'static str,
-    ) -> Result<f64, DoraemonError> {
+    /// A finite number within the unit's range, in our unit.
+    fn number(&mut self, what: &'static str, unit: Unit) -> Result<f64, DoraemonError> {
         let token = self.token(what)?;
-        self.checked(token, what, max, per, unit)
+        self.checked(token, what, unit)
     }
 
     fn optional_number(
         &mut self,
         what: &'static str,
-        max: f64,
-        per: f64,
-        unit: &'static str,
+        unit: Unit,
     ) -> Result<Option<f64>, DoraemonError> {
         match self.optional_token() {
             None => Ok(None),
-            Some(token) => self.checked(token, what, max, per, unit).map(Some),
+            Some(token) => self.checked(token, what, unit).map(Some),
         }
     }
 
-    fn checked(
-        &self,
-        token: &str,
-        what: &'static str,
-        max: f64,
-        per: f64,
-        unit: &'static str,
-    ) -> Result<f64, DoraemonError> {
+    fn checked(&self, token: &str, what: &'static str, unit: Unit) -> Result<f64, DoraemonError> {
         let value: f64 = token.parse().map_err(|_| DoraemonError::BadNumber {
             line: self.n,
             what,
             token: token.to_owned(),
         })?;
         // Rust's parser accepts "NaN" and "inf": neither is finite.
-        if !value.is_finite() || value.abs() > max {
+        if !value.is_finite() || !(unit.min..=unit.max).contains(&value) {
             return Err(DoraemonError::OutOfRange {
                 line: self.n,
                 what,
                 value,
-                max,
-                unit,
+                min: unit.min,
+                max: unit.max,
+                unit: unit.name,
             });
         }
-        Ok(value / per)
+        Ok(value / unit.per)
     }
 
     /// `x y z` in millimetres, to metres.
     fn point(&mut self, of: &'static str) -> Result<Point3, DoraemonError> {
-        let max_mm = MAX_COORDINATE_M * 1000.0;
         let names = match of {
             "camera" => ["camera x", "camera y", "camera z"],
             _ => ["x", "y", "z"],
         };
         Ok(Point3 {
-            x_m: self.number(names[0], max_mm, 1000.0, " mm")?,
-            y_m: self.number(names[1], max_mm, 1000.0, " mm")?,
-            z_m: self.number(names[2], max_mm, 1000.0, " mm")?,
+            x_m: self.number(names[0], MM)?,
+            y_m: self.number(names[1], MM)?,
+            z_m: self.number(names[2], MM)?,
         })
     }
 }

@@ -219,30 +219,42 @@ fn absurd_numbers_are_out_of_range() {
             line,
             what,
             value,
+            min,
             max,
             ..
-        }) => (line, what, value, max),
+        }) => (line, what, value, min, max),
         other => panic!("{other:?}"),
     };
     assert!(p("1 1\n0 0 0\nr 1 100000 -100000 0 0\n").is_ok());
     assert_eq!(
         out("1 1\n0 0 0\nr 1 100001 0 0 0\n"),
-        (3, "x", 100_001.0, 100_000.0)
+        (3, "x", 100_001.0, -100_000.0, 100_000.0)
     );
     assert_eq!(out("1 1\n0 0 inf\n").1, "camera z");
-    let (line, what, value, _) = out("1 1\n0 0 0\nr 1 0 NaN 0 0\n");
+    let (line, what, value, ..) = out("1 1\n0 0 0\nr 1 0 NaN 0 0\n");
     assert_eq!((line, what), (3, "y"));
     assert!(value.is_nan());
     assert_eq!(
         out("1 1\n0 0 0\nr 1 0 0 0 7\n"),
-        (3, "orientation", 7.0, std::f64::consts::TAU)
+        (
+            3,
+            "orientation",
+            7.0,
+            -std::f64::consts::TAU,
+            std::f64::consts::TAU
+        )
     );
     assert_eq!(out("1 1\n0 0 0\nr 1 0 0 0 0 1e9 0\n").1, "vx");
     assert_eq!(
         out("1 1 -0.5\n0 0 0\n"),
-        (1, "time since last frame", -0.5, 3600.0)
+        (1, "time since last frame", -0.5, 0.0, 3600.0)
     );
     assert_eq!(out("1 1 1e6\n0 0 0\n").1, "time since last frame");
+    let e = p("0 1 -0.5\n0 0 0\n").unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "line 1: time since last frame = -0.5 s is outside [0, 3600] s"
+    );
     let e = p("0 1\n0 0 -1e9\n").unwrap_err();
     assert_eq!(
         e.to_string(),

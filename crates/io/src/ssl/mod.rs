@@ -303,7 +303,7 @@ fn confidence(c: f32, field: &'static str) -> Result<f64, SslError> {
 fn detection(f: &wire::DetectionFrame) -> Result<Detection, SslError> {
     const M: &str = "SSL_DetectionFrame";
     let time = |v: Option<f64>, name: &'static str, field: &'static str| {
-        bounded(required(v, M, name)?, field, 0.0, f64::MAX, " s")
+        bounded(required(v, M, name)?, field, 0.0, f64::INFINITY, " s")
     };
     let mut robots = Vec::with_capacity(f.robots_yellow.len() + f.robots_blue.len());
     for (team, list) in [
@@ -426,6 +426,8 @@ pub struct Sighting<T> {
     pub frame_number: u32,
     /// That frame's capture time, seconds on the sender's clock.
     pub t_capture_s: f64,
+    /// When that frame was sent, seconds on the sender's clock.
+    pub t_sent_s: f64,
     /// The detection itself.
     pub detection: T,
 }
@@ -464,6 +466,7 @@ pub fn merge(frames: &[Detection]) -> Merged {
             camera_id: f.camera_id,
             frame_number: f.frame_number,
             t_capture_s: f.t_capture_s,
+            t_sent_s: f.t_sent_s,
             detection,
         }
     }

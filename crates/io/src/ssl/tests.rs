@@ -455,6 +455,16 @@ fn absurd_values_are_out_of_range() {
         .double(3, 2.0)
         .uint(4, 0);
     assert_eq!(out(wrap(past)).0, "SSL_DetectionFrame.t_capture");
+    let past = Msg::default()
+        .uint(1, 7)
+        .double(2, 1.0)
+        .double(3, -2.0)
+        .uint(4, 0);
+    let e = decode(&wrap(past)).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "SSL_DetectionFrame.t_sent = -2 s is outside [0, inf] s"
+    );
     let geometry = |m: Msg| Msg::default().msg(2, Msg::default().msg(1, m)).0;
     assert_eq!(
         out(geometry(field_size(0, 9000, 1800, 180, 300))),
@@ -503,7 +513,7 @@ fn detection(camera_id: u32, balls: Vec<Ball>, robots: Vec<Robot>) -> Detection 
         camera_id,
         frame_number: 100 + camera_id,
         t_capture_s: 10.0 + f64::from(camera_id),
-        t_sent_s: 11.0,
+        t_sent_s: 10.5 + f64::from(camera_id),
         balls,
         robots,
     }
