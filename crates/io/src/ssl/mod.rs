@@ -305,6 +305,12 @@ fn detection(f: &wire::DetectionFrame) -> Result<Detection, SslError> {
     let time = |v: Option<f64>, name: &'static str, field: &'static str| {
         bounded(required(v, M, name)?, field, 0.0, f64::INFINITY, " s")
     };
+    // The frame's own fields first, so a frame without them is named for that.
+    let frame_number = required(f.frame_number, M, "frame_number")?;
+    let t_capture_s = time(f.t_capture, "t_capture", "SSL_DetectionFrame.t_capture")?;
+    let t_sent_s = time(f.t_sent, "t_sent", "SSL_DetectionFrame.t_sent")?;
+    let camera_id = required(f.camera_id, M, "camera_id")?;
+    let balls = f.balls.iter().map(ball).collect::<Result<_, _>>()?;
     let mut robots = Vec::with_capacity(f.robots_yellow.len() + f.robots_blue.len());
     for (team, list) in [
         (Team::Yellow, &f.robots_yellow),
@@ -315,11 +321,11 @@ fn detection(f: &wire::DetectionFrame) -> Result<Detection, SslError> {
         }
     }
     Ok(Detection {
-        frame_number: required(f.frame_number, M, "frame_number")?,
-        t_capture_s: time(f.t_capture, "t_capture", "SSL_DetectionFrame.t_capture")?,
-        t_sent_s: time(f.t_sent, "t_sent", "SSL_DetectionFrame.t_sent")?,
-        camera_id: required(f.camera_id, M, "camera_id")?,
-        balls: f.balls.iter().map(ball).collect::<Result<_, _>>()?,
+        camera_id,
+        frame_number,
+        t_capture_s,
+        t_sent_s,
+        balls,
         robots,
     })
 }

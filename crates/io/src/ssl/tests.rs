@@ -499,6 +499,22 @@ fn robot_ids_above_the_maximum_are_refused() {
 }
 
 #[test]
+fn a_frame_without_its_fields_is_named_before_its_robots() {
+    let bad = Msg::default()
+        .double(2, 1.0)
+        .double(3, 1.0)
+        .uint(4, 0)
+        .msg(6, robot(0.5, 1, f32::NAN, 0.0, 0.0));
+    assert_eq!(
+        decode(&wrap(bad)),
+        Err(SslError::MissingField {
+            message: "SSL_DetectionFrame",
+            field: "frame_number"
+        })
+    );
+}
+
+#[test]
 fn one_bad_robot_refuses_the_whole_datagram() {
     let bytes = wrap(
         frame(0)
