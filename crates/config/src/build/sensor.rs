@@ -153,7 +153,20 @@ impl Linker<'_, '_> {
                 let managed = self.resolve(&managed, Want::Entity, "managedEntityId");
                 let mut handles = Vec::new();
                 let mut all = true;
-                for f in &fused {
+                for (i, f) in fused.iter().enumerate() {
+                    // Averaging a sensor twice would silently double its weight.
+                    if let Some(first) = fused[..i].iter().find(|g| g.value == f.value) {
+                        let d = self.cx.error(
+                            f.span.clone(),
+                            format!("sensor fusion `{}` lists `{}` twice", id.value, f.value),
+                            "listed again here",
+                        );
+                        d.help = Some("each fused sensor is listed once; remove this entry".into());
+                        d.related
+                            .push((first.span.clone(), "listed first here".into()));
+                        all = false;
+                        continue;
+                    }
                     if f.value == id.value {
                         let d = self.cx.error(
                             f.span.clone(),

@@ -554,3 +554,28 @@ fn an_unknown_nested_type_is_one_error_and_other_errors_remain() {
         ["unknown type `NXTRobbot` for <physicalRobot>"]
     );
 }
+
+#[test]
+fn a_fused_sensor_listed_twice_is_an_error_at_the_second_entry() {
+    // Both spellings, mixed: the duplicate is the same sensor whatever the element is called.
+    let text = app(&format!(
+        "{VISION}  <sensor id=\"odometry\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"f\" />\n  <sensor xsi:type=\"AverageSensorFusion\" id=\"f\" managedEntityId=\"ball\">\n    <fusionedSensorId>vision</fusionedSensorId>\n    <fusedSensorId>odometry</fusedSensorId>\n    <fusedSensorId>vision</fusedSensorId>\n  </sensor>\n"
+    ));
+    let e = err(&text);
+    assert_eq!(
+        messages(&e),
+        ["sensor fusion `f` lists `vision` twice"],
+        "{}",
+        e.render(false)
+    );
+    let d = &e.errors()[0];
+    let second = text.rfind(">vision<").unwrap() + 1;
+    let first = text.find(">vision</fusionedSensorId>").unwrap() + 1;
+    assert_eq!(d.span, second..second + "vision".len());
+    assert_eq!(d.label, "listed again here");
+    assert_eq!(d.related.len(), 1);
+    assert_eq!(d.related[0].0, first..first + "vision".len());
+    assert_eq!(d.related[0].1, "listed first here");
+    // Each sensor once loads.
+    ok(&text.replacen("    <fusedSensorId>vision</fusedSensorId>\n", "", 1));
+}
