@@ -12,7 +12,7 @@ use easyrobots::{plot, report, trace};
 use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
-use easyrobots_sim::Session;
+use easyrobots_sim::{Actuators, Session};
 use serde_json::Value;
 
 /// Control teams of mobile robots from one application file.
@@ -422,7 +422,19 @@ fn sim(
                 .map_err(|e| Failure::failed(report::runtime_error(&e)))?;
         }
     }
+    // What is due at t = 0 (the first ticks) runs now rather than at the start of the first
+    // step, so that the trace's first line is t = 0 under the rule of every line: the state
+    // once the instant's work is done, the world not yet moved. The first step finds nothing
+    // left to run at 0, so the run is the same with or without a trace.
+    session
+        .runtime
+        .advance(session.now(), &mut Actuators(&mut session.world));
     let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, &mut session.runtime));
+    if let Some(out) = trace_out.as_mut() {
+        let truth = |h| session.world.pose(h).to_array();
+        out.frame(&session.runtime, Some(&truth))
+            .map_err(|e| Failure::io(format!("writing the trace: {e}")))?;
+    }
     let mut tracks = report::Tracks::new(&app, &session.world);
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;

@@ -1,4 +1,5 @@
-//! The run trace: one JSON object per simulation step (JSON Lines), format in docs/trace.md.
+//! The run trace: one JSON object at t = 0 and after every simulation step (JSON Lines), format
+//! in docs/trace.md.
 //!
 //! The writer is an observer of the runtime like any other: it takes the application it
 //! describes from the runtime's [`EventKind::Application`] events (the first one when it

@@ -292,6 +292,108 @@ fn sim_trace_lines_are_json_frames() {
     assert!((last_t - 1.0).abs() < 1e-9, "ends at {last_t}");
 }
 
+/// The first two lines of `sim --trace` for a ball rolling at 1 m/s and a robot pushed along x
+/// at 0.5 m/s, seen by a noiseless camera with the given latency.
+fn first_two_trace_lines(latency_ms: u32) -> (Value, Value) {
+    let file = TempFile::with(
+        "placed.xml",
+        &format!(
+            r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="AbstractRobot" id="robot" positionId="vision" />
+  <strategy xsi:type="PotentialFieldsStrategy" id="go">
+    <controlledRobot>robot</controlledRobot>
+    <field xsi:type="FieldUniform" vX="0.5" vY="0" />
+  </strategy>
+  <simulation seed="1">
+    <place entity="robot" x="-1.5" y="0.75" theta="0.25" />
+    <place entity="ball" x="1.25" y="-0.5" vx="1" />
+    <vision sensor="vision" noise="0" angleNoise="0" dropRate="0" latency="{latency_ms}" />
+  </simulation>
+</application>
+"#
+        ),
+    );
+    let trace = TempFile::new("placed.jsonl");
+    let out = easyrobots([
+        "sim".as_ref(),
+        file.path().as_os_str(),
+        "--for".as_ref(),
+        "0.1s".as_ref(),
+        "--trace".as_ref(),
+        trace.path().as_os_str(),
+    ] as [&std::ffi::OsStr; 6]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let text = std::fs::read_to_string(trace.path()).expect("the trace was written");
+    let mut lines = text
+        .lines()
+        .map(|l| serde_json::from_str::<Value>(l).unwrap());
+    (
+        lines.next().expect("a first line"),
+        lines.next().expect("a second line"),
+    )
+}
+
+/// The trace starts at t = 0 with the world as the file's `<place>`s put it (read by hand),
+/// before anything moves, and the state once the first tick has run.
+#[test]
+fn sim_trace_starts_with_the_placed_world_at_t_0() {
+    // The simulator keeps poses in f32: these values are exact in it, the angle nearly so.
+    let placed = |v: &Value| {
+        assert_eq!(v["t"].as_f64(), Some(0.0), "{v}");
+        assert_close(
+            &numbers(&v["truth"]["robot"]),
+            &[-1.5, 0.75, 0.25],
+            1e-6,
+            "robot",
+        );
+        assert_close(
+            &numbers(&v["truth"]["ball"]),
+            &[1.25, -0.5, 0.0],
+            1e-6,
+            "ball",
+        );
+        assert_eq!(v["active"], serde_json::json!(["go"]));
+    };
+
+    // A 10 ms latency: nothing measured yet, so the first tick stops the robot.
+    let (first, second) = first_two_trace_lines(10);
+    placed(&first);
+    assert_eq!(first["believed"], serde_json::json!({}));
+    assert_eq!(first["age"], serde_json::json!({}));
+    assert_eq!(
+        first["commanded"],
+        serde_json::json!({"robot": [0.0, 0.0, 0.0]})
+    );
+    assert_eq!(first["wheels"], serde_json::json!({"robot": []}));
+    // Only the first line is at 0; the next ends the first step, the ball moved on.
+    let t = second["t"].as_f64().unwrap();
+    assert!(
+        t > 0.0 && t <= easyrobots_sim::MAX_STEP.as_secs_f64(),
+        "{second}"
+    );
+    assert!(numbers(&second["truth"]["ball"])[0] > 1.25, "{second}");
+
+    // No latency: the capture at 0 is believed at 0, and the tick at 0 commands the field's
+    // 0.5 m/s along x — a command that used to appear in no line.
+    let (first, _) = first_two_trace_lines(0);
+    placed(&first);
+    assert_close(
+        &numbers(&first["believed"]["robot"]),
+        &[-1.5, 0.75, 0.25],
+        1e-6,
+        "believed robot",
+    );
+    assert_eq!(first["age"]["robot"].as_f64(), Some(0.0));
+    assert_close(
+        &numbers(&first["commanded"]["robot"]),
+        &[0.5, 0.0, 0.0],
+        1e-9,
+        "command",
+    );
+}
+
 /// A one-robot application that loads and runs quickly, for the command-line tests.
 const TINY: &str = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
   <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
