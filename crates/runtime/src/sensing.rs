@@ -291,8 +291,12 @@ fn pose_is_finite(p: Pose) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
 }
 
-/// Confidence-weighted mean of poses (headings averaged on the circle); the result's time is
-/// that of the oldest input, so the fused pose is never younger than what it is made of.
+/// Confidence-weighted mean of poses (headings averaged on the circle), stamped with the
+/// confidence-weighted mean of their times: for an entity moving at constant velocity the
+/// weighted mean of positions measured at t_i *is* its position at the weighted mean of the
+/// t_i, so that is when the fused pose was true — what the stale rule, the twist estimate and
+/// prediction all need. The oldest input's time made a pose fed by a lagging camera look
+/// older than it is; the newest's would make it look younger.
 pub(crate) fn average(inputs: &[(Pose, Duration, f64)]) -> Option<(Pose, Duration)> {
     let total: f64 = inputs.iter().map(|i| i.2).sum();
     if inputs.is_empty() || total <= 0.0 {
@@ -306,7 +310,15 @@ pub(crate) fn average(inputs: &[(Pose, Duration, f64)]) -> Option<(Pose, Duratio
         c += w * p.theta.cos();
     }
     let oldest = inputs.iter().map(|i| i.1).min()?;
-    Some((Pose::new(x / total, y / total, s.atan2(c)), oldest))
+    let newest = inputs.iter().map(|i| i.1).max()?;
+    // Offsets from the oldest, in nanoseconds: exact in an f64 for spans up to 104 days.
+    let offset: f64 = inputs
+        .iter()
+        .map(|(_, at, w)| w * (*at - oldest).as_nanos() as f64)
+        .sum::<f64>()
+        / total;
+    let at = (oldest + Duration::from_nanos(offset.round() as u64)).clamp(oldest, newest);
+    Some((Pose::new(x / total, y / total, s.atan2(c)), at))
 }
 
 /// Longest chain of computed sensors below `h` (0 for measuring sensors). The loader has
@@ -355,7 +367,8 @@ mod tests {
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12);
         // 3 and −3 rad straddle ±π: their mean is near π, not 0.
         assert!(p.theta.abs() > 3.0, "{}", p.theta);
-        assert_eq!(at, t1);
+        // Stamp: 0.75·20 ms + 0.25·10 ms = 17.5 ms.
+        assert_eq!(at, Duration::from_micros(17_500));
         assert_eq!(average(&[]), None);
     }
 
@@ -374,7 +387,7 @@ mod tests {
         #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
         /// A fused pose lies within its inputs: each coordinate of the weighted mean is between
-        /// the smallest and the largest input, and it is as old as the oldest input.
+        /// the smallest and the largest input, and so is its time.
         #[test]
         fn average_lies_within_its_inputs(inputs in prop::collection::vec(input(), 1..8)) {
             let total: f64 = inputs.iter().map(|i| i.2).sum();
@@ -388,7 +401,8 @@ mod tests {
                 prop_assert!(value >= lo - slack && value <= hi + slack, "{value} outside [{lo}, {hi}]");
             }
             prop_assert!(p.theta.abs() <= std::f64::consts::PI);
-            prop_assert_eq!(Some(at), inputs.iter().map(|i| i.1).min());
+            prop_assert!(Some(at) >= inputs.iter().map(|i| i.1).min());
+            prop_assert!(Some(at) <= inputs.iter().map(|i| i.1).max());
         }
     }
 }

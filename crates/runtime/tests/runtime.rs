@@ -819,3 +819,89 @@ fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
     // r1 is still free.
     rt.activate("chase").unwrap();
 }
+
+/// `app()` with two more plain sensors, `near` and `far` (confidence 0.5 each), and a sensor
+/// `kind` (named `computed`, period 10 ms) that r2 (and the ball, if `ball`) now follows.
+fn computed_app(kind: SensorKind, ball: bool) -> Application {
+    let mut a = app();
+    let plain = |id: &str| Sensor {
+        id: id.into(),
+        confidence: 0.5,
+        period: ms(10),
+        kind: SensorKind::Plain,
+    };
+    a.sensors.insert(plain("near"));
+    a.sensors.insert(plain("far"));
+    let computed = a.sensors.insert(Sensor {
+        id: "computed".into(),
+        confidence: 1.0,
+        period: ms(10),
+        kind,
+    });
+    a.entities.get_mut(R2).sensor = computed;
+    if ball {
+        a.entities.get_mut(BALL).sensor = computed;
+    }
+    a
+}
+
+const BALL: EntityHandle = EntityHandle::from_index(2);
+const NEAR: SensorHandle = SensorHandle::from_index(1);
+const FAR: SensorHandle = SensorHandle::from_index(2);
+
+/// A measurement of `x` taken at `at`, arriving at `now`.
+fn measure(
+    rt: &mut Runtime,
+    sensor: SensorHandle,
+    entity: EntityHandle,
+    x: f64,
+    at: Duration,
+    now: Duration,
+) {
+    let m = Measurement {
+        sensor,
+        entity,
+        pose: Pose::new(x, 0.0, 0.0),
+        measured_at: at,
+    };
+    rt.measure(rt.generation(), m, now).unwrap();
+}
+
+#[test]
+fn an_average_with_a_lagging_camera_is_as_old_as_the_weighted_mean_of_its_inputs() {
+    // r2 follows the average of `near` (no lag) and `far` (95 ms behind), equal confidence;
+    // staleAfter 100 ms. Stamped with its oldest input, the fused pose was 95 ms old when made
+    // and stale 5 ms later, before the fusion's next run: the robot stopped every 10 ms.
+    let fusion = Fusion {
+        managed: R2,
+        fused: vec![NEAR, FAR],
+        method: FusionMethod::Average,
+        bare: false,
+    };
+    let mut a = computed_app(SensorKind::Fusion(fusion), false);
+    a.safety.stale_after = ms(100);
+    let mut rt = Runtime::new(a);
+    let events = rt.subscribe(4096);
+    let mut sink = Recorder::default();
+    rt.activate("solo").unwrap();
+    for t in 0..=300 {
+        if t % 10 == 0 {
+            measure(&mut rt, NEAR, R2, 0.0, ms(t), ms(t));
+            if t >= 95 {
+                measure(&mut rt, FAR, R2, 1.0, ms(t - 95), ms(t));
+            }
+        }
+        rt.advance(ms(t), &mut sink);
+    }
+    // Fused at 300 ms from poses of 300 and 205 ms, weights ½ each: x = 0.5, dated 252.5 ms.
+    let obs = rt.observation(R2).unwrap();
+    assert_eq!(obs.pose.x, 0.5);
+    assert_eq!(obs.measured_at, Duration::from_micros(252_500));
+    let stale = events
+        .drain()
+        .into_iter()
+        .filter(|e| matches!(e.kind, EventKind::Stale { .. }))
+        .count();
+    assert_eq!(stale, 0);
+    assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
+}
