@@ -455,7 +455,7 @@ impl Runtime {
         }
         let arrived = now.max(self.now);
         let mut changed = Vec::new();
-        let taken = self.sensing.measure(&self.app, m, arrived, &mut changed);
+        let taken = self.sensing.measure(&self.app, m, arrived, None, &mut changed);
         if let Some(ahead) = taken.ahead {
             self.publish_at(
                 arrived,

@@ -55,11 +55,21 @@ pub(crate) struct Sensing {
     observations: Vec<Option<Observation>>,
     commanded: Vec<Option<Twist>>,
     /// Latest measurement per (sensor, entity): index sensor × entities + entity.
-    latest: Vec<Option<(Pose, Duration)>>,
+    latest: Vec<Option<Slot>>,
     /// Fusions and predictors, inputs first.
     computed: Vec<Computed>,
     stats: Vec<SensorStats>,
     healthy: Vec<bool>,
+}
+
+/// The latest measurement of one (sensor, entity) pair, and the velocity its measurements show.
+#[derive(Clone, Copy)]
+struct Slot {
+    pose: Pose,
+    at: Duration,
+    /// From the last two measurements of different times; a predictor's is the velocity it
+    /// extrapolated with, never one read off its own extrapolations.
+    rate: Twist,
 }
 
 struct Computed {
@@ -125,16 +135,22 @@ impl Sensing {
     }
 
     fn latest(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<(Pose, Duration)> {
+        self.slot(sensor, entity).map(|s| (s.pose, s.at))
+    }
+
+    fn slot(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<Slot> {
         self.latest[sensor.index() * self.entities + entity.index()]
     }
 
     /// Records a measurement that arrived at `arrived`; appends the entities whose belief
-    /// changed. The caller has checked that its handles belong to `app`.
+    /// changed. The caller has checked that its handles belong to `app`. `rate` is the
+    /// velocity a predictor extrapolated with; `None` estimates it from the measurements.
     pub(crate) fn measure(
         &mut self,
         app: &Application,
         mut m: Measurement,
         arrived: Duration,
+        rate: Option<Twist>,
         changed: &mut Vec<(EntityHandle, Observation)>,
     ) -> Taken {
         let (s, e) = (m.sensor.index(), m.entity.index());
@@ -153,29 +169,32 @@ impl Sensing {
             m.measured_at = arrived;
         }
         let slot = &mut self.latest[s * self.entities + e];
-        if slot.is_some_and(|(_, t)| t > m.measured_at) {
+        if slot.is_some_and(|p| p.at > m.measured_at) {
             stats.out_of_order += 1;
             return taken;
         }
-        *slot = Some((m.pose, m.measured_at));
-        stats.delivered += 1;
-        stats.last_delivery = Some(arrived);
-        if app.entities[m.entity].sensor != m.sensor {
-            return taken;
-        }
-        let previous = self.observations[e];
-        let estimated = match previous {
-            Some(p) if m.measured_at > p.measured_at => {
-                let dt = (m.measured_at - p.measured_at).as_secs_f64();
+        let estimated = rate.unwrap_or(match *slot {
+            Some(p) if m.measured_at > p.at => {
+                let dt = (m.measured_at - p.at).as_secs_f64();
                 Twist::new(
                     (m.pose.x - p.pose.x) / dt,
                     (m.pose.y - p.pose.y) / dt,
                     wrap_angle(m.pose.theta - p.pose.theta) / dt,
                 )
             }
-            Some(p) => p.twist,
+            Some(p) => p.rate,
             None => Twist::ZERO,
-        };
+        });
+        *slot = Some(Slot {
+            pose: m.pose,
+            at: m.measured_at,
+            rate: estimated,
+        });
+        stats.delivered += 1;
+        stats.last_delivery = Some(arrived);
+        if app.entities[m.entity].sensor != m.sensor {
+            return taken;
+        }
         let twist = self.commanded[e].unwrap_or(estimated);
         let obs = Observation {
             pose: m.pose,
@@ -208,14 +227,21 @@ impl Sensing {
                 c.next_run = t + c.period;
             }
             let sensor = c.sensor;
-            if let Some(m) = self.compute(app, sensor, t) {
+            if let Some((m, rate)) = self.compute(app, sensor, t) {
                 // Computed from measurements already clamped to their arrival: never ahead.
-                self.measure(app, m, t, changed);
+                self.measure(app, m, t, rate, changed);
             }
         }
     }
 
-    fn compute(&self, app: &Application, sensor: SensorHandle, t: Duration) -> Option<Measurement> {
+    /// A fusion's or predictor's measurement at `t`, and for a predictor the velocity it
+    /// extrapolated with.
+    fn compute(
+        &self,
+        app: &Application,
+        sensor: SensorHandle,
+        t: Duration,
+    ) -> Option<(Measurement, Option<Twist>)> {
         match &app.sensors[sensor].kind {
             SensorKind::Fusion(f) => {
                 let inputs = f.fused.iter().filter_map(|&s| {
@@ -233,35 +259,38 @@ impl Sensing {
                         average(&fresh)?
                     }
                 };
-                Some(Measurement {
+                let m = Measurement {
                     sensor,
                     entity: f.managed,
                     pose,
                     measured_at,
-                })
+                };
+                Some((m, None))
             }
             SensorKind::Prediction(p) => {
-                let (base, at) = match p.reference {
-                    Some(r) => self.latest(r, p.managed)?,
+                // The velocity comes from measurements, never from this predictor's own
+                // extrapolations (their differences lag a non-robot's true speed); a robot
+                // goes where it was commanded.
+                let (base, at, rate) = match p.reference {
+                    Some(r) => self.slot(r, p.managed).map(|s| (s.pose, s.at, s.rate))?,
                     None => self
                         .observation(p.managed)
-                        .map(|o| (o.pose, o.measured_at))?,
+                        .map(|o| (o.pose, o.measured_at, o.twist))?,
                 };
-                let twist = self.commanded[p.managed.index()]
-                    .or_else(|| self.observation(p.managed).map(|o| o.twist))
-                    .unwrap_or(Twist::ZERO);
+                let twist = self.commanded[p.managed.index()].unwrap_or(rate);
                 let dt = t.saturating_sub(at).as_secs_f64();
                 let pose = Pose::new(
                     base.x + twist.vx * dt,
                     base.y + twist.vy * dt,
                     wrap_angle(base.theta + twist.omega * dt),
                 );
-                Some(Measurement {
+                let m = Measurement {
                     sensor,
                     entity: p.managed,
                     pose,
                     measured_at: at,
-                })
+                };
+                Some((m, Some(twist)))
             }
             SensorKind::Plain | SensorKind::Global(_) => None,
         }

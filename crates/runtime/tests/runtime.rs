@@ -821,8 +821,8 @@ fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
 }
 
 /// `app()` with two more plain sensors, `near` and `far` (confidence 0.5 each), and a sensor
-/// `kind` (named `computed`, period 10 ms) that r2 (and the ball, if `ball`) now follows.
-fn computed_app(kind: SensorKind, ball: bool) -> Application {
+/// `kind` (named `computed`, period 10 ms) that `follower` now follows.
+fn computed_app(kind: SensorKind, follower: EntityHandle) -> Application {
     let mut a = app();
     let plain = |id: &str| Sensor {
         id: id.into(),
@@ -838,10 +838,7 @@ fn computed_app(kind: SensorKind, ball: bool) -> Application {
         period: ms(10),
         kind,
     });
-    a.entities.get_mut(R2).sensor = computed;
-    if ball {
-        a.entities.get_mut(BALL).sensor = computed;
-    }
+    a.entities.get_mut(follower).sensor = computed;
     a
 }
 
@@ -878,7 +875,7 @@ fn an_average_with_a_lagging_camera_is_as_old_as_the_weighted_mean_of_its_inputs
         method: FusionMethod::Average,
         bare: false,
     };
-    let mut a = computed_app(SensorKind::Fusion(fusion), false);
+    let mut a = computed_app(SensorKind::Fusion(fusion), R2);
     a.safety.stale_after = ms(100);
     let mut rt = Runtime::new(a);
     let events = rt.subscribe(4096);
@@ -904,4 +901,38 @@ fn an_average_with_a_lagging_camera_is_as_old_as_the_weighted_mean_of_its_inputs
         .count();
     assert_eq!(stale, 0);
     assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
+}
+
+#[test]
+fn a_predicted_ball_is_believed_to_move_at_its_measured_velocity_after_a_gap() {
+    // The ball moves at 0.5 m/s along x from x = 1: x(t) = 1 + 0.5·t. `near` sees it at 5, 15,
+    // …, 95 ms, then not until 305 ms; the ball follows a predictor from `near`, run at 0, 10,
+    // 20, … ms. Read off the predictor's own poses, the velocity after the gap was
+    // (x(310) − x(300)) / (305 − 95 ms) = 0.5 · 10/210 m/s.
+    let prediction = Prediction {
+        managed: BALL,
+        reference: Some(NEAR),
+    };
+    let mut rt = Runtime::new(computed_app(SensorKind::Prediction(prediction), BALL));
+    let x = |t: u64| 1.0 + 0.5 * t as f64 / 1000.0;
+    let mut worst: f64 = 0.0;
+    for t in 0..=400 {
+        if t % 10 == 5 && !(100..300).contains(&t) {
+            measure(&mut rt, NEAR, BALL, x(t), ms(t), ms(t));
+        }
+        rt.advance(ms(t), &mut NoSinkRecorder);
+        // From the first prediction after the second measurement on, the believed twist is
+        // the true velocity.
+        if t >= 20 {
+            let obs = rt.observation(BALL).unwrap();
+            worst = worst.max((obs.twist.vx - 0.5).abs()).max(obs.twist.vy.abs());
+        }
+        if t == 200 {
+            // Mid-gap: predicted from x(95) at 0.5 m/s for 105 ms, x(200) = 1.1.
+            let obs = rt.observation(BALL).unwrap();
+            assert!((obs.pose.x - 1.1).abs() < 1e-9, "{}", obs.pose.x);
+            assert_eq!(obs.measured_at, ms(95));
+        }
+    }
+    assert!(worst < 1e-9, "believed speed off by {worst} m/s");
 }
