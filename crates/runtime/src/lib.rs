@@ -454,8 +454,13 @@ impl Runtime {
             });
         }
         let arrived = now.max(self.now);
+        // Sensors that went quiet before this arrival are reported so first, at their instant.
+        self.expire_sensors(arrived);
         let mut changed = Vec::new();
-        let taken = self.sensing.measure(&self.app, m, arrived, None, &mut changed);
+        let taken = self
+            .sensing
+            .measure(&self.app, m, arrived, None, &mut changed);
+        self.publish_health();
         if let Some(ahead) = taken.ahead {
             self.publish_at(
                 arrived,
@@ -546,7 +551,8 @@ impl Runtime {
             .map(|(i, _)| BehaviourHandle::from_index(i))
     }
 
-    /// Whether a sensor delivered a measurement within the stale age.
+    /// Whether a sensor delivered a measurement within the stale age, as of the last
+    /// [`advance`](Runtime::advance) or [`measure`](Runtime::measure).
     pub fn sensor_healthy(&self, sensor: SensorHandle) -> bool {
         self.sensing.healthy(sensor)
     }
@@ -606,6 +612,17 @@ impl Runtime {
                 .min_by_key(|(i, r)| (r.next_tick, *i))
                 .map(|(i, r)| (BehaviourHandle::from_index(i), r.next_tick));
             let due_sensor = self.sensing.next_due().filter(|&t| t <= now);
+            let due_expiry = self
+                .sensing
+                .next_expiry(self.app.safety.stale_after, STALE_EPSILON)
+                .filter(|&t| t <= now);
+            if let Some(e) = due_expiry {
+                let first = due_runner.map(|r| r.1).into_iter().chain(due_sensor);
+                if first.min().is_none_or(|t| e <= t) {
+                    self.expire_sensors(e);
+                    continue;
+                }
+            }
             match (due_runner, due_sensor) {
                 (Some((_, t)), Some(s)) if s <= t => self.run_sensors(s),
                 (None, Some(s)) => self.run_sensors(s),
@@ -620,7 +637,6 @@ impl Runtime {
         self.now = now;
         self.check_stale();
         self.check_timeouts();
-        self.update_health();
         self.flush(sink);
     }
 
@@ -628,6 +644,7 @@ impl Runtime {
         self.now = self.now.max(t);
         let mut changed = Vec::new();
         self.sensing.run_due(&self.app, t, &mut changed);
+        self.publish_health();
         for (entity, obs) in changed {
             self.publish(EventKind::Pose {
                 entity,
@@ -826,10 +843,17 @@ impl Runtime {
         }
     }
 
-    fn update_health(&mut self) {
-        let changes = self.sensing.update_health(&self.app, self.now);
-        for (sensor, healthy) in changes {
-            self.publish(EventKind::SensorHealth { sensor, healthy });
+    /// Marks unhealthy every sensor quiet for longer than `staleAfter` at `until`, and
+    /// publishes each change at the instant it happened (not at the call's time).
+    fn expire_sensors(&mut self, until: Duration) {
+        let stale_after = self.app.safety.stale_after;
+        self.sensing.expire(until, stale_after, STALE_EPSILON);
+        self.publish_health();
+    }
+
+    fn publish_health(&mut self) {
+        for (sensor, healthy, at) in self.sensing.take_health_changes() {
+            self.publish_at(at, EventKind::SensorHealth { sensor, healthy });
         }
     }
 }

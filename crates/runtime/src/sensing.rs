@@ -60,6 +60,8 @@ pub(crate) struct Sensing {
     computed: Vec<Computed>,
     stats: Vec<SensorStats>,
     healthy: Vec<bool>,
+    /// Health changes not yet published, each with the instant it happened, in time order.
+    health_changes: Vec<(SensorHandle, bool, Duration)>,
 }
 
 /// The latest measurement of one (sensor, entity) pair, and the velocity its measurements show.
@@ -104,6 +106,7 @@ impl Sensing {
             computed: computed.into_iter().map(|(_, c)| c).collect(),
             stats: vec![SensorStats::default(); app.sensors.len()],
             healthy: vec![false; app.sensors.len()],
+            health_changes: Vec::new(),
         }
     }
 
@@ -192,6 +195,9 @@ impl Sensing {
         });
         stats.delivered += 1;
         stats.last_delivery = Some(arrived);
+        if !std::mem::replace(&mut self.healthy[s], true) {
+            self.health_changes.push((m.sensor, true, arrived));
+        }
         if app.entities[m.entity].sensor != m.sensor {
             return taken;
         }
@@ -296,23 +302,41 @@ impl Sensing {
         }
     }
 
-    /// Updates each sensor's health at `now`; returns the sensors whose health changed.
-    pub(crate) fn update_health(
-        &mut self,
-        app: &Application,
-        now: Duration,
-    ) -> Vec<(SensorHandle, bool)> {
-        let mut changes = Vec::new();
-        for (h, _) in app.sensors.iter() {
-            let healthy = self.stats[h.index()]
-                .last_delivery
-                .is_some_and(|at| now.saturating_sub(at) <= app.safety.stale_after);
-            if healthy != self.healthy[h.index()] {
-                self.healthy[h.index()] = healthy;
-                changes.push((h, healthy));
+    /// The next instant a healthy sensor goes unhealthy: just after its last delivery is
+    /// `stale_after` old (the stale rule's "older than"), `epsilon` later.
+    pub(crate) fn next_expiry(&self, stale_after: Duration, epsilon: Duration) -> Option<Duration> {
+        self.stats
+            .iter()
+            .zip(&self.healthy)
+            .filter(|(_, &healthy)| healthy)
+            .filter_map(|(s, _)| s.last_delivery)
+            .min()
+            .map(|at| at + stale_after + epsilon)
+    }
+
+    /// Marks unhealthy, each at its own instant, every sensor whose last delivery is older
+    /// than `stale_after` at `now`.
+    pub(crate) fn expire(&mut self, now: Duration, stale_after: Duration, epsilon: Duration) {
+        while let Some(at) = self
+            .next_expiry(stale_after, epsilon)
+            .filter(|&at| at <= now)
+        {
+            for i in 0..self.healthy.len() {
+                let due = self.stats[i]
+                    .last_delivery
+                    .is_some_and(|d| d + stale_after + epsilon == at);
+                if self.healthy[i] && due {
+                    self.healthy[i] = false;
+                    self.health_changes
+                        .push((SensorHandle::from_index(i), false, at));
+                }
             }
         }
-        changes
+    }
+
+    /// The health changes since the last call, in time order, each with its instant.
+    pub(crate) fn take_health_changes(&mut self) -> Vec<(SensorHandle, bool, Duration)> {
+        std::mem::take(&mut self.health_changes)
     }
 }
 

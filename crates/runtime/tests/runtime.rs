@@ -925,7 +925,9 @@ fn a_predicted_ball_is_believed_to_move_at_its_measured_velocity_after_a_gap() {
         // the true velocity.
         if t >= 20 {
             let obs = rt.observation(BALL).unwrap();
-            worst = worst.max((obs.twist.vx - 0.5).abs()).max(obs.twist.vy.abs());
+            worst = worst
+                .max((obs.twist.vx - 0.5).abs())
+                .max(obs.twist.vy.abs());
         }
         if t == 200 {
             // Mid-gap: predicted from x(95) at 0.5 m/s for 105 ms, x(200) = 1.1.
@@ -935,4 +937,44 @@ fn a_predicted_ball_is_believed_to_move_at_its_measured_velocity_after_a_gap() {
         }
     }
     assert!(worst < 1e-9, "believed speed off by {worst} m/s");
+}
+
+#[test]
+fn sensor_health_is_stamped_at_the_instant_it_changed_not_at_the_next_step() {
+    // staleAfter 100 ms; the driver steps every 16 ms. `vision` measures at 37 ms (between two
+    // steps) and again at 250 ms: healthy from 37 ms, unhealthy once its last measurement is
+    // older than 100 ms — just after 137 ms, not at the 144 ms step — healthy again at 250 ms.
+    let mut a = app();
+    a.safety.stale_after = ms(100);
+    let mut rt = Runtime::new(a);
+    let events = rt.subscribe(1024);
+    let vision = SensorHandle::from_index(0);
+    for step in 0..=20 {
+        let t = ms(16 * step);
+        for at in [ms(37), ms(250)] {
+            if at > rt.now() && at <= t {
+                measure(&mut rt, vision, R1, 0.0, at, at);
+            }
+        }
+        rt.advance(t, &mut NoSinkRecorder);
+        if t == ms(128) {
+            assert!(rt.sensor_healthy(vision));
+        }
+        if t == ms(144) {
+            assert!(!rt.sensor_healthy(vision));
+        }
+    }
+    let health: Vec<(bool, Duration)> = events
+        .drain()
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::SensorHealth { sensor, healthy } if sensor == vision => Some((healthy, e.t)),
+            _ => None,
+        })
+        .collect();
+    let just_after = |t: u64| ms(t) + Duration::from_nanos(1);
+    assert_eq!(
+        health,
+        vec![(true, ms(37)), (false, just_after(137)), (true, ms(250))]
+    );
 }
