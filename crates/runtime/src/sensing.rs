@@ -55,11 +55,23 @@ pub(crate) struct Sensing {
     observations: Vec<Option<Observation>>,
     commanded: Vec<Option<Twist>>,
     /// Latest measurement per (sensor, entity): index sensor × entities + entity.
-    latest: Vec<Option<(Pose, Duration)>>,
+    latest: Vec<Option<Slot>>,
     /// Fusions and predictors, inputs first.
     computed: Vec<Computed>,
     stats: Vec<SensorStats>,
     healthy: Vec<bool>,
+    /// Health changes not yet published, each with the instant it happened, in time order.
+    health_changes: Vec<(SensorHandle, bool, Duration)>,
+}
+
+/// The latest measurement of one (sensor, entity) pair, and the velocity its measurements show.
+#[derive(Clone, Copy)]
+struct Slot {
+    pose: Pose,
+    at: Duration,
+    /// From the last two measurements of different times; a predictor's is the velocity it
+    /// extrapolated with, never one read off its own extrapolations.
+    rate: Twist,
 }
 
 struct Computed {
@@ -94,6 +106,7 @@ impl Sensing {
             computed: computed.into_iter().map(|(_, c)| c).collect(),
             stats: vec![SensorStats::default(); app.sensors.len()],
             healthy: vec![false; app.sensors.len()],
+            health_changes: Vec::new(),
         }
     }
 
@@ -125,16 +138,22 @@ impl Sensing {
     }
 
     fn latest(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<(Pose, Duration)> {
+        self.slot(sensor, entity).map(|s| (s.pose, s.at))
+    }
+
+    fn slot(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<Slot> {
         self.latest[sensor.index() * self.entities + entity.index()]
     }
 
     /// Records a measurement that arrived at `arrived`; appends the entities whose belief
-    /// changed. The caller has checked that its handles belong to `app`.
+    /// changed. The caller has checked that its handles belong to `app`. `rate` is the
+    /// velocity a predictor extrapolated with; `None` estimates it from the measurements.
     pub(crate) fn measure(
         &mut self,
         app: &Application,
         mut m: Measurement,
         arrived: Duration,
+        rate: Option<Twist>,
         changed: &mut Vec<(EntityHandle, Observation)>,
     ) -> Taken {
         let (s, e) = (m.sensor.index(), m.entity.index());
@@ -153,29 +172,35 @@ impl Sensing {
             m.measured_at = arrived;
         }
         let slot = &mut self.latest[s * self.entities + e];
-        if slot.is_some_and(|(_, t)| t > m.measured_at) {
+        if slot.is_some_and(|p| p.at > m.measured_at) {
             stats.out_of_order += 1;
             return taken;
         }
-        *slot = Some((m.pose, m.measured_at));
-        stats.delivered += 1;
-        stats.last_delivery = Some(arrived);
-        if app.entities[m.entity].sensor != m.sensor {
-            return taken;
-        }
-        let previous = self.observations[e];
-        let estimated = match previous {
-            Some(p) if m.measured_at > p.measured_at => {
-                let dt = (m.measured_at - p.measured_at).as_secs_f64();
+        let estimated = rate.unwrap_or(match *slot {
+            Some(p) if m.measured_at > p.at => {
+                let dt = (m.measured_at - p.at).as_secs_f64();
                 Twist::new(
                     (m.pose.x - p.pose.x) / dt,
                     (m.pose.y - p.pose.y) / dt,
                     wrap_angle(m.pose.theta - p.pose.theta) / dt,
                 )
             }
-            Some(p) => p.twist,
+            Some(p) => p.rate,
             None => Twist::ZERO,
-        };
+        });
+        *slot = Some(Slot {
+            pose: m.pose,
+            at: m.measured_at,
+            rate: estimated,
+        });
+        stats.delivered += 1;
+        stats.last_delivery = Some(arrived);
+        if !std::mem::replace(&mut self.healthy[s], true) {
+            self.health_changes.push((m.sensor, true, arrived));
+        }
+        if app.entities[m.entity].sensor != m.sensor {
+            return taken;
+        }
         let twist = self.commanded[e].unwrap_or(estimated);
         let obs = Observation {
             pose: m.pose,
@@ -208,14 +233,21 @@ impl Sensing {
                 c.next_run = t + c.period;
             }
             let sensor = c.sensor;
-            if let Some(m) = self.compute(app, sensor, t) {
+            if let Some((m, rate)) = self.compute(app, sensor, t) {
                 // Computed from measurements already clamped to their arrival: never ahead.
-                self.measure(app, m, t, changed);
+                self.measure(app, m, t, rate, changed);
             }
         }
     }
 
-    fn compute(&self, app: &Application, sensor: SensorHandle, t: Duration) -> Option<Measurement> {
+    /// A fusion's or predictor's measurement at `t`, and for a predictor the velocity it
+    /// extrapolated with.
+    fn compute(
+        &self,
+        app: &Application,
+        sensor: SensorHandle,
+        t: Duration,
+    ) -> Option<(Measurement, Option<Twist>)> {
         match &app.sensors[sensor].kind {
             SensorKind::Fusion(f) => {
                 let inputs = f.fused.iter().filter_map(|&s| {
@@ -233,57 +265,78 @@ impl Sensing {
                         average(&fresh)?
                     }
                 };
-                Some(Measurement {
+                let m = Measurement {
                     sensor,
                     entity: f.managed,
                     pose,
                     measured_at,
-                })
+                };
+                Some((m, None))
             }
             SensorKind::Prediction(p) => {
-                let (base, at) = match p.reference {
-                    Some(r) => self.latest(r, p.managed)?,
+                // The velocity comes from measurements, never from this predictor's own
+                // extrapolations (their differences lag a non-robot's true speed); a robot
+                // goes where it was commanded.
+                let (base, at, rate) = match p.reference {
+                    Some(r) => self.slot(r, p.managed).map(|s| (s.pose, s.at, s.rate))?,
                     None => self
                         .observation(p.managed)
-                        .map(|o| (o.pose, o.measured_at))?,
+                        .map(|o| (o.pose, o.measured_at, o.twist))?,
                 };
-                let twist = self.commanded[p.managed.index()]
-                    .or_else(|| self.observation(p.managed).map(|o| o.twist))
-                    .unwrap_or(Twist::ZERO);
+                let twist = self.commanded[p.managed.index()].unwrap_or(rate);
                 let dt = t.saturating_sub(at).as_secs_f64();
                 let pose = Pose::new(
                     base.x + twist.vx * dt,
                     base.y + twist.vy * dt,
                     wrap_angle(base.theta + twist.omega * dt),
                 );
-                Some(Measurement {
+                let m = Measurement {
                     sensor,
                     entity: p.managed,
                     pose,
                     measured_at: at,
-                })
+                };
+                Some((m, Some(twist)))
             }
             SensorKind::Plain | SensorKind::Global(_) => None,
         }
     }
 
-    /// Updates each sensor's health at `now`; returns the sensors whose health changed.
-    pub(crate) fn update_health(
-        &mut self,
-        app: &Application,
-        now: Duration,
-    ) -> Vec<(SensorHandle, bool)> {
-        let mut changes = Vec::new();
-        for (h, _) in app.sensors.iter() {
-            let healthy = self.stats[h.index()]
-                .last_delivery
-                .is_some_and(|at| now.saturating_sub(at) <= app.safety.stale_after);
-            if healthy != self.healthy[h.index()] {
-                self.healthy[h.index()] = healthy;
-                changes.push((h, healthy));
+    /// The next instant a healthy sensor goes unhealthy: just after its last delivery is
+    /// `stale_after` old (the stale rule's "older than"), `epsilon` later.
+    pub(crate) fn next_expiry(&self, stale_after: Duration, epsilon: Duration) -> Option<Duration> {
+        self.stats
+            .iter()
+            .zip(&self.healthy)
+            .filter(|(_, &healthy)| healthy)
+            .filter_map(|(s, _)| s.last_delivery)
+            .min()
+            .map(|at| at + stale_after + epsilon)
+    }
+
+    /// Marks unhealthy, each at its own instant, every sensor whose last delivery is older
+    /// than `stale_after` at `now`.
+    pub(crate) fn expire(&mut self, now: Duration, stale_after: Duration, epsilon: Duration) {
+        while let Some(at) = self
+            .next_expiry(stale_after, epsilon)
+            .filter(|&at| at <= now)
+        {
+            for i in 0..self.healthy.len() {
+                let due = self.stats[i]
+                    .last_delivery
+                    .is_some_and(|d| d + stale_after + epsilon == at);
+                if self.healthy[i] && due {
+                    self.healthy[i] = false;
+                    self.health_changes
+                        .push((SensorHandle::from_index(i), false, at));
+                }
             }
         }
-        changes
+    }
+
+    /// The health changes since the last call, in time order, each with its instant.
+    pub(crate) fn take_health_changes(&mut self) -> Vec<(SensorHandle, bool, Duration)> {
+        std::mem::take(&mut self.health_changes)
     }
 }
 
@@ -291,8 +344,12 @@ fn pose_is_finite(p: Pose) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
 }
 
-/// Confidence-weighted mean of poses (headings averaged on the circle); the result's time is
-/// that of the oldest input, so the fused pose is never younger than what it is made of.
+/// Confidence-weighted mean of poses (headings averaged on the circle), stamped with the
+/// confidence-weighted mean of their times: for an entity moving at constant velocity the
+/// weighted mean of positions measured at t_i *is* its position at the weighted mean of the
+/// t_i, so that is when the fused pose was true — what the stale rule, the twist estimate and
+/// prediction all need. The oldest input's time made a pose fed by a lagging camera look
+/// older than it is; the newest's would make it look younger.
 pub(crate) fn average(inputs: &[(Pose, Duration, f64)]) -> Option<(Pose, Duration)> {
     let total: f64 = inputs.iter().map(|i| i.2).sum();
     if inputs.is_empty() || total <= 0.0 {
@@ -306,7 +363,15 @@ pub(crate) fn average(inputs: &[(Pose, Duration, f64)]) -> Option<(Pose, Duratio
         c += w * p.theta.cos();
     }
     let oldest = inputs.iter().map(|i| i.1).min()?;
-    Some((Pose::new(x / total, y / total, s.atan2(c)), oldest))
+    let newest = inputs.iter().map(|i| i.1).max()?;
+    // Offsets from the oldest, in nanoseconds: exact in an f64 for spans up to 104 days.
+    let offset: f64 = inputs
+        .iter()
+        .map(|(_, at, w)| w * (*at - oldest).as_nanos() as f64)
+        .sum::<f64>()
+        / total;
+    let at = (oldest + Duration::from_nanos(offset.round() as u64)).clamp(oldest, newest);
+    Some((Pose::new(x / total, y / total, s.atan2(c)), at))
 }
 
 /// Longest chain of computed sensors below `h` (0 for measuring sensors). The loader has
@@ -355,7 +420,8 @@ mod tests {
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 2.0).abs() < 1e-12);
         // 3 and −3 rad straddle ±π: their mean is near π, not 0.
         assert!(p.theta.abs() > 3.0, "{}", p.theta);
-        assert_eq!(at, t1);
+        // Stamp: 0.75·20 ms + 0.25·10 ms = 17.5 ms.
+        assert_eq!(at, Duration::from_micros(17_500));
         assert_eq!(average(&[]), None);
     }
 
@@ -374,7 +440,7 @@ mod tests {
         #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
 
         /// A fused pose lies within its inputs: each coordinate of the weighted mean is between
-        /// the smallest and the largest input, and it is as old as the oldest input.
+        /// the smallest and the largest input, and so is its time.
         #[test]
         fn average_lies_within_its_inputs(inputs in prop::collection::vec(input(), 1..8)) {
             let total: f64 = inputs.iter().map(|i| i.2).sum();
@@ -388,7 +454,8 @@ mod tests {
                 prop_assert!(value >= lo - slack && value <= hi + slack, "{value} outside [{lo}, {hi}]");
             }
             prop_assert!(p.theta.abs() <= std::f64::consts::PI);
-            prop_assert_eq!(Some(at), inputs.iter().map(|i| i.1).min());
+            prop_assert!(Some(at) >= inputs.iter().map(|i| i.1).min());
+            prop_assert!(Some(at) <= inputs.iter().map(|i| i.1).max());
         }
     }
 }

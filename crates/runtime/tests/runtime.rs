@@ -819,3 +819,162 @@ fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
     // r1 is still free.
     rt.activate("chase").unwrap();
 }
+
+/// `app()` with two more plain sensors, `near` and `far` (confidence 0.5 each), and a sensor
+/// `kind` (named `computed`, period 10 ms) that `follower` now follows.
+fn computed_app(kind: SensorKind, follower: EntityHandle) -> Application {
+    let mut a = app();
+    let plain = |id: &str| Sensor {
+        id: id.into(),
+        confidence: 0.5,
+        period: ms(10),
+        kind: SensorKind::Plain,
+    };
+    a.sensors.insert(plain("near"));
+    a.sensors.insert(plain("far"));
+    let computed = a.sensors.insert(Sensor {
+        id: "computed".into(),
+        confidence: 1.0,
+        period: ms(10),
+        kind,
+    });
+    a.entities.get_mut(follower).sensor = computed;
+    a
+}
+
+const BALL: EntityHandle = EntityHandle::from_index(2);
+const NEAR: SensorHandle = SensorHandle::from_index(1);
+const FAR: SensorHandle = SensorHandle::from_index(2);
+
+/// A measurement of `x` taken at `at`, arriving at `now`.
+fn measure(
+    rt: &mut Runtime,
+    sensor: SensorHandle,
+    entity: EntityHandle,
+    x: f64,
+    at: Duration,
+    now: Duration,
+) {
+    let m = Measurement {
+        sensor,
+        entity,
+        pose: Pose::new(x, 0.0, 0.0),
+        measured_at: at,
+    };
+    rt.measure(rt.generation(), m, now).unwrap();
+}
+
+#[test]
+fn an_average_with_a_lagging_camera_is_as_old_as_the_weighted_mean_of_its_inputs() {
+    // r2 follows the average of `near` (no lag) and `far` (95 ms behind), equal confidence;
+    // staleAfter 100 ms. Stamped with its oldest input, the fused pose was 95 ms old when made
+    // and stale 5 ms later, before the fusion's next run: the robot stopped every 10 ms.
+    let fusion = Fusion {
+        managed: R2,
+        fused: vec![NEAR, FAR],
+        method: FusionMethod::Average,
+        bare: false,
+    };
+    let mut a = computed_app(SensorKind::Fusion(fusion), R2);
+    a.safety.stale_after = ms(100);
+    let mut rt = Runtime::new(a);
+    let events = rt.subscribe(4096);
+    let mut sink = Recorder::default();
+    rt.activate("solo").unwrap();
+    for t in 0..=300 {
+        if t % 10 == 0 {
+            measure(&mut rt, NEAR, R2, 0.0, ms(t), ms(t));
+            if t >= 95 {
+                measure(&mut rt, FAR, R2, 1.0, ms(t - 95), ms(t));
+            }
+        }
+        rt.advance(ms(t), &mut sink);
+    }
+    // Fused at 300 ms from poses of 300 and 205 ms, weights ½ each: x = 0.5, dated 252.5 ms.
+    let obs = rt.observation(R2).unwrap();
+    assert_eq!(obs.pose.x, 0.5);
+    assert_eq!(obs.measured_at, Duration::from_micros(252_500));
+    let stale = events
+        .drain()
+        .into_iter()
+        .filter(|e| matches!(e.kind, EventKind::Stale { .. }))
+        .count();
+    assert_eq!(stale, 0);
+    assert_eq!(sink.0.last().unwrap().1, Twist::new(0.0, 0.5, 0.0));
+}
+
+#[test]
+fn a_predicted_ball_is_believed_to_move_at_its_measured_velocity_after_a_gap() {
+    // The ball moves at 0.5 m/s along x from x = 1: x(t) = 1 + 0.5·t. `near` sees it at 5, 15,
+    // …, 95 ms, then not until 305 ms; the ball follows a predictor from `near`, run at 0, 10,
+    // 20, … ms. Read off the predictor's own poses, the velocity after the gap was
+    // (x(310) − x(300)) / (305 − 95 ms) = 0.5 · 10/210 m/s.
+    let prediction = Prediction {
+        managed: BALL,
+        reference: Some(NEAR),
+    };
+    let mut rt = Runtime::new(computed_app(SensorKind::Prediction(prediction), BALL));
+    let x = |t: u64| 1.0 + 0.5 * t as f64 / 1000.0;
+    let mut worst: f64 = 0.0;
+    for t in 0..=400 {
+        if t % 10 == 5 && !(100..300).contains(&t) {
+            measure(&mut rt, NEAR, BALL, x(t), ms(t), ms(t));
+        }
+        rt.advance(ms(t), &mut NoSinkRecorder);
+        // From the first prediction after the second measurement on, the believed twist is
+        // the true velocity.
+        if t >= 20 {
+            let obs = rt.observation(BALL).unwrap();
+            worst = worst
+                .max((obs.twist.vx - 0.5).abs())
+                .max(obs.twist.vy.abs());
+        }
+        if t == 200 {
+            // Mid-gap: predicted from x(95) at 0.5 m/s for 105 ms, x(200) = 1.1.
+            let obs = rt.observation(BALL).unwrap();
+            assert!((obs.pose.x - 1.1).abs() < 1e-9, "{}", obs.pose.x);
+            assert_eq!(obs.measured_at, ms(95));
+        }
+    }
+    assert!(worst < 1e-9, "believed speed off by {worst} m/s");
+}
+
+#[test]
+fn sensor_health_is_stamped_at_the_instant_it_changed_not_at_the_next_step() {
+    // staleAfter 100 ms; the driver steps every 16 ms. `vision` measures at 37 ms (between two
+    // steps) and again at 250 ms: healthy from 37 ms, unhealthy once its last measurement is
+    // older than 100 ms — just after 137 ms, not at the 144 ms step — healthy again at 250 ms.
+    let mut a = app();
+    a.safety.stale_after = ms(100);
+    let mut rt = Runtime::new(a);
+    let events = rt.subscribe(1024);
+    let vision = SensorHandle::from_index(0);
+    for step in 0..=20 {
+        let t = ms(16 * step);
+        for at in [ms(37), ms(250)] {
+            if at > rt.now() && at <= t {
+                measure(&mut rt, vision, R1, 0.0, at, at);
+            }
+        }
+        rt.advance(t, &mut NoSinkRecorder);
+        if t == ms(128) {
+            assert!(rt.sensor_healthy(vision));
+        }
+        if t == ms(144) {
+            assert!(!rt.sensor_healthy(vision));
+        }
+    }
+    let health: Vec<(bool, Duration)> = events
+        .drain()
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::SensorHealth { sensor, healthy } if sensor == vision => Some((healthy, e.t)),
+            _ => None,
+        })
+        .collect();
+    let just_after = |t: u64| ms(t) + Duration::from_nanos(1);
+    assert_eq!(
+        health,
+        vec![(true, ms(37)), (false, just_after(137)), (true, ms(250))]
+    );
+}
