@@ -138,7 +138,9 @@ pub fn drive_text(drive: &Drive) -> String {
 fn sensor_kind(s: &Sensor) -> &'static str {
     match &s.kind {
         SensorKind::Plain => "plain sensor",
-        SensorKind::Global(_) => "GlobalPositionSensor",
+        SensorKind::Global(GlobalSource::Bare) => "GlobalPositionSensor",
+        SensorKind::Global(GlobalSource::SslVision { .. }) => "SslVisionClient",
+        SensorKind::Global(GlobalSource::Doraemon { .. }) => "DoraemonClient",
         SensorKind::Fusion(f) => match (f.method, f.bare) {
             (FusionMethod::Average, true) => "SensorFusion",
             (FusionMethod::Average, false) => "AverageSensorFusion",
@@ -166,6 +168,25 @@ fn behaviour_kind(b: &Behaviour) -> String {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
     }
+}
+
+/// "SSL-Vision client on 224.5.23.2:10006 (multicast), 3 tracks", for a networked source.
+fn network_source(g: &GlobalSource) -> Option<String> {
+    let (name, tracks) = match g {
+        GlobalSource::Bare => return None,
+        GlobalSource::SslVision { tracks, .. } => ("SSL-Vision", tracks.len()),
+        GlobalSource::Doraemon { tracks, .. } => ("Doraemon", tracks.len()),
+    };
+    let e = g.endpoint()?;
+    let how = match e.interface {
+        Some(i) if e.is_multicast() => format!(" (multicast, joined on {i})"),
+        _ if e.is_multicast() => " (multicast)".to_owned(),
+        _ => String::new(),
+    };
+    Some(format!(
+        "{name} client on {e}{how}, {}",
+        count(tracks, "track")
+    ))
 }
 
 /// How often a sensor is run or measured: its period, at least the runtime's (fusions,
@@ -317,7 +338,12 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         let _ = write!(line, " from {}", short(&app.sensors[r].id));
                     }
                 }
-                SensorKind::Plain | SensorKind::Global(_) => {}
+                SensorKind::Global(g) => {
+                    if let Some(source) = network_source(g) {
+                        let _ = write!(line, "; {source}");
+                    }
+                }
+                SensorKind::Plain => {}
             }
             let fed: Vec<EntityHandle> = app.entities_of(h).collect();
             if !fed.is_empty() {
@@ -437,6 +463,16 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
             "effective_period_ms": ms(effective_sensor_period(x)),
             "confidence": x.confidence,
             "feeds": app.entities_of(h).map(|e| app.entities[e].id.clone()).collect::<Vec<_>>(),
+            "source": match &x.kind {
+                SensorKind::Global(g) => g.endpoint().map(|e| json!({
+                    "address": e.address.to_string(),
+                    "port": e.port,
+                    "interface": e.interface.map(|i| i.to_string()),
+                    "multicast": e.is_multicast(),
+                    "tracks": g.tracked().iter().map(|&t| app.entities[t].id.clone()).collect::<Vec<_>>(),
+                })),
+                _ => None,
+            },
         })).collect::<Vec<_>>(),
         "behaviours": app.behaviours.iter().map(|(_, b)| json!({
             "id": b.id,

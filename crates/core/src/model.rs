@@ -8,6 +8,7 @@
 
 use std::collections::HashMap;
 use std::marker::PhantomData;
+use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -229,9 +230,10 @@ impl Application {
             .map(|(h, _)| h)
     }
 
-    /// The entities a sensor has to measure: those whose `positionId` it is, the managed entity
-    /// of every fusion that fuses it, and that of every predictor that references it. Each once,
-    /// in entity order. Empty for fusions and predictors themselves, which measure nothing.
+    /// The entities a sensor has to measure: those whose `positionId` it is, those a network
+    /// client `track`s, the managed entity of every fusion that fuses it, and that of every
+    /// predictor that references it. Each once, in entity order. Empty for fusions and
+    /// predictors themselves, which measure nothing.
     pub fn measured_by(&self, sensor: SensorHandle) -> Vec<EntityHandle> {
         if !self.sensors[sensor].is_measuring() {
             return Vec::new();
@@ -239,6 +241,11 @@ impl Application {
         let mut wanted = vec![false; self.entities.len()];
         for h in self.entities_of(sensor) {
             wanted[h.index()] = true;
+        }
+        if let SensorKind::Global(g) = &self.sensors[sensor].kind {
+            for h in g.tracked() {
+                wanted[h.index()] = true;
+            }
         }
         for (_, s) in self.sensors.iter() {
             match &s.kind {
@@ -446,6 +453,138 @@ pub enum SensorKind {
 pub enum GlobalSource {
     /// No concrete source: fed like a plain sensor (and by simulated vision in `sim`).
     Bare,
+    /// `SslVisionClient`: RoboCup SSL-Vision `SSL_WrapperPacket`s over UDP (SPEC §11).
+    SslVision {
+        /// Where its datagrams arrive.
+        endpoint: Endpoint,
+        /// Which detected robot or ball is which entity.
+        tracks: Vec<Track<SslObject>>,
+    },
+    /// `DoraemonClient`: the Doraemon system's ASCII datagrams over UDP.
+    Doraemon {
+        /// Where its datagrams arrive.
+        endpoint: Endpoint,
+        /// Which named object is which entity; names are whitespace-free tokens.
+        tracks: Vec<Track<String>>,
+    },
+}
+
+impl GlobalSource {
+    /// The default SSL-Vision endpoint: multicast group 224.5.23.2, port 10006 (SPEC §11).
+    pub const SSL_VISION_DEFAULT: Endpoint = Endpoint {
+        address: IpAddr::V4(Ipv4Addr::new(224, 5, 23, 2)),
+        port: 10006,
+        interface: None,
+    };
+
+    /// The default Doraemon endpoint. Doraemon has no published standard port, so this is our
+    /// choice: every local address (0.0.0.0, unicast or broadcast), port 10100, clear of the
+    /// SSL ports (10003 referee, 10006 vision, 10010 tracker, 10020 grSim vision).
+    pub const DORAEMON_DEFAULT: Endpoint = Endpoint {
+        address: IpAddr::V4(Ipv4Addr::UNSPECIFIED),
+        port: 10100,
+        interface: None,
+    };
+
+    /// The entities its tracks map objects to, in track order (empty for a bare source).
+    pub fn tracked(&self) -> Vec<EntityHandle> {
+        match self {
+            GlobalSource::Bare => Vec::new(),
+            GlobalSource::SslVision { tracks, .. } => tracks.iter().map(|t| t.entity).collect(),
+            GlobalSource::Doraemon { tracks, .. } => tracks.iter().map(|t| t.entity).collect(),
+        }
+    }
+
+    /// The network endpoint, for a networked source.
+    pub fn endpoint(&self) -> Option<&Endpoint> {
+        match self {
+            GlobalSource::Bare => None,
+            GlobalSource::SslVision { endpoint, .. } | GlobalSource::Doraemon { endpoint, .. } => {
+                Some(endpoint)
+            }
+        }
+    }
+}
+
+/// Where a network vision client listens.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Endpoint {
+    /// A multicast group to join, or a local (unicast, or unspecified) address to bind.
+    pub address: IpAddr,
+    /// UDP port, never 0.
+    pub port: u16,
+    /// The local IPv4 address of the network interface a multicast group is joined on; `None`
+    /// is the system's default interface. Only given with an IPv4 multicast `address`.
+    pub interface: Option<Ipv4Addr>,
+}
+
+impl Endpoint {
+    /// True when `address` is a multicast group (joined), false when it is bound.
+    pub fn is_multicast(&self) -> bool {
+        self.address.is_multicast()
+    }
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&std::net::SocketAddr::new(self.address, self.port), f)
+    }
+}
+
+/// One `<track>`: the object a vision system reports, and the entity it is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Track<O> {
+    /// The object as the vision system names it.
+    pub object: O,
+    /// The entity it is.
+    pub entity: EntityHandle,
+}
+
+/// An object SSL-Vision detects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SslObject {
+    /// A robot of one team, by its pattern's number.
+    Robot {
+        /// Its team's colour.
+        team: Team,
+        /// Its number, 0..=[`SslObject::MAX_ROBOT`].
+        number: u8,
+    },
+    /// The ball (the most confident detection when several are seen).
+    Ball,
+}
+
+impl SslObject {
+    /// The largest robot number an SSL pattern set has (16 patterns per team).
+    pub const MAX_ROBOT: u8 = 15;
+}
+
+impl std::fmt::Display for SslObject {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SslObject::Robot { team, number } => write!(f, "{} robot {number}", team.name()),
+            SslObject::Ball => f.write_str("the ball"),
+        }
+    }
+}
+
+/// An SSL team colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Team {
+    /// Blue (`robots_blue`).
+    Blue,
+    /// Yellow (`robots_yellow`).
+    Yellow,
+}
+
+impl Team {
+    /// The name the file uses (`team="blue"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Team::Blue => "blue",
+            Team::Yellow => "yellow",
+        }
+    }
 }
 
 /// How a fusion combines its inputs.

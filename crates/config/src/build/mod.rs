@@ -118,6 +118,8 @@ pub(crate) static KINDS: &[Kind] = &[
     measuring(None, sensor::plain),
     measuring(Some("AbstractSensor"), sensor::plain),
     measuring(Some("GlobalPositionSensor"), sensor::global),
+    measuring(Some("SslVisionClient"), sensor::ssl_vision),
+    measuring(Some("DoraemonClient"), sensor::doraemon),
     kind(
         "sensor",
         Some("SensorFusion"),

@@ -4,13 +4,19 @@
 use std::ops::Range;
 use std::time::Duration;
 
-use easyrobots_core::model::{Fusion, FusionMethod, GlobalSource, Prediction, Sensor, SensorKind};
+use std::net::IpAddr;
+
+use easyrobots_core::model::{
+    Endpoint, Fusion, FusionMethod, GlobalSource, Prediction, Sensor, SensorKind, SslObject, Team,
+    Track,
+};
+use easyrobots_core::text::did_you_mean;
 
 use super::link::{handle, Class, Linker};
 use super::{Decl, Want};
-use crate::raw::Spanned;
+use crate::raw::{Element, Spanned};
 use crate::reader::{Cx, Reader};
-use crate::values::Bound;
+use crate::values::{self, Bound};
 
 /// The period of a sensor that does not give one: 33 ms, a 30 Hz camera.
 pub(crate) const DEFAULT_PERIOD: Duration = Duration::from_millis(33);
@@ -28,6 +34,14 @@ pub(crate) struct SensorDecl {
 pub(crate) enum SensorDeclKind {
     Plain,
     Global(GlobalSource),
+    SslVision {
+        endpoint: Endpoint,
+        tracks: Vec<TrackDecl<SslObject>>,
+    },
+    Doraemon {
+        endpoint: Endpoint,
+        tracks: Vec<TrackDecl<String>>,
+    },
     Fusion {
         managed: Spanned,
         fused: Vec<Spanned>,
@@ -38,6 +52,14 @@ pub(crate) enum SensorDeclKind {
         managed: Spanned,
         reference: Option<Spanned>,
     },
+}
+
+/// A `<track>` before linking.
+pub(crate) struct TrackDecl<O> {
+    pub entity: Spanned,
+    pub object: O,
+    /// Where the object is written (`robot`, `ball` or `object`).
+    pub object_span: Range<usize>,
 }
 
 impl SensorDecl {
@@ -69,6 +91,262 @@ pub(super) fn plain(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
 
 pub(super) fn global(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     common(r, cx, Some(SensorDeclKind::Global(GlobalSource::Bare)))
+}
+
+pub(super) fn ssl_vision(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let endpoint = endpoint(r, cx, GlobalSource::SSL_VISION_DEFAULT);
+    let tracks: Vec<_> = r
+        .children("track")
+        .into_iter()
+        .map(|t| ssl_track(t, cx))
+        .collect();
+    let kind = match (endpoint, tracks.into_iter().collect::<Option<Vec<_>>>()) {
+        (Some(endpoint), Some(tracks)) => Some(SensorDeclKind::SslVision { endpoint, tracks }),
+        _ => None,
+    };
+    common(r, cx, kind)
+}
+
+pub(super) fn doraemon(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let endpoint = endpoint(r, cx, GlobalSource::DORAEMON_DEFAULT);
+    let tracks: Vec<_> = r
+        .children("track")
+        .into_iter()
+        .map(|t| doraemon_track(t, cx))
+        .collect();
+    let kind = match (endpoint, tracks.into_iter().collect::<Option<Vec<_>>>()) {
+        (Some(endpoint), Some(tracks)) => Some(SensorDeclKind::Doraemon { endpoint, tracks }),
+        _ => None,
+    };
+    common(r, cx, kind)
+}
+
+/// `address`, `port` and `interface` of a network vision client. Host names are not accepted:
+/// a receiver joins or binds an address, and a name that resolves differently on the field's
+/// network would be a silent change.
+fn endpoint(r: &mut Reader, cx: &mut Cx, default: Endpoint) -> Option<Endpoint> {
+    let address = match r.text_opt("address") {
+        None => Some(default.address),
+        Some(v) => match v.value.trim().parse::<IpAddr>() {
+            Ok(a) => Some(a),
+            Err(_) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `address`: `{}`", v.value.trim()),
+                    "not an IP address",
+                )
+                .help = Some(format!(
+                    "write an IP address: a multicast group to join, such as `224.5.23.2`, or a local address to bind, such as `0.0.0.0` (every interface); the default is {}",
+                    default.address
+                ));
+                None
+            }
+        },
+    };
+    let port = match r.text_opt("port") {
+        None => Some(default.port),
+        Some(v) => match v.value.trim().parse::<u64>() {
+            Ok(p @ 1..=65535) => Some(p as u16),
+            Ok(0) => {
+                cx.error(v.span.clone(), "invalid `port`: `0`", "port 0 cannot be listened on")
+                    .help = Some(format!(
+                    "write the UDP port the vision system sends to, from 1 to 65535; the default is {}",
+                    default.port
+                ));
+                None
+            }
+            _ => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `port`: `{}`", v.value.trim()),
+                    "not a port number",
+                )
+                .help = Some("a port is a whole number from 1 to 65535".into());
+                None
+            }
+        },
+    };
+    let interface = match r.text_opt("interface") {
+        None => Some(None),
+        Some(v) => {
+            let bad = |cx: &mut Cx, label: &str| {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `interface`: `{}`", v.value.trim()),
+                    label.to_owned(),
+                )
+                .help = Some("`interface` is the local IPv4 address of the network card to join the multicast group on, such as `192.168.1.20`; leave it out for the system's default".into());
+                None
+            };
+            match v.value.trim().parse::<IpAddr>() {
+                Ok(IpAddr::V4(i)) if !i.is_multicast() => Some(Some((i, v.span.clone()))),
+                Ok(IpAddr::V4(_)) => bad(cx, "a multicast group, not a card's address"),
+                Ok(IpAddr::V6(_)) => bad(
+                    cx,
+                    "an IPv6 address; an IPv6 group is joined on the default interface",
+                ),
+                Err(_) => bad(cx, "not an IP address"),
+            }
+        }
+    };
+    let (address, port, interface) = (address?, port?, interface?);
+    if let Some((_, span)) = &interface {
+        if !(address.is_ipv4() && address.is_multicast()) {
+            cx.error(
+                span.clone(),
+                format!("`interface` is given, but `address` {address} is not an IPv4 multicast group"),
+                "only used to join a multicast group",
+            )
+            .help = Some("a unicast `address` is bound as it is: to receive on one card, make `address` that card's address and leave `interface` out".into());
+            return None;
+        }
+    }
+    Some(Endpoint {
+        address,
+        port,
+        interface: interface.map(|(i, _)| i),
+    })
+}
+
+const TEAMS: [Team; 2] = [Team::Blue, Team::Yellow];
+
+const SSL_TRACK_HELP: &str = "a <track> names one object: `team` and `robot` for a robot (team=\"blue\" robot=\"0\"), or ball=\"true\" for the ball";
+
+fn ssl_track(el: &Element, cx: &mut Cx) -> Option<TrackDecl<SslObject>> {
+    let mut r = Reader::new(el, cx);
+    let entity = r.reference(cx, "entity", Want::Entity);
+    let team = r.text_opt("team");
+    let robot = r.text_opt("robot");
+    let ball = match r.text_opt("ball") {
+        None => Some(None),
+        Some(v) => match values::boolean(&v.value) {
+            Ok(b) => Some(Some((b, v))),
+            Err(bad) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `ball`: `{}`", v.value.trim()),
+                    bad.label,
+                )
+                .help = bad.help;
+                None
+            }
+        },
+    };
+    let is_ball = ball.map(|b| b.filter(|(b, _)| *b));
+    let object = match (team, robot, is_ball) {
+        (_, _, None) => None,
+        (None, None, Some(Some((_, v)))) => Some((SslObject::Ball, v.span.clone())),
+        (None, None, Some(None)) => {
+            cx.error(
+                r.here(),
+                "<track> names no object",
+                "needs `team` and `robot`, or `ball`",
+            )
+            .help = Some(SSL_TRACK_HELP.into());
+            None
+        }
+        (t, n, Some(Some((_, v)))) => {
+            let d = cx.error(
+                v.span.clone(),
+                "<track> names both a robot and the ball",
+                "the ball",
+            );
+            d.help = Some(SSL_TRACK_HELP.into());
+            let robot_span = t.or(n).expect("one is given").span.clone();
+            d.related.push((robot_span, "a robot".into()));
+            None
+        }
+        (Some(t), None, _) | (None, Some(t), _) => {
+            let (given, missing) = if team.is_some() {
+                ("team", "robot")
+            } else {
+                ("robot", "team")
+            };
+            cx.error(
+                t.span.clone(),
+                format!("`{given}` without `{missing}`"),
+                format!("needs `{missing}` too"),
+            )
+            .help = Some(SSL_TRACK_HELP.into());
+            None
+        }
+        (Some(t), Some(n), Some(None)) => {
+            let name = t.value.trim();
+            let team = TEAMS.iter().find(|k| k.name().eq_ignore_ascii_case(name));
+            if team.is_none() {
+                cx.error(
+                    t.span.clone(),
+                    format!("unknown team `{name}`"),
+                    "not an SSL team colour",
+                )
+                .help = Some(did_you_mean(name, TEAMS.map(Team::name), "team"));
+            }
+            let number = match n.value.trim().parse::<i64>() {
+                Ok(k) if (0..=i64::from(SslObject::MAX_ROBOT)).contains(&k) => Some(k as u8),
+                Ok(_) => {
+                    cx.error(
+                        n.span.clone(),
+                        format!("invalid `robot`: `{}`", n.value.trim()),
+                        "out of range",
+                    )
+                    .help = Some(format!(
+                        "SSL-Vision numbers each team's robots from 0 to {}",
+                        SslObject::MAX_ROBOT
+                    ));
+                    None
+                }
+                Err(_) => {
+                    cx.error(
+                        n.span.clone(),
+                        format!("invalid `robot`: `{}`", n.value.trim()),
+                        "not a whole number",
+                    )
+                    .help = Some(format!(
+                        "write the robot's number, from 0 to {}",
+                        SslObject::MAX_ROBOT
+                    ));
+                    None
+                }
+            };
+            match (team, number) {
+                (Some(&team), Some(number)) => {
+                    Some((SslObject::Robot { team, number }, n.span.clone()))
+                }
+                _ => None,
+            }
+        }
+    };
+    r.finish(cx);
+    let (object, object_span) = object?;
+    Some(TrackDecl {
+        entity: entity?,
+        object,
+        object_span,
+    })
+}
+
+fn doraemon_track(el: &Element, cx: &mut Cx) -> Option<TrackDecl<String>> {
+    let mut r = Reader::new(el, cx);
+    let entity = r.reference(cx, "entity", Want::Entity);
+    let object = r.id(cx, "object");
+    r.finish(cx);
+    let object = object?;
+    // Doraemon's lines are whitespace-separated fields: a name with a space could never match.
+    if object.value.chars().any(char::is_whitespace) {
+        cx.error(
+            object.span.clone(),
+            format!("invalid `object`: `{}`", object.value),
+            "contains whitespace",
+        )
+        .help =
+            Some("a Doraemon object name is one word, as the system sends it (`robot1`)".into());
+        return None;
+    }
+    Some(TrackDecl {
+        entity: entity?,
+        object_span: object.span.clone(),
+        object: object.value,
+    })
 }
 
 pub(super) fn bare_fusion(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
@@ -144,6 +422,12 @@ impl Linker<'_, '_> {
         let kind = match s.kind {
             SensorDeclKind::Plain => Some(SensorKind::Plain),
             SensorDeclKind::Global(g) => Some(SensorKind::Global(g)),
+            SensorDeclKind::SslVision { endpoint, tracks } => self
+                .tracks(&id, tracks, |o| o.to_string())
+                .map(|tracks| SensorKind::Global(GlobalSource::SslVision { endpoint, tracks })),
+            SensorDeclKind::Doraemon { endpoint, tracks } => self
+                .tracks(&id, tracks, |o| format!("object `{o}`"))
+                .map(|tracks| SensorKind::Global(GlobalSource::Doraemon { endpoint, tracks })),
             SensorDeclKind::Fusion {
                 managed,
                 fused,
@@ -224,6 +508,60 @@ impl Linker<'_, '_> {
             period: s.period,
             kind: kind?,
         })
+    }
+
+    /// Links the `<track>`s of sensor `id`: each object and each entity tracked once.
+    fn tracks<O: PartialEq + Clone>(
+        &mut self,
+        id: &Spanned,
+        tracks: Vec<TrackDecl<O>>,
+        describe: impl Fn(&O) -> String,
+    ) -> Option<Vec<Track<O>>> {
+        let mut out = Vec::new();
+        let mut entities: Vec<(usize, Range<usize>)> = Vec::new();
+        let mut ok = true;
+        for (i, t) in tracks.iter().enumerate() {
+            let resolved = self.resolve(&t.entity, Want::Entity, "entity");
+            if let Some(first) = tracks[..i].iter().find(|u| u.object == t.object) {
+                let d = self.cx.error(
+                    t.object_span.clone(),
+                    format!("sensor `{}` tracks {} twice", id.value, describe(&t.object)),
+                    "tracked again here",
+                );
+                d.help = Some("an object is one entity; remove one of these <track>s".into());
+                d.related
+                    .push((first.object_span.clone(), "tracked first here".into()));
+                ok = false;
+                continue;
+            }
+            let Some(h) = resolved else {
+                ok = false;
+                continue;
+            };
+            if let Some((_, first)) = entities.iter().find(|(g, _)| *g == h) {
+                let d = self.cx.error(
+                    t.entity.span.clone(),
+                    format!(
+                        "sensor `{}` tracks entity `{}` twice",
+                        id.value, t.entity.value
+                    ),
+                    "tracked again here",
+                );
+                d.help = Some(
+                    "one entity is one object of the vision system; remove one of these <track>s"
+                        .into(),
+                );
+                d.related.push((first.clone(), "tracked first here".into()));
+                ok = false;
+                continue;
+            }
+            entities.push((h, t.entity.span.clone()));
+            out.push(Track {
+                object: t.object.clone(),
+                entity: handle(h),
+            });
+        }
+        ok.then_some(out)
     }
 
     /// Reports every cycle among sensors (fusion → fused, predictor → reference), once each,

@@ -7,6 +7,7 @@ mod render;
 mod rules;
 mod seed;
 mod simulation;
+mod vision;
 
 use std::path::{Path, PathBuf};
 
