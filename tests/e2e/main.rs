@@ -10,6 +10,7 @@ mod differential;
 mod examples;
 mod plots;
 mod readme;
+mod ssl_vision;
 mod tour;
 mod util;
 mod vision_loss;
