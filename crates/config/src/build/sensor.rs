@@ -331,15 +331,25 @@ fn doraemon_track(el: &Element, cx: &mut Cx) -> Option<TrackDecl<String>> {
     let object = r.id(cx, "object");
     r.finish(cx);
     let object = object?;
-    // Doraemon's lines are whitespace-separated fields: a name with a space could never match.
-    if object.value.chars().any(char::is_whitespace) {
+    // A Doraemon name is one token of printable ASCII (docs/protocols.md): any other name
+    // could never match.
+    let label = if object.value.chars().any(char::is_whitespace) {
+        Some("contains whitespace")
+    } else if !object.value.chars().all(|c| c.is_ascii_graphic()) {
+        Some("not printable ASCII")
+    } else {
+        None
+    };
+    if let Some(label) = label {
         cx.error(
             object.span.clone(),
             format!("invalid `object`: `{}`", object.value),
-            "contains whitespace",
+            label,
         )
-        .help =
-            Some("a Doraemon object name is one word, as the system sends it (`robot1`)".into());
+        .help = Some(
+            "a Doraemon object name is one word of printable ASCII, as the system sends it (`robot1`)"
+                .into(),
+        );
         return None;
     }
     Some(TrackDecl {

@@ -131,6 +131,8 @@ fn a_doraemon_client_loads_with_its_documented_default_and_named_objects() {
         (m.as_str(), at.as_str()),
         ("unknown attribute `team` on <track>", "team")
     );
+    let (_, l, at) = one_error(&text.replace("object=\"robot1\"", "object=\"robotÅ\""));
+    assert_eq!((l.as_str(), at.as_str()), ("not printable ASCII", "robotÅ"));
     let (m, l, at) = one_error(&text.replace("object=\"robot1\"", "object=\"robot 1\""));
     assert_eq!(
         (m.as_str(), l.as_str(), at.as_str()),
