@@ -94,4 +94,23 @@ fn easyrobots_sim_runs_an_ssl_client_and_check_names_its_source() {
         stdout.contains("SslVisionClient, every 16 ms, confidence 1; SSL-Vision client on 224.5.23.2:10006 (multicast), 3 tracks; feeds rover"),
         "{stdout}"
     );
+    let out = easyrobots(["check".as_ref(), file.path().as_os_str(), "--json".as_ref()]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sensors = v["summary"]["sensors"].as_array().unwrap();
+    assert_eq!(
+        sensors[0]["source"],
+        serde_json::json!({
+            "address": "224.5.23.2",
+            "port": 10006,
+            "interface": null,
+            "multicast": true,
+            "tracks": ["rover", "ball", "crate"],
+        })
+    );
+    assert_eq!(
+        sensors[1]["source"],
+        Value::Null,
+        "a plain sensor has no source"
+    );
 }

@@ -284,6 +284,7 @@ pub(crate) fn build(cx: &mut Cx, root: &Element) -> Option<Application> {
     if linker.cx.has_errors() {
         return None;
     }
+    linker.untracked(&app);
     if simulation_span.is_none() {
         // Without a <simulation>, `sim` uses the default field; say so if it is too small.
         let field = easyrobots_core::model::Simulation::default();

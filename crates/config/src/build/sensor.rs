@@ -7,8 +7,8 @@ use std::time::Duration;
 use std::net::IpAddr;
 
 use easyrobots_core::model::{
-    Endpoint, Fusion, FusionMethod, GlobalSource, Prediction, Sensor, SensorKind, SslObject, Team,
-    Track,
+    Application, Endpoint, Fusion, FusionMethod, GlobalSource, Prediction, Sensor, SensorKind,
+    SslObject, Team, Track,
 };
 use easyrobots_core::text::did_you_mean;
 
@@ -518,6 +518,40 @@ impl Linker<'_, '_> {
             period: s.period,
             kind: kind?,
         })
+    }
+
+    /// Warns of every entity a network vision client has to measure (`positionId`, or a
+    /// fusion or predictor reading the client) but that none of its tracks maps: `sim` measures
+    /// it, a real vision system never would.
+    pub(super) fn untracked(&mut self, app: &Application) {
+        for (h, s) in app.sensors.iter() {
+            let SensorKind::Global(g) = &s.kind else {
+                continue;
+            };
+            if g.endpoint().is_none() {
+                continue;
+            }
+            let tracked = g.tracked();
+            let Some(sym) = self.symbols.get(&s.id) else {
+                continue;
+            };
+            for e in app.measured_by(h) {
+                if tracked.contains(&e) {
+                    continue;
+                }
+                let id = &app.entities[e].id;
+                self.cx
+                    .warning(
+                        sym.span.clone(),
+                        format!("`{}` tracks no object as `{id}`", s.id),
+                        format!("no <track entity=\"{id}\">"),
+                    )
+                    .help = Some(format!(
+                    "`{id}` needs measurements from `{}` (its `positionId`, or a fusion or predictor reading it): the simulator provides them, a real vision system never would; add a <track entity=\"{id}\" …/>",
+                    s.id
+                ));
+            }
+        }
     }
 
     /// Links the `<track>`s of sensor `id`: each object and each entity tracked once.

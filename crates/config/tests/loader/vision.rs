@@ -378,3 +378,31 @@ fn a_vision_client_is_a_measuring_sensor_and_takes_nothing_unknown() {
     );
     assert_eq!(e.errors()[0].help.as_deref(), Some("did you mean `track`?"));
 }
+
+#[test]
+fn an_entity_a_client_must_measure_but_does_not_track_draws_a_warning() {
+    // `idBall` takes its position from the client, `crate` is fused from it: neither is tracked.
+    let text = app(&format!(
+        "{ENTITIES}  <entity xsi:type=\"Entity\" id=\"crate\" positionId=\"f\" />\n  <sensor xsi:type=\"AverageSensorFusion\" id=\"f\" managedEntityId=\"crate\"><fusionedSensorId>ssl</fusionedSensorId></sensor>\n  <sensor xsi:type=\"SslVisionClient\" id=\"ssl\">\n    <track entity=\"idRobot1\" team=\"blue\" robot=\"0\" />\n    <track entity=\"idRobot2\" team=\"blue\" robot=\"1\" />\n  </sensor>\n"
+    ));
+    let l = ok(&text);
+    let w: Vec<(&str, &str)> = l
+        .warnings
+        .iter()
+        .map(|d| (d.message.as_str(), &text[d.span.clone()]))
+        .collect();
+    assert_eq!(
+        w,
+        [
+            ("`ssl` tracks no object as `idBall`", "ssl"),
+            ("`ssl` tracks no object as `crate`", "ssl")
+        ]
+    );
+    assert_eq!(l.warnings[0].label, "no <track entity=\"idBall\">");
+    // A bare GlobalPositionSensor has no tracks to miss.
+    let bare = ok(&text.replace("SslVisionClient", "GlobalPositionSensor").replace(
+        "    <track entity=\"idRobot1\" team=\"blue\" robot=\"0\" />\n    <track entity=\"idRobot2\" team=\"blue\" robot=\"1\" />\n",
+        "",
+    ));
+    assert!(bare.warnings.is_empty(), "{:?}", bare.warnings);
+}
