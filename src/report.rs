@@ -699,6 +699,30 @@ mod tests {
 
     use super::*;
 
+    #[test]
+    fn network_sources_say_where_they_listen() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity xsi:type=\"Entity\" id=\"b\" positionId=\"s\" />\n  <sensor xsi:type=\"SslVisionClient\" id=\"s\" address=\"239.0.0.9\" port=\"4000\" interface=\"10.1.2.3\"><track entity=\"b\" ball=\"true\" /></sensor>\n  <sensor xsi:type=\"DoraemonClient\" id=\"d\" address=\"127.0.0.1\" />\n  <sensor xsi:type=\"GlobalPositionSensor\" id=\"g\" />\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let source = |id: &str| match &app.sensors[app.sensors.find(id).unwrap()].kind {
+            SensorKind::Global(g) => network_source(g),
+            _ => unreachable!(),
+        };
+        assert_eq!(
+            source("s").as_deref(),
+            Some("SSL-Vision client on 239.0.0.9:4000 (multicast, joined on 10.1.2.3), 1 track")
+        );
+        assert_eq!(
+            source("d").as_deref(),
+            Some("Doraemon client on 127.0.0.1:10100, 0 tracks")
+        );
+        assert_eq!(source("g"), None);
+        let summary = summary(&app, Path::new("t.xml"));
+        assert!(
+            summary.contains("  d  DoraemonClient, every 33 ms, confidence 1; Doraemon client on"),
+            "{summary}"
+        );
+    }
+
     /// Numbers a machine-written file might hold: positive ones, tiny to the largest the loader
     /// takes, which load.
     const POSITIVE: [&str; 7] = [
