@@ -138,7 +138,9 @@ pub fn drive_text(drive: &Drive) -> String {
 fn sensor_kind(s: &Sensor) -> &'static str {
     match &s.kind {
         SensorKind::Plain => "plain sensor",
-        SensorKind::Global(_) => "GlobalPositionSensor",
+        SensorKind::Global(GlobalSource::Bare) => "GlobalPositionSensor",
+        SensorKind::Global(GlobalSource::SslVision { .. }) => "SslVisionClient",
+        SensorKind::Global(GlobalSource::Doraemon { .. }) => "DoraemonClient",
         SensorKind::Fusion(f) => match (f.method, f.bare) {
             (FusionMethod::Average, true) => "SensorFusion",
             (FusionMethod::Average, false) => "AverageSensorFusion",
@@ -166,6 +168,25 @@ fn behaviour_kind(b: &Behaviour) -> String {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
     }
+}
+
+/// "SSL-Vision client on 224.5.23.2:10006 (multicast), 3 tracks", for a networked source.
+fn network_source(g: &GlobalSource) -> Option<String> {
+    let (name, tracks) = match g {
+        GlobalSource::Bare => return None,
+        GlobalSource::SslVision { tracks, .. } => ("SSL-Vision", tracks.len()),
+        GlobalSource::Doraemon { tracks, .. } => ("Doraemon", tracks.len()),
+    };
+    let e = g.endpoint()?;
+    let how = match e.interface {
+        Some(i) if e.is_multicast() => format!(" (multicast, joined on {i})"),
+        _ if e.is_multicast() => " (multicast)".to_owned(),
+        _ => String::new(),
+    };
+    Some(format!(
+        "{name} client on {e}{how}, {}",
+        count(tracks, "track")
+    ))
 }
 
 /// How often a sensor is run or measured: its period, at least the runtime's (fusions,
@@ -317,7 +338,12 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         let _ = write!(line, " from {}", short(&app.sensors[r].id));
                     }
                 }
-                SensorKind::Plain | SensorKind::Global(_) => {}
+                SensorKind::Global(g) => {
+                    if let Some(source) = network_source(g) {
+                        let _ = write!(line, "; {source}");
+                    }
+                }
+                SensorKind::Plain => {}
             }
             let fed: Vec<EntityHandle> = app.entities_of(h).collect();
             if !fed.is_empty() {
@@ -437,6 +463,16 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
             "effective_period_ms": ms(effective_sensor_period(x)),
             "confidence": x.confidence,
             "feeds": app.entities_of(h).map(|e| app.entities[e].id.clone()).collect::<Vec<_>>(),
+            "source": match &x.kind {
+                SensorKind::Global(g) => g.endpoint().map(|e| json!({
+                    "address": e.address.to_string(),
+                    "port": e.port,
+                    "interface": e.interface.map(|i| i.to_string()),
+                    "multicast": e.is_multicast(),
+                    "tracks": g.tracked().iter().map(|&t| app.entities[t].id.clone()).collect::<Vec<_>>(),
+                })),
+                _ => None,
+            },
         })).collect::<Vec<_>>(),
         "behaviours": app.behaviours.iter().map(|(_, b)| json!({
             "id": b.id,
@@ -662,6 +698,30 @@ mod tests {
     use proptest::test_runner::{Config, TestRunner};
 
     use super::*;
+
+    #[test]
+    fn network_sources_say_where_they_listen() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity xsi:type=\"Entity\" id=\"b\" positionId=\"s\" />\n  <sensor xsi:type=\"SslVisionClient\" id=\"s\" address=\"239.0.0.9\" port=\"4000\" interface=\"10.1.2.3\"><track entity=\"b\" ball=\"true\" /></sensor>\n  <sensor xsi:type=\"DoraemonClient\" id=\"d\" address=\"127.0.0.1\" />\n  <sensor xsi:type=\"GlobalPositionSensor\" id=\"g\" />\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let source = |id: &str| match &app.sensors[app.sensors.find(id).unwrap()].kind {
+            SensorKind::Global(g) => network_source(g),
+            _ => unreachable!(),
+        };
+        assert_eq!(
+            source("s").as_deref(),
+            Some("SSL-Vision client on 239.0.0.9:4000 (multicast, joined on 10.1.2.3), 1 track")
+        );
+        assert_eq!(
+            source("d").as_deref(),
+            Some("Doraemon client on 127.0.0.1:10100, 0 tracks")
+        );
+        assert_eq!(source("g"), None);
+        let summary = summary(&app, Path::new("t.xml"));
+        assert!(
+            summary.contains("  d  DoraemonClient, every 33 ms, confidence 1; Doraemon client on"),
+            "{summary}"
+        );
+    }
 
     /// Numbers a machine-written file might hold: positive ones, tiny to the largest the loader
     /// takes, which load.
