@@ -12,7 +12,7 @@ use easyrobots::{plot, report, trace};
 use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
-use easyrobots_sim::{Actuators, Session};
+use easyrobots_sim::Session;
 use serde_json::Value;
 
 /// Control teams of mobile robots from one application file.
@@ -382,7 +382,8 @@ fn sim(
         plot::Format::of(p).map_err(|e| Failure::usage(e, None))?;
     }
     let loaded = load(file)?;
-    let app = std::sync::Arc::new(loaded.app.clone());
+    let mut session = Session::new(loaded.app, seed);
+    let app = session.runtime.app().clone();
     for id in activate {
         if app.behaviours.find(id).is_none() {
             let known: Vec<&str> = app.behaviours.iter().map(|(_, b)| b.id.as_str()).collect();
@@ -404,7 +405,6 @@ fn sim(
         }
         None => None,
     };
-    let mut session = Session::new(loaded.app, seed);
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
             if let Err(e) = session.activate(&b.id) {
@@ -422,13 +422,9 @@ fn sim(
                 .map_err(|e| Failure::failed(report::runtime_error(&e)))?;
         }
     }
-    // What is due at t = 0 (the first ticks) runs now rather than at the start of the first
-    // step, so that the trace's first line is t = 0 under the rule of every line: the state
-    // once the instant's work is done, the world not yet moved. The first step finds nothing
-    // left to run at 0, so the run is the same with or without a trace.
-    session
-        .runtime
-        .advance(session.now(), &mut Actuators(&mut session.world));
+    // The trace's first line is t = 0 under the rule of every line: the state once the
+    // instant's work (the first ticks) is done, the world not yet moved.
+    session.settle();
     let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, &mut session.runtime));
     if let Some(out) = trace_out.as_mut() {
         let truth = |h| session.world.pose(h).to_array();

@@ -93,6 +93,15 @@ impl Session {
         self.runtime.stop_all(&mut Actuators(&mut self.world));
     }
 
+    /// Runs what is due at the current instant (the first ticks of behaviours just activated)
+    /// without moving the world, so that an observer's view of this instant is the state once
+    /// its work is done. The next [`step`](Session::step) finds nothing left to run now, so a
+    /// run is the same with or without this call.
+    pub fn settle(&mut self) {
+        self.runtime
+            .advance(self.now, &mut Actuators(&mut self.world));
+    }
+
     /// Delivers the measurements that have arrived by `t` and runs what is due; the world must
     /// already be at `t` if anything can be captured or commanded then.
     fn deliver_at(&mut self, t: Duration) {
