@@ -23,8 +23,9 @@ pub const MAX_DATAGRAM_BYTES: usize = 65_507;
 /// that only a broken sender produces.
 pub const MAX_COORDINATE_M: f64 = 100.0;
 /// Largest robot id accepted: ssl-vision's standard pattern set identifies 16 robots per team
-/// (0..=15), and grSim and the ER-Force simulator use the same range.
-pub const MAX_ROBOT_ID: u32 = 15;
+/// (0..=15), and grSim and the ER-Force simulator use the same range. The application file's
+/// `<track robot>` takes the same range: one constant, the model's.
+pub const MAX_ROBOT_ID: u32 = easyrobots_core::model::SslObject::MAX_ROBOT as u32;
 /// Largest |orientation| accepted, in radians. Senders report angles in [-π, π]; one full turn
 /// either way is tolerated, anything beyond is not an angle a camera measured.
 pub const MAX_ORIENTATION_RAD: f64 = TAU;
