@@ -52,7 +52,7 @@ fn report(name: &str, app: &Application) {
             let start = Instant::now();
             let s = black_box(run_team(app));
             let wall = start.elapsed();
-            let (rapier, free) = s.world.step_counts();
+            let (rapier, free) = s.world().step_counts();
             eprintln!(
                 "{name} 600 s: {:.1} ms wall, {:.0}x real time; {} session steps ({rapier} rapier, {free} free flight)",
                 wall.as_secs_f64() * 1e3,

@@ -7,11 +7,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+mod run;
+
 use clap::{Parser, Subcommand};
 use easyrobots::{plot, report, trace};
 use easyrobots_config::{ErrorKind, LoadError, Loaded};
+use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
+use easyrobots_runtime::RuntimeError;
 use easyrobots_sim::Session;
 use serde_json::Value;
 
@@ -81,6 +85,26 @@ enum Command {
         /// Pace the simulation against the wall clock.
         #[arg(long)]
         realtime: bool,
+    },
+    /// Run the application on the wall clock, fed by the network vision its file declares
+    /// (SSL-Vision, Doraemon), until Ctrl-C or the end of `--for`. Every robot is sent zero
+    /// before exit.
+    Run {
+        /// The application file.
+        file: PathBuf,
+        /// Activate this behaviour at the start (repeatable). Without any, every behaviour is
+        /// activated in file order, skipping those whose robots are already taken.
+        #[arg(long = "activate", value_name = "ID")]
+        activate: Vec<String>,
+        /// Stop after this long: `30s`, `500ms`, `2min`, `1h`; a bare number is seconds.
+        /// Without it, run until Ctrl-C.
+        #[arg(long = "for", value_name = "DURATION",
+              value_parser = parse_duration, allow_hyphen_values = true)]
+        duration: Option<Duration>,
+        /// Write one JSON object per wake-up of the control loop to this file (JSON Lines, no
+        /// `truth`); a missing parent directory is created.
+        #[arg(long, value_name = "FILE.jsonl")]
+        trace: Option<PathBuf>,
     },
 }
 
@@ -202,6 +226,15 @@ fn main() -> ExitCode {
                 plot.as_deref(),
                 realtime,
             ),
+        ),
+        Command::Run {
+            file,
+            activate,
+            duration,
+            trace,
+        } => (
+            false,
+            run::run(&file, &activate, duration, trace.as_deref()),
         ),
     };
     match result {
@@ -368,6 +401,45 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
     }
 }
 
+/// Refuses `--activate` ids the application does not have, before anything runs.
+fn check_ids(app: &Application, activate: &[String]) -> Result<(), Failure> {
+    for id in activate {
+        if app.behaviours.find(id).is_none() {
+            let known: Vec<&str> = app.behaviours.iter().map(|(_, b)| b.id.as_str()).collect();
+            return Err(Failure::usage(
+                format!("there is no behaviour {:?}", report::short(id)),
+                Some(suggest(id, &known, "behaviour")),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Activates the behaviours asked for, or, when none is, every behaviour in file order,
+/// noting those whose robots are already taken.
+fn start_behaviours(
+    app: &Application,
+    activate: &[String],
+    mut start: impl FnMut(&str) -> Result<(), RuntimeError>,
+) -> Result<(), Failure> {
+    if activate.is_empty() {
+        for (_, b) in app.behaviours.iter() {
+            if let Err(e) = start(&b.id) {
+                eprintln!(
+                    "note: not activating {:?}: {}",
+                    report::short(&b.id),
+                    report::runtime_error(&e)
+                );
+            }
+        }
+    } else {
+        for id in activate {
+            start(id).map_err(|e| Failure::failed(report::runtime_error(&e)))?;
+        }
+    }
+    Ok(())
+}
+
 fn sim(
     file: &Path,
     activate: &[String],
@@ -383,16 +455,8 @@ fn sim(
     }
     let loaded = load(file)?;
     let mut session = Session::new(loaded.app, seed);
-    let app = session.runtime.app().clone();
-    for id in activate {
-        if app.behaviours.find(id).is_none() {
-            let known: Vec<&str> = app.behaviours.iter().map(|(_, b)| b.id.as_str()).collect();
-            return Err(Failure::usage(
-                format!("there is no behaviour {:?}", report::short(id)),
-                Some(suggest(id, &known, "behaviour")),
-            ));
-        }
-    }
+    let app = session.runtime().app().clone();
+    check_ids(&app, activate)?;
     if let Some(p) = plot_path {
         create_parent(p)?;
     }
@@ -405,41 +469,33 @@ fn sim(
         }
         None => None,
     };
-    if activate.is_empty() {
-        for (_, b) in app.behaviours.iter() {
-            if let Err(e) = session.activate(&b.id) {
-                eprintln!(
-                    "note: not activating {:?}: {}",
-                    report::short(&b.id),
-                    report::runtime_error(&e)
-                );
-            }
-        }
-    } else {
-        for id in activate {
-            session
-                .activate(id)
-                .map_err(|e| Failure::failed(report::runtime_error(&e)))?;
-        }
-    }
+    start_behaviours(&app, activate, |id| session.activate(id))?;
     // The trace's first line is t = 0 under the rule of every line: the state once the
     // instant's work (the first ticks) is done, the world not yet moved.
     session.settle();
-    let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, &mut session.runtime));
+    let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, session.runtime_mut()));
     if let Some(out) = trace_out.as_mut() {
-        let truth = |h| session.world.pose(h).to_array();
-        out.frame(&session.runtime, Some(&truth))
+        let truth = |h| session.world().pose(h).to_array();
+        out.frame(&session.runtime(), Some(&truth))
             .map_err(|e| Failure::io(format!("writing the trace: {e}")))?;
     }
-    let mut tracks = report::Tracks::new(&app, &session.world);
+    let mut tracks = report::Tracks::new(&app, session.world());
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
     let mut io_error = None;
-    session.run_until(duration, |s| {
-        tracks.record(&s.world);
+    {
+        // Ctrl-C ends the run as the end of `--for` does: robots stopped, summary printed.
+        let inbox = session.inbox();
+        ctrlc::set_handler(move || {
+            inbox.send(easyrobots_runtime::driver::Input::Shutdown);
+        })
+        .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
+    }
+    let ended = session.run_until(duration, |s| {
+        tracks.record(s.world());
         if let Some(out) = trace_out.as_mut() {
-            let truth = |h| s.world.pose(h).to_array();
-            if let Err(e) = out.frame(&s.runtime, Some(&truth)) {
+            let truth = |h| s.world().pose(h).to_array();
+            if let Err(e) = out.frame(&s.runtime(), Some(&truth)) {
                 io_error.get_or_insert(e);
             }
         }
@@ -467,6 +523,14 @@ fn sim(
             }
         }
     });
+    // Every motor at zero, as on hardware; behaviours keep their states for the summary.
+    session.halt();
+    if ended == easyrobots_runtime::driver::Ended::Shutdown {
+        eprintln!(
+            "stopped by Ctrl-C at {}",
+            text::human_duration(session.now())
+        );
+    }
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -480,15 +544,15 @@ fn sim(
         return Err(Failure::io(format!("writing the trace: {e}")));
     }
     if let Some(p) = plot_path {
-        let tracks = tracks.finish(&session.world);
+        let tracks = tracks.finish(session.world());
         let scene = plot::Scene {
             title: format!(
                 "{} — {} simulated, seed {}",
                 file.display(),
                 text::human_duration(session.now()),
-                session.settings.seed
+                session.settings().seed
             ),
-            field: session.world.field(),
+            field: session.world().field(),
             tracks: &tracks,
         };
         plot::draw(p, &scene).map_err(Failure::io)?;
@@ -497,7 +561,7 @@ fn sim(
     print!("{summary}");
     std::io::stdout().flush().ok();
     let failed: Vec<String> = session
-        .runtime
+        .runtime()
         .behaviours()
         .into_iter()
         .filter(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)))

@@ -11,6 +11,8 @@ use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
 use easyrobots_core::text::{self, fixed, human_duration, plural as count, significant};
 use easyrobots_core::Twist;
+use easyrobots_runtime::driver::{SensorStatus, Status};
+use easyrobots_runtime::BehaviourState;
 use easyrobots_sim::{BodyKind, Session, World};
 use serde_json::{json, Value};
 
@@ -628,7 +630,7 @@ pub fn sim_summary(
         .iter()
         .filter(|(_, e)| e.robot().is_none())
         .collect();
-    let behaviours = session.runtime.behaviours();
+    let behaviours = session.runtime().behaviours();
     let width = id_width(
         robots
             .iter()
@@ -642,7 +644,7 @@ pub fn sim_summary(
         "robots",
         "robot",
         robots.iter().map(|&(h, e)| {
-            let p = session.world.pose(h);
+            let p = session.world().pose(h);
             format!(
                 "  {:width$}  travelled {} m, final pose ({}, {}, {})",
                 short(&e.id),
@@ -658,7 +660,7 @@ pub fn sim_summary(
         "objects",
         "object",
         others.iter().map(|&(h, e)| {
-            let p = session.world.pose(h);
+            let p = session.world().pose(h);
             format!(
                 "  {:width$}  travelled {} m, final position ({}, {})",
                 short(&e.id),
@@ -686,6 +688,166 @@ pub fn sim_summary(
             line
         }),
     );
+    s
+}
+
+/// Measurement rates of every sensor between two snapshots, per second (`None` where there is
+/// no earlier snapshot or no time passed).
+pub fn rates(now: &Status, before: Option<&Status>) -> Vec<Option<f64>> {
+    now.sensors
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let b = before?;
+            let span = now.now.checked_sub(b.now)?.as_secs_f64();
+            let earlier = b.sensors.get(i)?;
+            (span > 0.0)
+                .then(|| s.stats.delivered.saturating_sub(earlier.stats.delivered) as f64 / span)
+        })
+        .collect()
+}
+
+/// A sensor's health in a few words: "60 Hz, 4 ms old" (+ ", 3 dropped, 1 malformed").
+fn sensor_health(s: &SensorStatus, rate: Option<f64>) -> String {
+    let mut out = match rate {
+        Some(r) => format!("{} Hz", significant(r, 3)),
+        None => "—".to_owned(),
+    };
+    match s.age {
+        Some(age) => {
+            let _ = write!(out, ", {} old", human_duration(age));
+        }
+        None => out.push_str(", nothing yet"),
+    }
+    let source = s.source.unwrap_or_default();
+    let dropped = s.stats.out_of_order + s.stats.non_finite + source.dropped();
+    if dropped > 0 {
+        let _ = write!(out, ", {dropped} dropped");
+    }
+    if source.malformed > 0 {
+        let _ = write!(out, ", {} malformed", source.malformed);
+    }
+    out
+}
+
+/// The live line `run` keeps at the bottom of a terminal: time, then each measuring sensor's
+/// rate and age, then each active behaviour's state. At most `width` characters.
+pub fn status_line(
+    app: &Application,
+    now: &Status,
+    before: Option<&Status>,
+    width: usize,
+) -> String {
+    let rates = rates(now, before);
+    let mut parts = vec![human_duration(now.now)];
+    for ((_, sensor), (s, rate)) in app.sensors.iter().zip(now.sensors.iter().zip(&rates)) {
+        if !sensor.is_measuring() && s.age.is_none() {
+            continue;
+        }
+        let mark = if s.healthy { "" } else { " (stale)" };
+        parts.push(format!(
+            "{}{mark} {}",
+            short(&s.id),
+            sensor_health(s, *rate)
+        ));
+    }
+    for b in &now.behaviours {
+        if b.state != BehaviourState::Inactive {
+            parts.push(format!("{} {}", short(&b.id), b.state));
+        }
+    }
+    shorten(&parts.join(" │ "), width).into_owned()
+}
+
+/// What `run` prints at its end: how long it ran, every sensor's and behaviour's health, and
+/// that the robots were stopped.
+pub fn run_summary(
+    app: &Application,
+    status: &Status,
+    wall: Duration,
+    shutdown: bool,
+    unrouted: u64,
+) -> String {
+    let mut s = String::new();
+    let why = if shutdown {
+        "stopped by Ctrl-C"
+    } else {
+        "as asked"
+    };
+    let _ = writeln!(s, "ran {} on the wall clock ({why})", human_duration(wall));
+    let width = id_width(
+        status
+            .sensors
+            .iter()
+            .take(SECTION_MAX)
+            .map(|x| x.id.as_str())
+            .chain(
+                status
+                    .behaviours
+                    .iter()
+                    .take(SECTION_MAX)
+                    .map(|b| b.id.as_str()),
+            ),
+    );
+    let secs = status.now.as_secs_f64();
+    section(
+        &mut s,
+        "sensors",
+        "sensor",
+        status.sensors.iter().map(|x| {
+            let rate = (secs > 0.0).then(|| x.stats.delivered as f64 / secs);
+            let mut line = format!(
+                "  {:width$}  {}, {}",
+                short(&x.id),
+                count(x.stats.delivered as usize, "measurement"),
+                sensor_health(x, rate)
+            );
+            if let Some(src) = x.source {
+                let _ = write!(line, "; {}", count(src.datagrams as usize, "datagram"));
+                if src.absurd > 0 {
+                    let _ = write!(line, ", {} absurd", src.absurd);
+                }
+                if src.untracked > 0 {
+                    let _ = write!(line, ", {} untracked detections", src.untracked);
+                }
+                if src.clock_resets > 0 {
+                    let _ = write!(
+                        line,
+                        ", {}",
+                        count(src.clock_resets as usize, "clock reset")
+                    );
+                }
+            }
+            line
+        }),
+    );
+    section(
+        &mut s,
+        "behaviours",
+        "behaviour",
+        status.behaviours.iter().map(|b| {
+            let mut line = format!(
+                "  {:width$}  {}, {}, {}",
+                short(&b.id),
+                b.state,
+                count(b.ticks as usize, "tick"),
+                count(b.failures as usize, "failure")
+            );
+            if let Some(st) = &b.status {
+                let _ = write!(line, " — {st}");
+            }
+            line
+        }),
+    );
+    let robots = app.robots().count();
+    if robots > 0 {
+        let _ = writeln!(
+            s,
+            "\n{} sent zero at the end; {} sent nowhere (no actuator is implemented yet)",
+            count(robots, "robot"),
+            count(unrouted as usize, "wheel command")
+        );
+    }
     s
 }
 

@@ -120,12 +120,12 @@ pub fn run_chase(xml: &str, world_xml: Option<&str>, seconds: f64) -> ChaseRun {
         // The simulator moves the robot by the forward kinematics of the drive its World was
         // built with; build it from the true robot while the runtime keeps the declaration.
         let truth = app(truth);
-        s.world = easyrobots_sim::World::new(&truth, &s.settings);
+        *s.world_mut() = easyrobots_sim::World::new(&truth, &s.settings());
     }
     let robot = entity(&s, "striker");
     let ball = entity(&s, "ball");
-    let start = s.world.pose(robot);
-    let ball0 = s.world.pose(ball);
+    let start = s.world().pose(robot);
+    let ball0 = s.world().pose(ball);
     let a = (start.x, start.y);
     let b = (ball0.x, ball0.y);
     s.activate("chaseBall").expect("activate");
@@ -136,24 +136,24 @@ pub fn run_chase(xml: &str, world_xml: Option<&str>, seconds: f64) -> ChaseRun {
     let end = secs(seconds);
     let last_second = secs(seconds - 1.0);
     s.run_until(end, |s| {
-        let p = s.world.pose(robot);
+        let p = s.world().pose(robot);
         max_deviation = max_deviation.max(segment_distance((p.x, p.y), a, b));
         max_turn = max_turn.max(wrap_angle(p.theta - start.theta).abs());
         let ex = p.x.abs() - (HALF_LENGTH - ROBOT_RADIUS);
         let ey = p.y.abs() - (HALF_WIDTH - ROBOT_RADIUS);
         worst = worst.max(ex).max(ey);
         if s.now() >= last_second {
-            final_speed = final_speed.max(speed(s.world.twist(robot)));
+            final_speed = final_speed.max(speed(s.world().twist(robot)));
         }
     });
     ChaseRun {
         start_distance: dist(start, ball0),
-        final_distance: dist(s.world.pose(robot), s.world.pose(ball)),
+        final_distance: dist(s.world().pose(robot), s.world().pose(ball)),
         max_deviation,
         worst_excursion: worst,
         final_speed,
         start_heading: start.theta,
-        final_heading: s.world.pose(robot).theta,
+        final_heading: s.world().pose(robot).theta,
         max_turn,
     }
 }

@@ -47,9 +47,9 @@ fn a_second_behaviour_on_the_same_robot_is_refused_naming_both() {
         assert!(message.contains(name), "{message:?} does not name {name}");
     }
     // The refusal changed nothing: the first still runs, alone.
-    let active: Vec<_> = s.runtime.active().collect();
+    let active: Vec<_> = s.runtime().active().collect();
     assert_eq!(active.len(), 1);
-    assert_eq!(s.runtime.app().behaviours[active[0]].id, "sweepLeft");
+    assert_eq!(s.runtime().app().behaviours[active[0]].id, "sweepLeft");
 }
 
 #[test]
@@ -85,34 +85,37 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     s.activate("sweepLeft").expect("activate");
     s.run_until(secs(1.0), |_| {});
     assert!(
-        (speed(s.world.twist(robot)) - 1.0).abs() < 0.02,
+        (speed(s.world().twist(robot)) - 1.0).abs() < 0.02,
         "cruising at {:?}",
-        s.world.twist(robot)
+        s.world().twist(robot)
     );
-    let p_off = s.world.pose(robot);
+    let p_off = s.world().pose(robot);
     let t_off = s.now();
 
     s.deactivate("sweepLeft").expect("deactivate");
-    assert_eq!(s.runtime.robot(robot).expect("a robot").twist, Twist::ZERO);
+    assert_eq!(
+        s.runtime().robot(robot).expect("a robot").twist,
+        Twist::ZERO
+    );
     // The simulated motor has its zero already, before the world moves again.
-    assert_eq!(s.world.command(robot), Twist::ZERO);
-    assert_eq!(s.runtime.active().count(), 0);
+    assert_eq!(s.world().command(robot), Twist::ZERO);
+    assert_eq!(s.runtime().active().count(), 0);
 
     s.step(t_off + MAX_STEP);
-    let v = s.world.twist(robot);
+    let v = s.world().twist(robot);
     assert!(
         speed(v) < 1e-3 && v.omega.abs() < 1e-3,
         "still moving at {v:?} after one step"
     );
     let deadline = t_off + PERIOD + MAX_STEP;
     s.run_until(deadline, |_| {});
-    let v = s.world.twist(robot);
+    let v = s.world().twist(robot);
     assert!(
         speed(v) < 1e-3 && v.omega.abs() < 1e-3,
         "still moving at {v:?} at {:?}",
         s.now()
     );
-    let p_stopped = s.world.pose(robot);
+    let p_stopped = s.world().pose(robot);
     assert!(
         dist(p_off, p_stopped) < 1e-3,
         "coasted {:.4} m",
@@ -120,12 +123,12 @@ fn deactivating_a_behaviour_stops_its_robot_within_one_tick() {
     );
     // And it stays stopped.
     s.run_until(deadline + secs(1.0), |_| {});
-    assert!(dist(p_stopped, s.world.pose(robot)) < 1e-3);
+    assert!(dist(p_stopped, s.world().pose(robot)) < 1e-3);
 
     s.activate("sweepRight").expect("the robot is free again");
     s.run_until(deadline + secs(2.0), |_| {});
     assert!(
-        s.world.pose(robot).x > p_stopped.x + 0.5,
+        s.world().pose(robot).x > p_stopped.x + 0.5,
         "the second behaviour drives it right"
     );
 }

@@ -33,7 +33,7 @@ const XML: &str = r#"<application name="differential" xmlns:xsi="http://www.w3.o
 fn a_differential_robot_facing_away_turns_round_and_reaches_its_target() {
     let mut s = session(XML);
     let robot = entity(&s, "tank");
-    let start = s.world.pose(robot);
+    let start = s.world().pose(robot);
     assert!((start.theta.abs() - std::f64::consts::PI).abs() < 1e-3);
     let start_distance = dist_to(start, TARGET);
     assert!((start_distance - 10f64.sqrt()).abs() < 1e-9);
@@ -43,14 +43,14 @@ fn a_differential_robot_facing_away_turns_round_and_reaches_its_target() {
     let mut finished_at = None;
     let mut heading = start.theta;
     s.run_until(secs(20.0), |s| {
-        let p = s.world.pose(robot);
-        let v = s.world.twist(robot);
+        let p = s.world().pose(robot);
+        let v = s.world().twist(robot);
         // Velocity across the heading the step started with (the simulator sets a robot's
         // velocity from its heading before each step, then integrates): −vx·sin θ + vy·cos θ.
         worst_sideways = worst_sideways.max((-v.vx * heading.sin() + v.vy * heading.cos()).abs());
         heading = p.theta;
         closest = closest.min(dist_to(p, TARGET));
-        if finished_at.is_none() && s.runtime.behaviours()[0].state == BehaviourState::Finished {
+        if finished_at.is_none() && s.runtime().behaviours()[0].state == BehaviourState::Finished {
             finished_at = Some(p);
         }
     });
@@ -60,7 +60,7 @@ fn a_differential_robot_facing_away_turns_round_and_reaches_its_target() {
         "finished {:.3} m from the target",
         dist_to(done, TARGET)
     );
-    let end = s.world.pose(robot);
+    let end = s.world().pose(robot);
     assert!(
         dist_to(end, TARGET) < EPSILON + TOLERANCE,
         "ended {:.3} m from the target",

@@ -41,26 +41,26 @@ fn the_simulator_measures_what_an_ssl_client_tracks_and_the_robot_is_driven_by_i
     let (rover, ball, crate_) = (entity(&s, "rover"), entity(&s, "ball"), entity(&s, "crate"));
     let ssl = sensor(&s, "ssl");
     let SensorKind::Global(GlobalSource::SslVision { tracks, .. }) =
-        &s.runtime.app().sensors[ssl].kind
+        &s.runtime().app().sensors[ssl].kind
     else {
         panic!("ssl is not an SslVisionClient")
     };
     assert_eq!(tracks.len(), 3);
     // Tracked ∪ positionId ∪ fused-for, in entity order.
-    assert_eq!(s.vision.entities(ssl), [rover, ball, crate_]);
-    assert_eq!(s.vision.entities(sensor(&s, "odo")), [crate_]);
+    assert_eq!(s.vision().entities(ssl), [rover, ball, crate_]);
+    assert_eq!(s.vision().entities(sensor(&s, "odo")), [crate_]);
     s.activate("go").expect("activate");
     s.run_until(secs(4.0), |_| {});
     // 4 s at 16 ms from t = 0: 251 frames of 3 measurements each, nothing dropped.
-    assert_eq!(s.vision.delivered(ssl), 251 * 3);
+    assert_eq!(s.vision().delivered(ssl), 251 * 3);
     // The rover, seen only through the client, reached (1, 0).
     assert!(
-        dist_to(s.world.pose(rover), (1.0, 0.0)) < 0.06,
+        dist_to(s.world().pose(rover), (1.0, 0.0)) < 0.06,
         "{:?}",
-        s.world.pose(rover)
+        s.world().pose(rover)
     );
-    let ball_seen = s.runtime.observation(ball).expect("the ball is believed");
-    assert!(dist(ball_seen.pose, s.world.pose(ball)) < 0.01);
+    let ball_seen = s.runtime().observation(ball).expect("the ball is believed");
+    assert!(dist(ball_seen.pose, s.world().pose(ball)) < 0.01);
 }
 
 #[test]

@@ -76,7 +76,7 @@ impl Visits {
 }
 
 fn state(s: &easyrobots_sim::Session) -> BehaviourState {
-    s.runtime.behaviours()[0].state.clone()
+    s.runtime().behaviours()[0].state.clone()
 }
 
 /// Two laps of four corners: the true position visits 0, 1, 2, 3, 0, 1, 2, 3 — exactly that
@@ -90,14 +90,18 @@ fn state(s: &easyrobots_sim::Session) -> BehaviourState {
 fn a_two_lap_tour_visits_every_corner_in_order_twice_and_stops_on_the_last() {
     let mut s = session(&tour_xml(2, false));
     let robot = entity(&s, "rover");
-    assert_eq!(at_corner(s.world.pose(robot)), None, "starts off the tour");
+    assert_eq!(
+        at_corner(s.world().pose(robot)),
+        None,
+        "starts off the tour"
+    );
     s.activate("square").expect("activate");
     let mut visits = Visits::new();
     let mut finished_at = None;
     s.run_until(secs(30.0), |s| {
-        visits.record(s.world.pose(robot));
+        visits.record(s.world().pose(robot));
         if finished_at.is_none() && state(s) == BehaviourState::Finished {
-            finished_at = Some((s.now(), s.world.pose(robot)));
+            finished_at = Some((s.now(), s.world().pose(robot)));
         }
     });
     assert_eq!(visits.order, [0, 1, 2, 3, 0, 1, 2, 3]);
@@ -113,13 +117,13 @@ fn a_two_lap_tour_visits_every_corner_in_order_twice_and_stops_on_the_last() {
     let mut drift: f64 = 0.0;
     let end = s.now() + secs(5.0);
     s.run_until(end, |s| {
-        visits.record(s.world.pose(robot));
-        drift = drift.max(dist(s.world.pose(robot), p_done));
+        visits.record(s.world().pose(robot));
+        drift = drift.max(dist(s.world().pose(robot), p_done));
     });
     assert!(drift < 0.03, "drifted {drift:.3} m after finishing");
     assert_eq!(visits.order.len(), 8);
     assert_eq!(state(&s), BehaviourState::Finished);
-    let commanded = s.runtime.robot(robot).expect("a robot").twist;
+    let commanded = s.runtime().robot(robot).expect("a robot").twist;
     assert!(
         speed(commanded) < 1e-9 && commanded.omega.abs() < 1e-9,
         "commanded {commanded:?} after finishing"
@@ -137,7 +141,7 @@ fn a_looping_tour_keeps_going() {
     let mut visits = Visits::new();
     let mut ever_finished = false;
     s.run_until(secs(40.0), |s| {
-        visits.record(s.world.pose(robot));
+        visits.record(s.world().pose(robot));
         ever_finished |= state(s) != BehaviourState::Active;
     });
     assert!(!ever_finished, "a looping tour left the Active state");
@@ -150,5 +154,5 @@ fn a_looping_tour_keeps_going() {
     for (i, &c) in visits.order.iter().enumerate() {
         assert_eq!(c, i % 4, "visit {i} out of order: {:?}", visits.order);
     }
-    assert!(speed(s.world.twist(robot)) > 0.1, "not moving at the end");
+    assert!(speed(s.world().twist(robot)) > 0.1, "not moving at the end");
 }

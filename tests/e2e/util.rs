@@ -27,7 +27,7 @@ pub fn session(xml: &str) -> Session {
 
 /// The handle of an entity by id.
 pub fn entity(s: &Session, id: &str) -> EntityHandle {
-    s.runtime
+    s.runtime()
         .app()
         .entities
         .find(id)
@@ -36,7 +36,7 @@ pub fn entity(s: &Session, id: &str) -> EntityHandle {
 
 /// The handle of a sensor by id.
 pub fn sensor(s: &Session, id: &str) -> SensorHandle {
-    s.runtime
+    s.runtime()
         .app()
         .sensors
         .find(id)

@@ -67,22 +67,22 @@ fn a_robot_without_vision_is_stopped_in_time_and_resumes_when_vision_returns() {
     let t_cut = secs(1.0);
     s.run_until(t_cut, |_| {});
     assert!(
-        (speed(s.world.twist(robot)) - 1.0).abs() < 0.02,
+        (speed(s.world().twist(robot)) - 1.0).abs() < 0.02,
         "cruising at 1 m/s before the cut, got {:?}",
-        s.world.twist(robot)
+        s.world().twist(robot)
     );
-    assert!(!is_zero(s.runtime.robot(robot).unwrap().twist));
-    s.vision.set_drop_rate(vision, 1.0);
+    assert!(!is_zero(s.runtime().robot(robot).unwrap().twist));
+    s.vision_mut().set_drop_rate(vision, 1.0);
 
     // The first instant the robot is commanded zero.
     let deadline = t_cut + STALE_AFTER + PERIOD;
     let mut stopped_at = None;
     let mut resting_by = None;
     s.run_until(deadline + MAX_STEP, |s| {
-        if stopped_at.is_none() && is_zero(s.runtime.robot(robot).unwrap().twist) {
+        if stopped_at.is_none() && is_zero(s.runtime().robot(robot).unwrap().twist) {
             stopped_at = Some(s.now());
         }
-        if resting_by.is_none() && speed(s.world.twist(robot)) < 1e-3 {
+        if resting_by.is_none() && speed(s.world().twist(robot)) < 1e-3 {
             resting_by = Some(s.now());
         }
     });
@@ -99,28 +99,28 @@ fn a_robot_without_vision_is_stopped_in_time_and_resumes_when_vision_returns() {
     );
     let resting_by = resting_by.expect("at rest by T + staleAfter + period + one step");
     assert!(resting_by <= deadline + MAX_STEP);
-    assert!(s.runtime.robot(robot).unwrap().stale);
+    assert!(s.runtime().robot(robot).unwrap().stale);
 
     // Blind: it stays stopped.
-    let p_blind = s.world.pose(robot);
+    let p_blind = s.world().pose(robot);
     let t_back = secs(2.0);
     let mut moved = 0.0_f64;
     s.run_until(t_back, |s| {
-        assert!(is_zero(s.runtime.robot(robot).unwrap().twist));
-        moved = moved.max(dist(p_blind, s.world.pose(robot)));
+        assert!(is_zero(s.runtime().robot(robot).unwrap().twist));
+        moved = moved.max(dist(p_blind, s.world().pose(robot)));
     });
     assert!(moved < 1e-3, "moved {moved} m while blind");
 
     // Vision returns.
-    s.vision.set_drop_rate(vision, 0.0);
+    s.vision_mut().set_drop_rate(vision, 0.0);
     let command_by = t_back + VISION_PERIOD + LATENCY + PERIOD;
     let mut commanded_at = None;
     let mut moving_at = None;
     s.run_until(command_by + MAX_STEP, |s| {
-        if commanded_at.is_none() && !is_zero(s.runtime.robot(robot).unwrap().twist) {
+        if commanded_at.is_none() && !is_zero(s.runtime().robot(robot).unwrap().twist) {
             commanded_at = Some(s.now());
         }
-        if moving_at.is_none() && speed(s.world.twist(robot)) > 0.9 {
+        if moving_at.is_none() && speed(s.world().twist(robot)) > 0.9 {
             moving_at = Some(s.now());
         }
     });
@@ -132,5 +132,5 @@ fn a_robot_without_vision_is_stopped_in_time_and_resumes_when_vision_returns() {
     assert_eq!(commanded_at, ms(2032));
     let moving_at = moving_at.expect("moving again");
     assert!(moving_at <= command_by + MAX_STEP);
-    assert!(!s.runtime.robot(robot).unwrap().stale);
+    assert!(!s.runtime().robot(robot).unwrap().stale);
 }

@@ -9,4 +9,7 @@
 #![deny(missing_docs)]
 
 pub mod doraemon;
+pub mod realtime;
 pub mod ssl;
+
+pub use realtime::RealTime;

@@ -162,6 +162,25 @@ pub enum EventKind {
         /// How far ahead of its arrival it was stamped.
         ahead: Duration,
     },
+    /// A sensor's health in numbers, published by the driver for every sensor once per
+    /// [`REPORT_PERIOD`](crate::driver::REPORT_PERIOD).
+    SensorReport {
+        /// The sensor.
+        sensor: SensorHandle,
+        /// Delivering within the stale age.
+        healthy: bool,
+        /// Measurements per second since the previous report.
+        rate_hz: f64,
+        /// Age of its last measurement, if it ever delivered one.
+        age: Option<Duration>,
+        /// Measurements taken in, cumulative.
+        delivered: u64,
+        /// Measurements and datagrams dropped, cumulative: out of order, not finite, and a
+        /// network source's refused datagrams.
+        dropped: u64,
+        /// Of a network source's datagrams, those that were not its protocol, cumulative.
+        malformed: u64,
+    },
     /// This observer's queue overflowed and it missed this many events.
     Lagged {
         /// Number of events missed.

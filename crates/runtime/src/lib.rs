@@ -22,6 +22,7 @@
 //! tick wait.
 #![deny(missing_docs)]
 
+pub mod driver;
 pub mod events;
 mod sensing;
 
@@ -179,6 +180,8 @@ pub struct Runtime {
     queued: Vec<bool>,
     commands: Commands,
     snapshot: Snapshot,
+    /// Per sensor: delivered count and time of its last [`EventKind::SensorReport`].
+    reported: Vec<Option<(u64, Duration)>>,
 }
 
 impl std::fmt::Debug for Runtime {
@@ -222,6 +225,7 @@ impl Runtime {
             queued: vec![false; app.entities.len()],
             commands: Commands::new(),
             snapshot: Snapshot::new(Duration::ZERO, app.entities.len()),
+            reported: vec![None; app.sensors.len()],
             generation: Generation::fresh(),
             app,
         }
@@ -385,6 +389,18 @@ impl Runtime {
         for h in self.app.clone().behaviours.handles() {
             self.release(h, BehaviourState::Inactive);
         }
+        let app = self.app.clone();
+        for (robot, _, _) in app.robots() {
+            self.command(robot, Twist::ZERO, CommandReason::Stopped);
+        }
+        self.flush(sink);
+    }
+
+    /// Commands every robot to zero through `sink` before returning, leaving behaviours as they
+    /// are: the end of a run (the end of `--for`, Ctrl-C), after which the driver advances the
+    /// runtime no more, and reports still show what was running and what had failed. To stop
+    /// behaviours too, [`stop_all`](Runtime::stop_all).
+    pub fn halt(&mut self, sink: &mut dyn WheelSink) {
         let app = self.app.clone();
         for (robot, _, _) in app.robots() {
             self.command(robot, Twist::ZERO, CommandReason::Stopped);
@@ -849,6 +865,39 @@ impl Runtime {
         let stale_after = self.app.safety.stale_after;
         self.sensing.expire(until, stale_after, STALE_EPSILON);
         self.publish_health();
+    }
+
+    /// Publishes a sensor's [`EventKind::SensorReport`] at `now`, with the counters of the
+    /// network source that feeds it, if one does (the driver's once-a-second report).
+    pub fn publish_sensor_report(
+        &mut self,
+        sensor: SensorHandle,
+        source: Option<driver::SourceCounts>,
+        now: Duration,
+    ) {
+        let Some(stats) = self.sensing.stats(sensor) else {
+            return;
+        };
+        let slot = &mut self.reported[sensor.index()];
+        let (before, since) = slot.unwrap_or((0, Duration::ZERO));
+        *slot = Some((stats.delivered, now));
+        let span = now.saturating_sub(since).as_secs_f64();
+        let rate_hz = if span > 0.0 {
+            stats.delivered.saturating_sub(before) as f64 / span
+        } else {
+            0.0
+        };
+        let source = source.unwrap_or_default();
+        let kind = EventKind::SensorReport {
+            sensor,
+            healthy: self.sensing.healthy(sensor),
+            rate_hz,
+            age: stats.last_delivery.map(|t| now.saturating_sub(t)),
+            delivered: stats.delivered,
+            dropped: stats.out_of_order + stats.non_finite + source.dropped(),
+            malformed: source.malformed,
+        };
+        self.publish_at(now, kind);
     }
 
     fn publish_health(&mut self) {

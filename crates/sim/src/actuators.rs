@@ -22,3 +22,10 @@ impl WheelSink for Actuators<'_> {
         }
     }
 }
+
+/// The world is its own sink: the driver's plant hands it to the runtime directly.
+impl WheelSink for World {
+    fn send(&mut self, robot: EntityHandle, command: &WheelCommand, now: Duration) {
+        Actuators(self).send(robot, command, now);
+    }
+}

@@ -1,34 +1,36 @@
-//! A simulated run: the runtime driven by the built-in simulator, on simulated time.
+//! A simulated run: the runtime's driver loop with the built-in simulator as its plant.
 //!
-//! The session is the driver a hardware run will have, with the simulator in place of the
-//! network and the motors: it owns the runtime and its ports — the [`World`] behind
-//! [`Actuators`], [`Vision`] as the measurement source — and decides time. Each
-//! [`Session::step`] jumps to the next instant at which something happens — a behaviour tick,
-//! a fusion, a vision capture or delivery — capped at [`MAX_STEP`] so physics stays
-//! fine-grained; it moves the world there with the wheel speeds last sent, delivers the
-//! measurements that have arrived, and lets the runtime run whatever is due, whose commands
-//! reach the simulated actuators at once. Nothing reads the wall clock, so a run goes as fast as
-//! the machine allows and the same file and seed give the same run, byte for byte. A caller
-//! that wants real time (`--realtime`) paces these steps against the wall clock outside the
-//! session.
+//! A session is the same [`Driver`] that runs on hardware, with a [`Simulated`] plant in place
+//! of the network and the motors: the [`World`] takes the wheel speeds, [`Vision`] delivers the
+//! measurements, and the plant's clock is simulated time. When the driver waits for its next
+//! due instant, the plant jumps there — capped at [`MAX_STEP`] so physics stays fine-grained,
+//! and stopping at every vision capture, which needs the true poses — moves the world with the
+//! wheel speeds last sent and hands back the measurements that arrived on the way, each with
+//! its arrival time. Measurements that arrive before the world needs to move are handed back
+//! without moving it. Nothing reads the wall clock, so a run goes as fast as the machine allows
+//! and the same file and seed give the same run, byte for byte. A caller that wants real time
+//! (`--realtime`) paces the turns against the wall clock outside the session.
+//!
+//! Inputs from outside (a Ctrl-C handler's [`Input::Shutdown`], commands) reach the driver on
+//! the session's [`Inbox`], exactly as in a real run.
 
+use std::sync::mpsc::Receiver;
 use std::time::Duration;
 
 use easyrobots_core::model::{Application, Measurement, Simulation};
-use easyrobots_runtime::{Generation, Runtime, RuntimeError};
+use easyrobots_runtime::driver::{Command, Driver, Ended, Flow, Inbox, Input, Plant};
+use easyrobots_runtime::{Generation, Runtime, RuntimeError, WheelSink};
 
-use crate::{Actuators, Vision, World};
+use crate::{Vision, World};
 
 /// The longest physics step a session takes, even when nothing is due sooner. Robots change
 /// their commands only at behaviour ticks (16 ms by default), so steps are usually that long:
 /// the rate of common robot simulators (60 Hz).
 pub const MAX_STEP: Duration = Duration::from_millis(20);
 
-/// One application running in the built-in simulator.
-pub struct Session {
-    /// The runtime, as in a real run.
-    pub runtime: Runtime,
-    /// The simulated world: ground truth.
+/// The simulator as the driver's plant: the world, its cameras and simulated time.
+pub struct Simulated {
+    /// The simulated world: ground truth, and the robots' motors.
     pub world: World,
     /// Simulated vision feeding every measuring sensor.
     pub vision: Vision,
@@ -36,9 +38,76 @@ pub struct Session {
     pub settings: Simulation,
     /// The application generation `vision`'s handles belong to.
     generation: Generation,
-    inbox: Vec<Measurement>,
+    inbox: Receiver<Input>,
+    polled: Vec<Measurement>,
     now: Duration,
     steps: u64,
+}
+
+impl Simulated {
+    /// Physics steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Hands back what vision delivered by `t` as arrived at `t`.
+    fn poll(&mut self, t: Duration, inputs: &mut Vec<Input>) {
+        self.polled.clear();
+        self.vision.poll(&self.world, t, &mut self.polled);
+        if !self.polled.is_empty() {
+            inputs.push(Input::Measurements {
+                generation: self.generation,
+                measurements: self.polled.clone(),
+                arrived: t,
+            });
+        }
+    }
+}
+
+impl Plant for Simulated {
+    fn now(&self) -> Duration {
+        self.now
+    }
+
+    fn wait(&mut self, deadline: Duration, inputs: &mut Vec<Input>) {
+        inputs.extend(self.inbox.try_iter());
+        if !inputs.is_empty() {
+            return;
+        }
+        let world_due = loop {
+            let world_due = (self.now + MAX_STEP)
+                .min(deadline)
+                .min(self.vision.next_capture_at());
+            let delivery = self.vision.next_due();
+            if delivery >= world_due {
+                break world_due;
+            }
+            // A delivery before the world needs to move: handed back with its own arrival
+            // time, the world where it is (nothing can be commanded in between).
+            self.poll(delivery.max(self.now), inputs);
+        };
+        // Everything due now has just run, so this only guards against a source that keeps
+        // reporting the present as due.
+        let next = if world_due <= self.now {
+            self.now + Duration::from_micros(100)
+        } else {
+            world_due
+        };
+        self.world.step(next - self.now);
+        self.now = next;
+        self.steps += 1;
+        self.poll(next, inputs);
+    }
+
+    fn sink(&mut self) -> &mut dyn WheelSink {
+        &mut self.world
+    }
+}
+
+/// One application running in the built-in simulator.
+pub struct Session {
+    driver: Driver<Simulated>,
+    inbox: Inbox,
 }
 
 impl Session {
@@ -52,45 +121,117 @@ impl Session {
         let world = World::new(&app, &settings);
         let vision = Vision::new(&app, &settings);
         let runtime = Runtime::new(app);
-        let mut s = Session {
+        let (inbox, rx) = Inbox::new();
+        let plant = Simulated {
             generation: runtime.generation(),
-            runtime,
             world,
             vision,
             settings,
-            inbox: Vec::new(),
+            inbox: rx,
+            polled: Vec::new(),
             now: Duration::ZERO,
             steps: 0,
         };
-        s.deliver_at(Duration::ZERO);
+        let mut s = Session {
+            driver: Driver::new(runtime, plant),
+            inbox,
+        };
+        // What the cameras see at t = 0 is known before anything runs.
+        let mut inputs = Vec::new();
+        s.driver.plant_mut().poll(Duration::ZERO, &mut inputs);
+        for i in inputs {
+            s.driver.handle(i);
+        }
+        s.driver.settle();
         s
+    }
+
+    /// The driver loop this session runs.
+    pub fn driver(&self) -> &Driver<Simulated> {
+        &self.driver
+    }
+
+    /// The driver loop, mutably.
+    pub fn driver_mut(&mut self) -> &mut Driver<Simulated> {
+        &mut self.driver
+    }
+
+    /// The runtime, to read.
+    pub fn runtime(&self) -> &Runtime {
+        self.driver.runtime()
+    }
+
+    /// The runtime, for set-up and scripted calls between steps (a test's measurements).
+    pub fn runtime_mut(&mut self) -> &mut Runtime {
+        self.driver.runtime_mut()
+    }
+
+    /// The simulated world: ground truth.
+    pub fn world(&self) -> &World {
+        &self.driver.plant().world
+    }
+
+    /// The simulated world, mutably (a test's pushes and kicks).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.driver.plant_mut().world
+    }
+
+    /// Simulated vision.
+    pub fn vision(&self) -> &Vision {
+        &self.driver.plant().vision
+    }
+
+    /// Simulated vision, mutably (a test's outages).
+    pub fn vision_mut(&mut self) -> &mut Vision {
+        &mut self.driver.plant_mut().vision
+    }
+
+    /// The simulation settings in force.
+    pub fn settings(&self) -> &Simulation {
+        &self.driver.plant().settings
+    }
+
+    /// The inbox of this session's driver: a Ctrl-C handler's shutdown, commands.
+    pub fn inbox(&self) -> Inbox {
+        self.inbox.clone()
     }
 
     /// Simulated time.
     pub fn now(&self) -> Duration {
-        self.now
+        self.driver.now()
     }
 
     /// Physics steps taken so far.
     pub fn steps(&self) -> u64 {
-        self.steps
+        self.driver.plant().steps
     }
 
     /// Activates a behaviour ([`Runtime::activate`]); its first tick runs before the world
     /// next moves.
     pub fn activate(&mut self, id: &str) -> Result<(), RuntimeError> {
-        self.runtime.activate(id)
+        self.driver.runtime_mut().activate(id)
     }
 
     /// Deactivates a behaviour ([`Runtime::deactivate`]); its robots' motors are at zero when
     /// this returns.
     pub fn deactivate(&mut self, id: &str) -> Result<(), RuntimeError> {
-        self.runtime.deactivate(id, &mut Actuators(&mut self.world))
+        let (reply, answer) = std::sync::mpsc::channel();
+        self.driver.handle(Input::Command(Command::Deactivate {
+            id: id.to_owned(),
+            reply: Some(reply),
+        }));
+        answer.try_recv().expect("the driver answers at once")
+    }
+
+    /// Ends the run ([`Driver::halt`]): every motor is at zero when this returns, behaviours
+    /// keep their states for the report, and the session runs no more.
+    pub fn halt(&mut self) {
+        self.driver.halt();
     }
 
     /// Stops everything ([`Runtime::stop_all`]); every motor is at zero when this returns.
     pub fn stop_all(&mut self) {
-        self.runtime.stop_all(&mut Actuators(&mut self.world));
+        self.driver.stop();
     }
 
     /// Runs what is due at the current instant (the first ticks of behaviours just activated)
@@ -98,62 +239,39 @@ impl Session {
     /// its work is done. The next [`step`](Session::step) finds nothing left to run now, so a
     /// run is the same with or without this call.
     pub fn settle(&mut self) {
-        self.runtime
-            .advance(self.now, &mut Actuators(&mut self.world));
+        self.driver.settle();
     }
 
-    /// Delivers the measurements that have arrived by `t` and runs what is due; the world must
-    /// already be at `t` if anything can be captured or commanded then.
-    fn deliver_at(&mut self, t: Duration) {
-        self.inbox.clear();
-        self.vision.poll(&self.world, t, &mut self.inbox);
-        for m in self.inbox.drain(..) {
-            // Refused only if the runtime's application was replaced behind the session's
-            // back; then vision's handles address nothing of it, and dropping is right.
-            let _ = self.runtime.measure(self.generation, m, t);
-        }
-        self.runtime.advance(t, &mut Actuators(&mut self.world));
-    }
-
-    /// Advances the world to the next instant at which it matters — a behaviour tick or other
-    /// runtime work (which may command robots), a vision capture (which needs the true poses),
-    /// at most `MAX_STEP` after the last and never past `limit` — and returns the new time.
-    /// Measurements that only *arrive* in between are delivered on the way without moving the
-    /// world: nothing can be commanded then. A behaviour activated since the last step has
-    /// its first tick before the world moves.
+    /// One turn of the driver: runs what is due, then moves the world to the next instant at
+    /// which it matters — a behaviour tick or other runtime work, a vision capture, at most
+    /// [`MAX_STEP`] later and never past `limit` — or takes in a delivery that comes before
+    /// that without moving it. Returns the new time.
     pub fn step(&mut self, limit: Duration) -> Duration {
-        self.runtime
-            .advance(self.now, &mut Actuators(&mut self.world));
-        let horizon = (self.now + MAX_STEP).min(limit);
-        let next = loop {
-            let runtime_due = self.runtime.next_due().unwrap_or(Duration::MAX);
-            let world_due = horizon.min(runtime_due).min(self.vision.next_capture_at());
-            let delivery = self.vision.next_due();
-            if delivery >= world_due {
-                break world_due;
-            }
-            // Only a delivery before the world needs to move: take it in where we are.
-            self.deliver_at(delivery.max(self.runtime.now()));
-        };
-        // Everything due now has just run, so this only guards against a source that keeps
-        // reporting the present as due.
-        let next = if next <= self.now {
-            self.now + Duration::from_micros(100)
-        } else {
-            next
-        };
-        self.world.step(next - self.now);
-        self.now = next;
-        self.steps += 1;
-        self.deliver_at(next);
-        self.now
+        self.driver.turn(limit);
+        self.driver.settle();
+        self.now()
     }
 
-    /// Runs until `end`, calling `on_step` after every step.
-    pub fn run_until(&mut self, end: Duration, mut on_step: impl FnMut(&Session)) {
-        while self.now < end {
-            self.step(end);
-            on_step(self);
-        }
+    /// Runs until `end` or a shutdown on the inbox, calling `on_step` after every physics step
+    /// once that instant's work is done. The turns are [`Driver::run_until`]'s; unlike it, this
+    /// leaves the robots running at `end`, so that a run can go on in pieces; a shutdown has
+    /// sent every robot zero. End a run with [`halt`](Session::halt).
+    pub fn run_until(&mut self, end: Duration, mut on_step: impl FnMut(&Session)) -> Ended {
+        let ended = loop {
+            if self.now() >= end {
+                self.driver.settle();
+                break Ended::Time;
+            }
+            let before = self.now();
+            let flow = self.driver.turn(end);
+            if self.now() > before {
+                self.driver.settle();
+                on_step(self);
+            }
+            if flow == Flow::Shutdown {
+                break Ended::Shutdown;
+            }
+        };
+        ended
     }
 }

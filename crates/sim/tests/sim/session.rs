@@ -50,8 +50,8 @@ fn running() -> (Session, EntityHandle, EntityHandle) {
     session.activate("up").unwrap();
     session.run_until(Duration::from_millis(200), |_| {});
     // Heading 0: the body twist is the global one.
-    assert_eq!(session.world.command(a), Twist::new(-0.4, 0.0, 0.0));
-    assert_eq!(session.world.command(b), Twist::new(0.0, 0.3, 0.0));
+    assert_eq!(session.world().command(a), Twist::new(-0.4, 0.0, 0.0));
+    assert_eq!(session.world().command(b), Twist::new(0.0, 0.3, 0.0));
     (session, a, b)
 }
 
@@ -59,14 +59,14 @@ fn running() -> (Session, EntityHandle, EntityHandle) {
 fn deactivating_stops_the_simulated_motor_before_the_world_moves_again() {
     let (mut session, a, b) = running();
     session.deactivate("left").unwrap();
-    assert_eq!(session.world.command(a), Twist::ZERO);
-    assert_eq!(session.world.command(b), Twist::new(0.0, 0.3, 0.0));
+    assert_eq!(session.world().command(a), Twist::ZERO);
+    assert_eq!(session.world().command(b), Twist::new(0.0, 0.3, 0.0));
     // And it stays where it was stopped while the other drives on: 0.4 m/s for the 200 ms.
-    let stopped_at = session.world.pose(a);
+    let stopped_at = session.world().pose(a);
     session.run_until(Duration::from_millis(400), |_| {});
-    assert!((session.world.pose(a).x - stopped_at.x).abs() < 1e-6);
+    assert!((session.world().pose(a).x - stopped_at.x).abs() < 1e-6);
     assert!((stopped_at.x - -0.08).abs() < 0.01, "{stopped_at:?}");
-    assert!(session.world.pose(b).y > 1.1);
+    assert!(session.world().pose(b).y > 1.1);
     // An unknown id changes nothing and says what exists.
     assert_eq!(
         session.deactivate("down").unwrap_err().to_string(),
@@ -78,9 +78,9 @@ fn deactivating_stops_the_simulated_motor_before_the_world_moves_again() {
 fn stop_all_stops_every_simulated_motor_at_once() {
     let (mut session, a, b) = running();
     session.stop_all();
-    assert_eq!(session.world.command(a), Twist::ZERO);
-    assert_eq!(session.world.command(b), Twist::ZERO);
-    assert_eq!(session.runtime.active().count(), 0);
+    assert_eq!(session.world().command(a), Twist::ZERO);
+    assert_eq!(session.world().command(b), Twist::ZERO);
+    assert_eq!(session.runtime().active().count(), 0);
 }
 
 #[test]
@@ -93,7 +93,7 @@ fn vision_reaches_the_runtime_stamped_no_later_than_it_arrived() {
         let mut session = Session::new(s.app, None);
         session.activate("left").unwrap();
         session.run_until(Duration::from_secs(1), |_| {});
-        let stats = session.runtime.sensor_stats(camera).unwrap();
+        let stats = session.runtime().sensor_stats(camera).unwrap();
         // Period 10 ms: captures at 0, 10, …, 1000 ms of two robots, minus those still in
         // flight at the end.
         let in_flight = if latency_ms == 0 {
@@ -108,7 +108,7 @@ fn vision_reaches_the_runtime_stamped_no_later_than_it_arrived() {
         );
         assert_eq!(stats.future_stamped, 0, "latency {latency_ms} ms");
         // The belief is as old as the latency at most (plus one period between captures).
-        let age = session.now() - session.runtime.observation(a).unwrap().measured_at;
+        let age = session.now() - session.runtime().observation(a).unwrap().measured_at;
         assert!(age <= Duration::from_millis(latency_ms + 10), "{age:?}");
     }
 }
@@ -118,10 +118,10 @@ fn measurements_of_a_replaced_application_are_refused() {
     let (s, a, _) = scene(Duration::ZERO);
     let camera = s.camera;
     let mut session = Session::new(s.app.clone(), None);
-    let old = session.runtime.generation();
+    let old = session.runtime().generation();
     let (again, _, _) = scene(Duration::ZERO);
     session
-        .runtime
+        .runtime_mut()
         .replace_application(again.app, &mut easyrobots_runtime::NoSink);
     let m = Measurement {
         sensor: camera,
@@ -130,10 +130,10 @@ fn measurements_of_a_replaced_application_are_refused() {
         measured_at: Duration::ZERO,
     };
     assert!(matches!(
-        session.runtime.measure(old, m, Duration::ZERO),
+        session.runtime_mut().measure(old, m, Duration::ZERO),
         Err(RuntimeError::OtherApplication { .. })
     ));
     // The session's own vision was made for the old application too: nothing of it is taken.
     session.run_until(Duration::from_millis(100), |_| {});
-    assert!(session.runtime.observation(a).is_none());
+    assert!(session.runtime().observation(a).is_none());
 }

@@ -1,0 +1,453 @@
+//! The driver: the one loop that owns a [`Runtime`], for simulated and real time alike.
+//!
+//! A [`Driver`] holds the runtime and a [`Plant`] — what the runtime controls and where its time
+//! comes from. Each [`turn`](Driver::turn) runs what is due now, asks the plant to wait until
+//! the next due instant or the first [`Input`], whichever comes first, and takes the inputs in.
+//! Inputs are everything from outside: measurements from position sources, facade
+//! [`Command`]s (the command line now, the API later) and [`Input::Shutdown`]. They reach the
+//! driver on its inbox, a channel ([`Inbox`]); nothing else ever touches the runtime, so the
+//! control path has no locks, and a slow observer or a slow link can never hold a tick.
+//!
+//! The plant is the only thing that differs between a simulated and a real run:
+//!
+//! - the simulator's plant (`easyrobots_sim::Session`) "waits" by moving its world to the
+//!   deadline and returns the measurements its simulated cameras delivered on the way, so a
+//!   run takes as long as the computation and the same seed gives the same run;
+//! - the real-time plant (`easyrobots_io::RealTime`) blocks on the inbox until the deadline
+//!   on the wall clock, where network receivers put what they decode.
+//!
+//! Either way the loop is this one, and the sink that wheel speeds go to is the plant's.
+//! Ending — a [`Input::Shutdown`] (Ctrl-C), or the end of [`run_until`](Driver::run_until) —
+//! stops every robot through that sink before the driver lets go.
+
+use std::sync::mpsc::{Receiver, Sender};
+use std::time::Duration;
+
+use easyrobots_core::model::{Measurement, SensorHandle};
+use easyrobots_core::Pose;
+
+use crate::{BehaviourReport, Generation, Runtime, RuntimeError, SensorStats, WheelSink};
+
+/// What arrives at the driver from outside the control loop.
+#[derive(Debug)]
+pub enum Input {
+    /// Measurements a position source made for the application of `generation`, arrived at
+    /// `arrived` on the driver's clock (never later than the moment the driver takes them).
+    Measurements {
+        /// The application the source's handles belong to.
+        generation: Generation,
+        /// Capture-stamped measurements, on the driver's clock.
+        measurements: Vec<Measurement>,
+        /// When they arrived.
+        arrived: Duration,
+    },
+    /// A network source's counters: what it received and refused, cumulative.
+    Source {
+        /// The application the source's handle belongs to.
+        generation: Generation,
+        /// The sensor it feeds.
+        sensor: SensorHandle,
+        /// Its counters now.
+        counts: SourceCounts,
+    },
+    /// A request to the controller facade.
+    Command(Command),
+    /// Send every robot zero and end the run (Ctrl-C, a closing API, a test).
+    Shutdown,
+}
+
+/// Where the answer to a [`Command`] goes: the asker keeps the other end. An asker that went
+/// away is no error; its answer is dropped.
+pub type Reply<T> = Sender<T>;
+
+/// A request to the controller facade, the seed's `Controller` (SPEC §10).
+#[derive(Debug)]
+pub enum Command {
+    /// [`Runtime::activate`].
+    Activate {
+        /// The behaviour's id.
+        id: String,
+        /// Its result.
+        reply: Option<Reply<Result<(), RuntimeError>>>,
+    },
+    /// [`Runtime::deactivate`]: its robots get zero at once.
+    Deactivate {
+        /// The behaviour's id.
+        id: String,
+        /// Its result.
+        reply: Option<Reply<Result<(), RuntimeError>>>,
+    },
+    /// [`Runtime::stop_all`]: every behaviour off, every robot at zero.
+    StopAll {
+        /// Acknowledged once done.
+        reply: Option<Reply<()>>,
+    },
+    /// [`Runtime::push_pose`], measured when the driver takes it in.
+    PushPose {
+        /// A plain (or bare global) sensor's id.
+        sensor: String,
+        /// The entity's id.
+        entity: String,
+        /// The pose.
+        pose: Pose,
+        /// Its result.
+        reply: Option<Reply<Result<(), RuntimeError>>>,
+    },
+    /// A snapshot of sensors and behaviours, for status lines and the API.
+    Status {
+        /// Where the snapshot goes.
+        reply: Reply<Status>,
+    },
+}
+
+/// The counters of a network position source (a vision receiver): what it received, and what
+/// it dropped and why. Cumulative since the source started.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SourceCounts {
+    /// Datagrams received.
+    pub datagrams: u64,
+    /// Datagrams refused as not the protocol: truncated, garbage, oversized.
+    pub malformed: u64,
+    /// Datagrams that decoded but cannot be true: NaN, huge coordinates, unknown robot
+    /// numbers, capture times far from the present.
+    pub absurd: u64,
+    /// Detections of objects no `<track>` names.
+    pub untracked: u64,
+    /// Times the sender's clock was found to have jumped and its mapping was started afresh.
+    pub clock_resets: u64,
+}
+
+impl SourceCounts {
+    /// Datagrams dropped, for whatever reason.
+    pub fn dropped(&self) -> u64 {
+        self.malformed + self.absurd
+    }
+}
+
+/// One sensor's health, as the status line and the API show it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorStatus {
+    /// Its id.
+    pub id: String,
+    /// Delivering within the stale age.
+    pub healthy: bool,
+    /// What the runtime took in (measurements).
+    pub stats: SensorStats,
+    /// A network source's counters (datagrams), if it is fed by one.
+    pub source: Option<SourceCounts>,
+    /// Age of its last measurement at the snapshot's instant.
+    pub age: Option<Duration>,
+}
+
+/// A snapshot of the running application, taken on the control thread.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Status {
+    /// The driver's time.
+    pub now: Duration,
+    /// Every sensor, in declaration order.
+    pub sensors: Vec<SensorStatus>,
+    /// Every behaviour, in declaration order.
+    pub behaviours: Vec<BehaviourReport>,
+}
+
+/// The sending side of a driver's inbox: clone it for every source of inputs.
+#[derive(Debug, Clone)]
+pub struct Inbox(Sender<Input>);
+
+impl Inbox {
+    /// A new inbox and its receiving end, which the plant keeps.
+    pub fn new() -> (Inbox, Receiver<Input>) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        (Inbox(tx), rx)
+    }
+
+    /// Puts an input in; false once the driver is gone (a source should stop then).
+    pub fn send(&self, input: Input) -> bool {
+        self.0.send(input).is_ok()
+    }
+
+    /// Sends a command and waits for its answer; `None` if the driver ended first.
+    pub fn ask<T>(&self, command: impl FnOnce(Reply<T>) -> Command) -> Option<T> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        if !self.send(Input::Command(command(tx))) {
+            return None;
+        }
+        rx.recv().ok()
+    }
+}
+
+/// What the runtime drives, and where its time comes from.
+pub trait Plant {
+    /// The plant's clock.
+    fn now(&self) -> Duration;
+
+    /// Waits until `deadline` or the first input, whichever comes first, moving the plant's
+    /// clock, and appends the inputs that arrived meanwhile to `inputs`, in arrival order. A
+    /// plant may return earlier than `deadline` with no input (a simulated world moves in
+    /// bounded steps) but never later.
+    fn wait(&mut self, deadline: Duration, inputs: &mut Vec<Input>);
+
+    /// Where wheel speeds go.
+    fn sink(&mut self) -> &mut dyn WheelSink;
+}
+
+/// Whether the run goes on after a turn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Go on.
+    Continue,
+    /// A [`Input::Shutdown`] was taken: every robot is stopped.
+    Shutdown,
+}
+
+/// How a [`run_until`](Driver::run_until) ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// The end time was reached.
+    Time,
+    /// A [`Input::Shutdown`] arrived first.
+    Shutdown,
+}
+
+/// How often the driver publishes every sensor's report on the event stream.
+pub const REPORT_PERIOD: Duration = Duration::from_secs(1);
+
+/// The control loop: the runtime's owner.
+pub struct Driver<P: Plant> {
+    runtime: Runtime,
+    plant: P,
+    inputs: Vec<Input>,
+    sources: Vec<Option<SourceCounts>>,
+    next_report: Duration,
+    shut_down: bool,
+}
+
+impl<P: Plant> std::fmt::Debug for Driver<P> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Driver")
+            .field("runtime", &self.runtime)
+            .field("now", &self.plant.now())
+            .finish()
+    }
+}
+
+impl<P: Plant> Driver<P> {
+    /// A driver of `runtime` on `plant`.
+    pub fn new(runtime: Runtime, plant: P) -> Driver<P> {
+        let sensors = runtime.app().sensors.len();
+        Driver {
+            runtime,
+            plant,
+            inputs: Vec::new(),
+            sources: vec![None; sensors],
+            next_report: REPORT_PERIOD,
+            shut_down: false,
+        }
+    }
+
+    /// The runtime, to read between turns.
+    pub fn runtime(&self) -> &Runtime {
+        &self.runtime
+    }
+
+    /// The runtime, for the owner's own set-up between turns (subscribing observers). Requests
+    /// that command robots go through [`handle`](Driver::handle), which has the sink.
+    pub fn runtime_mut(&mut self) -> &mut Runtime {
+        &mut self.runtime
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The plant, mutably (a simulation's scripted pushes).
+    pub fn plant_mut(&mut self) -> &mut P {
+        &mut self.plant
+    }
+
+    /// The driver's time: the plant's clock.
+    pub fn now(&self) -> Duration {
+        self.plant.now()
+    }
+
+    /// Whether a [`Input::Shutdown`] has been taken.
+    pub fn is_shut_down(&self) -> bool {
+        self.shut_down
+    }
+
+    /// Runs what is due at the current instant without waiting.
+    pub fn settle(&mut self) {
+        let now = self.plant.now();
+        self.runtime.advance(now, self.plant.sink());
+        self.report(now);
+    }
+
+    /// One turn of the loop: runs what is due now, waits for the next due instant (at most
+    /// until `limit`) or the first input, and takes the inputs in. The work they make due is
+    /// done at the next turn's start, or by [`settle`](Driver::settle).
+    pub fn turn(&mut self, limit: Duration) -> Flow {
+        if self.shut_down {
+            return Flow::Shutdown;
+        }
+        self.settle();
+        let deadline = self.runtime.next_due().unwrap_or(Duration::MAX).min(limit);
+        let mut inputs = std::mem::take(&mut self.inputs);
+        self.plant.wait(deadline, &mut inputs);
+        let mut flow = Flow::Continue;
+        for input in inputs.drain(..) {
+            if self.handle(input) == Flow::Shutdown {
+                flow = Flow::Shutdown;
+            }
+        }
+        self.inputs = inputs;
+        flow
+    }
+
+    /// Runs until the plant's clock reaches `end` or a shutdown arrives, calling `on_turn`
+    /// after every turn in which the clock moved, once that instant's work is done; then stops
+    /// every robot.
+    pub fn run_until(&mut self, end: Duration, mut on_turn: impl FnMut(&Self)) -> Ended {
+        let ended = loop {
+            if self.plant.now() >= end {
+                self.settle();
+                break Ended::Time;
+            }
+            let before = self.plant.now();
+            let flow = self.turn(end);
+            if self.plant.now() > before {
+                self.settle();
+                on_turn(self);
+            }
+            if flow == Flow::Shutdown {
+                break Ended::Shutdown;
+            }
+        };
+        self.halt();
+        ended
+    }
+
+    /// Stops every robot and deactivates every behaviour ([`Runtime::stop_all`]); every motor
+    /// has been sent zero when this returns.
+    pub fn stop(&mut self) {
+        self.runtime.stop_all(self.plant.sink());
+    }
+
+    /// Ends the run: every robot is sent zero ([`Runtime::halt`]), behaviours keep their
+    /// states for the report, and nothing runs any more (every later turn is a shutdown).
+    pub fn halt(&mut self) {
+        self.shut_down = true;
+        self.runtime.halt(self.plant.sink());
+    }
+
+    /// Takes one input in, now. A [`Input::Shutdown`] stops every robot.
+    pub fn handle(&mut self, input: Input) -> Flow {
+        let now = self.plant.now();
+        match input {
+            Input::Measurements {
+                generation,
+                measurements,
+                arrived,
+            } => {
+                let arrived = arrived.min(now);
+                for m in measurements {
+                    // Refused only when made for a replaced application: then its handles
+                    // address nothing of the running one, and dropping is right.
+                    let _ = self.runtime.measure(generation, m, arrived);
+                }
+            }
+            Input::Source {
+                generation,
+                sensor,
+                counts,
+            } => {
+                if generation == self.runtime.generation() {
+                    if let Some(slot) = self.sources.get_mut(sensor.index()) {
+                        *slot = Some(counts);
+                    }
+                }
+            }
+            Input::Command(command) => self.command(command, now),
+            Input::Shutdown => {
+                self.halt();
+                return Flow::Shutdown;
+            }
+        }
+        Flow::Continue
+    }
+
+    fn command(&mut self, command: Command, now: Duration) {
+        fn answer<T>(reply: Option<Reply<T>>, value: T) {
+            if let Some(r) = reply {
+                let _ = r.send(value);
+            }
+        }
+        match command {
+            Command::Activate { id, reply } => {
+                let r = self.runtime.activate(&id);
+                answer(reply, r);
+            }
+            Command::Deactivate { id, reply } => {
+                let r = self.runtime.deactivate(&id, self.plant.sink());
+                answer(reply, r);
+            }
+            Command::StopAll { reply } => {
+                self.stop();
+                answer(reply, ());
+            }
+            Command::PushPose {
+                sensor,
+                entity,
+                pose,
+                reply,
+            } => {
+                let r = self.runtime.push_pose(&sensor, &entity, pose, now);
+                answer(reply, r);
+            }
+            Command::Status { reply } => {
+                let _ = reply.send(self.status());
+            }
+        }
+    }
+
+    /// A snapshot of every sensor and behaviour now.
+    pub fn status(&self) -> Status {
+        let now = self.plant.now().max(self.runtime.now());
+        let app = self.runtime.app();
+        let sensors = app
+            .sensors
+            .iter()
+            .map(|(h, s)| {
+                let stats = self.runtime.sensor_stats(h).unwrap_or_default();
+                SensorStatus {
+                    id: s.id.clone(),
+                    healthy: self.runtime.sensor_healthy(h),
+                    stats,
+                    source: self.sources.get(h.index()).copied().flatten(),
+                    age: stats.last_delivery.map(|t| now.saturating_sub(t)),
+                }
+            })
+            .collect();
+        Status {
+            now,
+            sensors,
+            behaviours: self.runtime.behaviours(),
+        }
+    }
+
+    /// Publishes every sensor's report once per [`REPORT_PERIOD`] of driver time, riding on
+    /// whatever turn comes first after the boundary, so reports never add a wake-up.
+    fn report(&mut self, now: Duration) {
+        if now < self.next_report {
+            return;
+        }
+        while self.next_report <= now {
+            self.next_report += REPORT_PERIOD;
+        }
+        let app = self.runtime.app().clone();
+        for (h, _) in app.sensors.iter() {
+            let source = self.sources.get(h.index()).copied().flatten();
+            self.runtime.publish_sensor_report(h, source, now);
+        }
+    }
+}

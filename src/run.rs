@@ -1,0 +1,281 @@
+//! `easyrobots run`: an application on the wall clock, fed by the network vision its file
+//! declares (docs/cli.md, docs/ARCHITECTURE.md "Threads").
+//!
+//! The main thread becomes the control thread: it owns the driver, which owns the runtime.
+//! Each network sensor gets a receiver thread that decodes datagrams and puts measurements on
+//! the driver's inbox; Ctrl-C (or SIGTERM) puts a shutdown there; on a terminal, a status
+//! thread asks the driver for a snapshot four times a second and redraws one line. Actuators
+//! come with the next release: wheel speeds are computed and go nowhere, and `run` says so once
+//! per controller.
+
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use easyrobots::{report, trace};
+use easyrobots_core::kinematics::WheelCommand;
+use easyrobots_core::model::{Application, EntityHandle, GlobalSource, SensorKind};
+use easyrobots_core::text;
+use easyrobots_io::net::{self, LocalClock};
+use easyrobots_io::RealTime;
+use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, SourceCounts};
+use easyrobots_runtime::{BehaviourState, Runtime, WheelSink};
+
+use crate::{create_parent, load, start_behaviours, Failure};
+
+/// How often the status line is redrawn.
+const STATUS_EVERY: Duration = Duration::from_millis(250);
+
+/// Where `run` sends wheel speeds until actuators exist: nowhere. Counted, for the summary.
+struct Unrouted(Arc<AtomicU64>);
+
+impl WheelSink for Unrouted {
+    fn send(&mut self, _: EntityHandle, _: &WheelCommand, _: Duration) {
+        self.0.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
+/// Says, once per controller, that its robots' wheel speeds go nowhere yet, and which sensors
+/// nothing feeds in a real run.
+fn notes(app: &Application) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (h, c) in app.controllers.iter() {
+        let robots: Vec<&str> = app
+            .robots()
+            .filter(|(_, _, r)| r.physical.as_ref().is_some_and(|p| p.controller() == h))
+            .map(|(_, e, _)| e.id.as_str())
+            .collect();
+        notes.push(format!(
+            "controller {:?} is not implemented yet: the wheel speeds of {} are computed and sent nowhere",
+            report::short(&c.id),
+            if robots.is_empty() {
+                "its robots".to_owned()
+            } else {
+                text::list(robots.iter().map(|r| report::short(r)), 8)
+            }
+        ));
+    }
+    let loose: Vec<&str> = app
+        .robots()
+        .filter(|(_, _, r)| r.physical.is_none())
+        .map(|(_, e, _)| e.id.as_str())
+        .collect();
+    if !loose.is_empty() {
+        notes.push(format!(
+            "{} no physicalRobot: {} wheel speeds are computed and sent nowhere",
+            if loose.len() == 1 {
+                format!("robot {:?} has", report::short(loose[0]))
+            } else {
+                format!(
+                    "robots {} have",
+                    text::list(loose.iter().map(|r| format!("{:?}", report::short(r))), 8)
+                )
+            },
+            if loose.len() == 1 { "its" } else { "their" }
+        ));
+    }
+    for (_, s) in app.sensors.iter() {
+        let fed = match &s.kind {
+            SensorKind::Plain | SensorKind::Global(GlobalSource::Bare) => false,
+            _ => true,
+        };
+        if !fed {
+            notes.push(format!(
+                "sensor {:?} has no network source, so nothing feeds it in a real run",
+                report::short(&s.id)
+            ));
+        }
+    }
+    notes
+}
+
+/// Starts one receiver per network sensor, each putting what it decodes on the inbox.
+fn receivers(
+    runtime: &Runtime,
+    clock: LocalClock,
+    inbox: &Inbox,
+) -> Result<Vec<net::Receiver>, Failure> {
+    let generation = runtime.generation();
+    let mut out = Vec::new();
+    for (h, s) in runtime.app().sensors.iter() {
+        let SensorKind::Global(source) = &s.kind else {
+            continue;
+        };
+        if matches!(source, GlobalSource::Bare) {
+            continue;
+        }
+        let inbox = inbox.clone();
+        let deliver = Box::new(move |d: net::Delivery| {
+            let counts = SourceCounts {
+                datagrams: d.stats.datagrams,
+                malformed: d.stats.malformed,
+                absurd: d.stats.absurd,
+                untracked: d.stats.untracked,
+                clock_resets: d.stats.clock_resets,
+            };
+            let counted = inbox.send(Input::Source {
+                generation,
+                sensor: d.sensor,
+                counts,
+            });
+            if d.measurements.is_empty() {
+                return counted;
+            }
+            inbox.send(Input::Measurements {
+                generation,
+                measurements: d.measurements,
+                arrived: d.arrived,
+            })
+        });
+        let r = net::spawn(h, source, clock, deliver).map_err(|e| {
+            Failure::io(format!(
+                "sensor {:?} cannot listen: {e}",
+                report::short(&s.id)
+            ))
+        })?;
+        out.push(r);
+    }
+    Ok(out)
+}
+
+/// Redraws the status line until `done`, asking the driver for a snapshot each time.
+fn status_thread(
+    app: Arc<Application>,
+    inbox: Inbox,
+    done: Arc<AtomicBool>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut before = None;
+        while !done.load(Ordering::Relaxed) {
+            std::thread::sleep(STATUS_EVERY);
+            let Some(now) = inbox.ask(|reply| Command::Status { reply }) else {
+                break;
+            };
+            let width = terminal_width().saturating_sub(1).max(20);
+            let line = report::status_line(&app, &now, before.as_ref(), width);
+            let mut err = std::io::stderr().lock();
+            let _ = write!(err, "\r\x1b[2K{line}");
+            let _ = err.flush();
+            before = Some(now);
+        }
+        let _ = write!(std::io::stderr(), "\r\x1b[2K");
+    })
+}
+
+/// The terminal's width from `COLUMNS`, or 100.
+fn terminal_width() -> usize {
+    std::env::var("COLUMNS")
+        .ok()
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(100)
+}
+
+/// `easyrobots run FILE`.
+pub fn run(
+    file: &Path,
+    activate: &[String],
+    duration: Option<Duration>,
+    trace_path: Option<&Path>,
+) -> Result<(), Failure> {
+    let loaded = load(file)?;
+    crate::check_ids(&loaded.app, activate)?;
+    let trace_out = match trace_path {
+        Some(p) => {
+            create_parent(p)?;
+            let f = std::fs::File::create(p)
+                .map_err(|e| Failure::io(format!("cannot create {}: {e}", p.display())))?;
+            Some(std::io::BufWriter::new(f))
+        }
+        None => None,
+    };
+    for n in notes(&loaded.app) {
+        eprintln!("note: {n}");
+    }
+    let clock = LocalClock::new();
+    let (inbox, rx) = Inbox::new();
+    let runtime = Runtime::new(loaded.app);
+    let app = runtime.app().clone();
+    // Receivers before anything runs: a port in use is an error before a robot moves.
+    let receivers = receivers(&runtime, clock, &inbox)?;
+    {
+        let inbox = inbox.clone();
+        ctrlc::set_handler(move || {
+            inbox.send(Input::Shutdown);
+        })
+        .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
+    }
+    let sent = Arc::new(AtomicU64::new(0));
+    let plant = RealTime::new(
+        clock.instant(Duration::ZERO),
+        inbox.clone(),
+        rx,
+        Unrouted(sent.clone()),
+    );
+    let mut driver = Driver::new(runtime, plant);
+    start_behaviours(&app, activate, |id| driver.runtime_mut().activate(id))?;
+    driver.settle();
+    let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, driver.runtime_mut()));
+    let mut io_error = None;
+    if let Some(out) = trace_out.as_mut() {
+        if let Err(e) = out.frame(driver.runtime(), None) {
+            io_error.get_or_insert(e);
+        }
+    }
+    let done = Arc::new(AtomicBool::new(false));
+    let status_thread = std::io::stderr()
+        .is_terminal()
+        .then(|| status_thread(app.clone(), inbox.clone(), done.clone()));
+    let end = duration.unwrap_or(Duration::MAX);
+    let ended = driver.run_until(end, |d| {
+        if let Some(out) = trace_out.as_mut() {
+            if let Err(e) = out.frame(d.runtime(), None) {
+                io_error.get_or_insert(e);
+            }
+        }
+    });
+    // Every robot has been sent zero; now the threads around the driver end. Dropping the
+    // driver drops its inbox, so a status request still queued there is answered with `None`.
+    let status = driver.status();
+    done.store(true, Ordering::Relaxed);
+    drop(receivers);
+    drop(driver);
+    if let Some(t) = status_thread {
+        let _ = t.join();
+    }
+    if let Some(mut out) = trace_out {
+        if let Err(e) = out.flush() {
+            io_error.get_or_insert(e);
+        }
+    }
+    if let Some(e) = io_error {
+        return Err(Failure::io(format!("writing the trace: {e}")));
+    }
+    print!(
+        "{}",
+        report::run_summary(
+            &app,
+            &status,
+            status.now,
+            ended == Ended::Shutdown,
+            sent.load(Ordering::Relaxed)
+        )
+    );
+    std::io::stdout().flush().ok();
+    let failed: Vec<String> = status
+        .behaviours
+        .iter()
+        .filter(|b| matches!(b.state, BehaviourState::Failed(_)))
+        .map(|b| report::short(&b.id).into_owned())
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::failed(format!(
+            "{} failed: {}",
+            text::plural(failed.len(), "behaviour"),
+            text::list(failed.iter().map(|id| format!("{id:?}")), 8)
+        )))
+    }
+}
