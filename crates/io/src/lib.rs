@@ -1,12 +1,19 @@
-//! EasyRobots' network I/O. For now only the pure decoders of the vision wire formats: each
-//! works on one datagram's bytes and returns checked detections in metres and radians, or a
-//! typed error; none opens a socket, starts a thread or reads a clock. The receivers that feed
-//! them from UDP, and map the sender's clock onto ours, come with the real-time driver.
+//! EasyRobots' network I/O: the vision wire formats and the receivers that read them off UDP.
 //!
+//! Pure, with time passed in (no socket, thread or clock):
 //! - [`ssl`]: SSL-Vision `SSL_WrapperPacket` (protobuf), the primary network vision input, and
 //!   the merge of several cameras' frames.
 //! - [`doraemon`]: Doraemon's ASCII datagrams, with the grammar docs/protocols.md defines.
+//! - [`clock`]: a sender's clock mapped onto ours.
+//! - [`feed`]: one datagram to measurements of entities on our clock, with counters.
+//!
+//! At the edge: [`net`], one receiver thread per network sensor, from a socket to a closure.
 #![deny(missing_docs)]
 
+pub mod clock;
 pub mod doraemon;
+pub mod feed;
+pub mod net;
 pub mod ssl;
+
+pub use net::{spawn, Delivery, LocalClock, Receiver, SourceStats};

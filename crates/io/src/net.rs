@@ -1,0 +1,401 @@
+//! The network vision receivers: one thread per network sensor, from a UDP socket to the
+//! driver.
+//!
+//! [`spawn`] opens the sensor's socket ([`bind`]) and starts a thread that reads datagrams,
+//! dates each with the shared [`LocalClock`] the moment it is read, hands it to the sensor's
+//! feed ([`crate::feed`]), and passes what came out to a closure as a [`Delivery`]. The driver's
+//! closure puts it on the control thread's channel; the receiver never touches the runtime.
+//! Dropping the [`Receiver`] stops the thread and joins it.
+
+use crate::feed::{DoraemonFeed, SslFeed};
+use crate::ssl::FieldSize;
+use easyrobots_core::model::{Endpoint, GlobalSource, Measurement, SensorHandle};
+use socket2::{Domain, Protocol, SockAddr, Socket, Type};
+use std::io;
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long a receive waits before the thread looks at its stop flag again: the bound on how
+/// long dropping a [`Receiver`] takes.
+pub const READ_TIMEOUT: Duration = Duration::from_millis(50);
+/// Shortest interval between two deliveries that carry only counters (no measurement).
+pub const COUNTERS_EVERY: Duration = Duration::from_millis(100);
+/// The receive buffer asked for: 4 MB holds several seconds of a busy SSL-Vision setup, so a
+/// control thread that is briefly late loses nothing. The system may grant less
+/// (`net.core.rmem_max` on Linux); that is not an error.
+pub const RECEIVE_BUFFER_BYTES: usize = 4 << 20;
+/// Larger than any UDP payload (65 527 bytes over IPv6), so no datagram is cut short: one that
+/// is too long for a decoder reaches it whole and is refused as oversized.
+const BUFFER_BYTES: usize = 65_536;
+
+/// The clock shared by the driver and every receiver: time since the driver started.
+#[derive(Clone, Copy, Debug)]
+pub struct LocalClock {
+    start: Instant,
+}
+
+impl LocalClock {
+    /// A clock that reads zero now.
+    pub fn new() -> Self {
+        LocalClock {
+            start: Instant::now(),
+        }
+    }
+
+    /// Time since the clock started.
+    pub fn now(&self) -> Duration {
+        self.start.elapsed()
+    }
+
+    /// The local time of `instant` (zero for one before the start).
+    pub fn at(&self, instant: Instant) -> Duration {
+        instant.saturating_duration_since(self.start)
+    }
+
+    /// The instant at local time `local`, for sleeping until it.
+    pub fn instant(&self, local: Duration) -> Instant {
+        self.start + local
+    }
+}
+
+impl Default for LocalClock {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Counters of one receiver, cumulative since it started.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SourceStats {
+    /// Datagrams read, whatever became of them.
+    pub datagrams: u64,
+    /// Datagrams the decoder refused as unreadable: truncated, garbage, oversized, a required
+    /// field missing.
+    pub malformed: u64,
+    /// Datagrams that decoded but cannot be true: NaN, huge coordinates or speeds, robot ids
+    /// above 15, a camera id above [`crate::feed::MAX_CAMERA_ID`], a capture time more than 1 s
+    /// after the send time or more than 1 s before the arrival (after mapping).
+    pub absurd: u64,
+    /// Detections (not datagrams) of objects no `<track>` names.
+    pub untracked: u64,
+    /// Robot detections without an orientation, of a robot whose heading was never seen, so
+    /// not delivered (SSL-Vision only).
+    pub headless: u64,
+    /// How often a sender's clock jumped and its offset estimate restarted (SSL-Vision only).
+    pub clock_resets: u64,
+    /// When the last datagram arrived, local time.
+    pub last_datagram: Option<Duration>,
+}
+
+/// What a receiver hands the driver for one datagram, or for a batch of refused ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Delivery {
+    /// The sensor it is for.
+    pub sensor: SensorHandle,
+    /// The datagram's measurements, dated by capture on the local clock. Empty in a delivery
+    /// that carries only counters (at most every [`COUNTERS_EVERY`]) or a new field size.
+    pub measurements: Vec<Measurement>,
+    /// When the last datagram it accounts for arrived, local time.
+    pub arrived: Duration,
+    /// The receiver's counters, including this datagram.
+    pub stats: SourceStats,
+    /// The field size of the latest geometry packet, once one came (SSL-Vision only).
+    pub field: Option<FieldSize>,
+}
+
+/// A running receiver thread; dropping it stops the thread and joins it.
+#[derive(Debug)]
+pub struct Receiver {
+    local_addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    shared: Arc<Mutex<Shared>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+#[derive(Debug, Default, Clone, Copy)]
+struct Shared {
+    stats: SourceStats,
+    field: Option<FieldSize>,
+}
+
+impl Receiver {
+    /// The address the socket is bound to (the group and port, for a multicast endpoint).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local_addr
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> SourceStats {
+        self.shared().stats
+    }
+
+    /// The field size of the latest geometry packet, once one came (SSL-Vision only).
+    pub fn field(&self) -> Option<FieldSize> {
+        self.shared().field
+    }
+
+    /// True once the thread has ended (its closure returned false).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(|t| t.is_finished())
+    }
+
+    fn shared(&self) -> Shared {
+        *self.shared.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
+impl Drop for Receiver {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            // A closure that panicked has already ended the thread; nothing is left to stop.
+            let _ = t.join();
+        }
+    }
+}
+
+/// Opens the socket for `sensor`'s `source` and starts its thread.
+///
+/// `deliver` runs on the receiver thread: for each datagram that yields measurements or a new
+/// field size, and, at most every [`COUNTERS_EVERY`], with no measurements when only refused
+/// or empty datagrams came since the last delivery (so the driver can publish the counters).
+/// When it returns false (the driver is gone) the thread ends. A bare source has no socket:
+/// `InvalidInput`.
+pub fn spawn(
+    sensor: SensorHandle,
+    source: &GlobalSource,
+    clock: LocalClock,
+    deliver: Box<dyn FnMut(Delivery) -> bool + Send>,
+) -> io::Result<Receiver> {
+    let (endpoint, feed) = match source {
+        GlobalSource::Bare => {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "a bare GlobalPositionSensor has no network endpoint to listen on",
+            ))
+        }
+        GlobalSource::SslVision { endpoint, tracks } => {
+            (endpoint, Feed::Ssl(SslFeed::new(sensor, tracks)))
+        }
+        GlobalSource::Doraemon { endpoint, tracks } => {
+            (endpoint, Feed::Doraemon(DoraemonFeed::new(sensor, tracks)))
+        }
+    };
+    let socket = bind(endpoint)?;
+    let local_addr = socket.local_addr()?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let shared = Arc::new(Mutex::new(Shared::default()));
+    let thread = std::thread::Builder::new()
+        .name(format!("vision {endpoint}"))
+        .spawn({
+            let (stop, shared) = (stop.clone(), shared.clone());
+            move || run(socket, sensor, feed, clock, deliver, &stop, &shared)
+        })?;
+    Ok(Receiver {
+        local_addr,
+        stop,
+        shared,
+        thread: Some(thread),
+    })
+}
+
+enum Feed {
+    Ssl(SslFeed),
+    Doraemon(DoraemonFeed),
+}
+
+impl Feed {
+    fn datagram(&mut self, bytes: &[u8], arrived: Duration) -> Vec<Measurement> {
+        match self {
+            Feed::Ssl(f) => f.datagram(bytes, arrived),
+            Feed::Doraemon(f) => f.datagram(bytes, arrived),
+        }
+    }
+
+    fn shared(&self) -> Shared {
+        match self {
+            Feed::Ssl(f) => Shared {
+                stats: f.stats(),
+                field: f.field(),
+            },
+            Feed::Doraemon(f) => Shared {
+                stats: f.stats(),
+                field: None,
+            },
+        }
+    }
+}
+
+fn run(
+    socket: UdpSocket,
+    sensor: SensorHandle,
+    mut feed: Feed,
+    clock: LocalClock,
+    mut deliver: Box<dyn FnMut(Delivery) -> bool + Send>,
+    stop: &AtomicBool,
+    shared: &Mutex<Shared>,
+) {
+    let mut buf = vec![0u8; BUFFER_BYTES];
+    // What the driver last heard, and when.
+    let mut told = Shared::default();
+    let mut told_at: Option<Duration> = None;
+    while !stop.load(Ordering::Relaxed) {
+        let measurements = match socket.recv(&mut buf) {
+            Ok(n) => {
+                let arrived = clock.now();
+                feed.datagram(&buf[..n], arrived)
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                Vec::new()
+            }
+            // E.g. an ICMP "port unreachable" that Windows reports on a later receive: nothing
+            // to do but go on, without spinning if it repeats.
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(10));
+                Vec::new()
+            }
+        };
+        let now = feed.shared();
+        *shared.lock().unwrap_or_else(PoisonError::into_inner) = now;
+        let due = measurements.is_empty()
+            && now.stats != told.stats
+            && told_at.is_none_or(|t| clock.now().saturating_sub(t) >= COUNTERS_EVERY);
+        if measurements.is_empty() && now.field == told.field && !due {
+            continue;
+        }
+        let delivery = Delivery {
+            sensor,
+            measurements,
+            arrived: now.stats.last_datagram.unwrap_or_default(),
+            stats: now.stats,
+            field: now.field,
+        };
+        told = now;
+        told_at = Some(clock.now());
+        if !deliver(delivery) {
+            return;
+        }
+    }
+}
+
+/// Opens and binds the UDP socket of `endpoint`, with a read timeout of [`READ_TIMEOUT`].
+///
+/// - An IPv4 multicast group: `SO_REUSEADDR` (and `SO_REUSEPORT` on Unix), so several programs
+///   on one machine can listen to the same group; bound to the group's address and port on Unix
+///   (only that group's datagrams arrive), to `0.0.0.0` elsewhere; the group joined on the
+///   endpoint's `interface`, or on the system's default one, and also on loopback (127.0.0.1),
+///   so that a sender on this machine (the simulator as a vision server, a test) is heard
+///   whatever interface it sends on. Should the default interface have no route for multicast
+///   (a machine without a network) the loopback join alone is kept; a given `interface` that
+///   cannot join is an error.
+/// - IPv6 multicast: refused (`Unsupported`) for now.
+/// - Any other address (unicast, `0.0.0.0`, `::`): bound as it is, without address reuse, so
+///   another program holding the port is an error rather than a silent split of the datagrams.
+///
+/// A receive buffer of [`RECEIVE_BUFFER_BYTES`] is asked for. Every error names the endpoint:
+/// "cannot bind 0.0.0.0:10100: address in use (another program listens on it)".
+pub fn bind(endpoint: &Endpoint) -> io::Result<UdpSocket> {
+    let addr = SocketAddr::new(endpoint.address, endpoint.port);
+    let fail = |what: String| {
+        move |e: io::Error| io::Error::new(e.kind(), format!("{what}: {}", explain(&e)))
+    };
+    let socket = Socket::new(Domain::for_address(addr), Type::DGRAM, Some(Protocol::UDP))
+        .map_err(fail(format!("cannot open a UDP socket for {addr}")))?;
+    // Less than asked for is still a working socket.
+    let _ = socket.set_recv_buffer_size(RECEIVE_BUFFER_BYTES);
+    match endpoint.address {
+        IpAddr::V4(group) if group.is_multicast() => {
+            socket
+                .set_reuse_address(true)
+                .map_err(fail(format!("cannot share {addr}")))?;
+            #[cfg(all(
+                unix,
+                not(any(target_os = "solaris", target_os = "illumos", target_os = "cygwin"))
+            ))]
+            socket
+                .set_reuse_port(true)
+                .map_err(fail(format!("cannot share {addr}")))?;
+            let local = if cfg!(unix) {
+                group
+            } else {
+                Ipv4Addr::UNSPECIFIED
+            };
+            socket
+                .bind(&SockAddr::from(SocketAddr::new(
+                    local.into(),
+                    endpoint.port,
+                )))
+                .map_err(fail(format!("cannot bind {addr}")))?;
+            join(&socket, group, endpoint.interface, addr)?;
+        }
+        IpAddr::V6(group) if group.is_multicast() => {
+            return Err(io::Error::new(
+                io::ErrorKind::Unsupported,
+                format!(
+                    "cannot listen on {addr}: IPv6 multicast groups are not supported yet; give an \
+                     IPv4 group or an IPv6 unicast address"
+                ),
+            ));
+        }
+        _ => socket
+            .bind(&SockAddr::from(addr))
+            .map_err(fail(format!("cannot bind {addr}")))?,
+    }
+    socket
+        .set_read_timeout(Some(READ_TIMEOUT))
+        .map_err(fail(format!("cannot set a read timeout on {addr}")))?;
+    Ok(socket.into())
+}
+
+fn join(
+    socket: &Socket,
+    group: Ipv4Addr,
+    interface: Option<Ipv4Addr>,
+    addr: SocketAddr,
+) -> io::Result<()> {
+    let on = interface.unwrap_or(Ipv4Addr::UNSPECIFIED);
+    let main = socket.join_multicast_v4(&group, &on);
+    // Joining loopback twice (it is the interface given, or the default one) fails with "address
+    // in use": the group is joined there either way.
+    let looped = if on == Ipv4Addr::LOCALHOST {
+        Ok(())
+    } else {
+        socket.join_multicast_v4(&group, &Ipv4Addr::LOCALHOST)
+    };
+    match (main, looped) {
+        (Ok(()), _) => Ok(()),
+        (Err(_), Ok(())) if interface.is_none() => Ok(()),
+        (Err(e), _) => {
+            let on = match interface {
+                Some(i) => format!("on interface {i}"),
+                None => "on the default interface".to_owned(),
+            };
+            Err(io::Error::new(
+                e.kind(),
+                format!("cannot join multicast group {addr} {on}: {}", explain(&e)),
+            ))
+        }
+    }
+}
+
+/// The system's message, with what it usually means for a vision socket.
+fn explain(e: &io::Error) -> String {
+    match e.kind() {
+        io::ErrorKind::AddrInUse => "address in use (another program listens on it)".to_owned(),
+        io::ErrorKind::AddrNotAvailable => {
+            "address not available (no local interface has this address)".to_owned()
+        }
+        io::ErrorKind::PermissionDenied => {
+            "permission denied (ports below 1024 need privileges)".to_owned()
+        }
+        _ => e.to_string(),
+    }
+}
