@@ -106,7 +106,7 @@ fn receivers(
         if matches!(source, GlobalSource::Bare) {
             continue;
         }
-        let inbox = inbox.clone();
+        let to_driver = inbox.clone();
         let deliver = Box::new(move |d: net::Delivery| {
             let counts = SourceCounts {
                 datagrams: d.stats.datagrams,
@@ -115,7 +115,7 @@ fn receivers(
                 untracked: d.stats.untracked,
                 clock_resets: d.stats.clock_resets,
             };
-            let counted = inbox.send(Input::Source {
+            let counted = to_driver.send(Input::Source {
                 generation,
                 sensor: d.sensor,
                 counts,
@@ -123,7 +123,7 @@ fn receivers(
             if d.measurements.is_empty() {
                 return counted;
             }
-            inbox.send(Input::Measurements {
+            to_driver.send(Input::Measurements {
                 generation,
                 measurements: d.measurements,
                 arrived: d.arrived,
@@ -135,6 +135,28 @@ fn receivers(
                 report::short(&s.id)
             ))
         })?;
+        // Counters from the start, so a source that never hears anything says "0 datagrams".
+        inbox.send(Input::Source {
+            generation,
+            sensor: h,
+            counts: SourceCounts::default(),
+        });
+        let endpoint = source.endpoint().copied();
+        if let Some(e) = endpoint {
+            let how = if e.is_multicast() {
+                match e.interface {
+                    Some(i) => format!(" (multicast, joined on {i} and loopback)"),
+                    None => " (multicast, joined on the default interface and loopback)".to_owned(),
+                }
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "listening: sensor {:?} on {}{how}",
+                report::short(&s.id),
+                r.local_addr()
+            );
+        }
         out.push(r);
     }
     Ok(out)
@@ -228,13 +250,17 @@ pub fn run(
         .is_terminal()
         .then(|| status_thread(app.clone(), inbox.clone(), done.clone()));
     let end = duration.unwrap_or(Duration::MAX);
-    let ended = driver.run_until(end, |d| {
+    // The trace is flushed after every line: a real run's trace can be followed as it grows.
+    let mut frame = |runtime: &Runtime, io_error: &mut Option<std::io::Error>| {
         if let Some(out) = trace_out.as_mut() {
-            if let Err(e) = out.frame(d.runtime(), None) {
+            if let Err(e) = out.frame(runtime, None).and_then(|()| out.flush()) {
                 io_error.get_or_insert(e);
             }
         }
-    });
+    };
+    let ended = driver.run_until(end, |d| frame(d.runtime(), &mut io_error));
+    // The last line shows what the robots were left with: zero, sent by `run_until`.
+    frame(driver.runtime(), &mut io_error);
     // Every robot has been sent zero; now the threads around the driver end. Dropping the
     // driver drops its inbox, so a status request still queued there is answered with `None`.
     let status = driver.status();

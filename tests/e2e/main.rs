@@ -10,6 +10,7 @@ mod differential;
 mod examples;
 mod plots;
 mod readme;
+mod run;
 mod ssl_vision;
 mod tour;
 mod util;

@@ -1,0 +1,393 @@
+//! `easyrobots run` on the wall clock, fed over a real loopback socket with SSL-Vision
+//! datagrams assembled byte by byte here (no code shared with the crate's decoder or encoder),
+//! stopped with a real SIGINT.
+
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+use crate::util::{root, TempFile};
+
+/// Bounds every wait for the child; generous, since a debug build on a loaded 2-core machine
+/// can be slow to start. Never an assertion about speed.
+const PATIENCE: Duration = Duration::from_secs(60);
+
+/// A minimal protobuf writer: varint keys, fixed32 floats, fixed64 doubles, nested messages.
+#[derive(Default, Clone)]
+struct Pb(Vec<u8>);
+
+impl Pb {
+    fn varint(&mut self, mut v: u64) {
+        while v >= 0x80 {
+            self.0.push(v as u8 | 0x80);
+            v >>= 7;
+        }
+        self.0.push(v as u8);
+    }
+    fn key(mut self, field: u64, wire: u64) -> Pb {
+        self.varint(field << 3 | wire);
+        self
+    }
+    fn uint(self, field: u64, v: u64) -> Pb {
+        let mut m = self.key(field, 0);
+        m.varint(v);
+        m
+    }
+    fn float(self, field: u64, v: f32) -> Pb {
+        let mut m = self.key(field, 5);
+        m.0.extend_from_slice(&v.to_le_bytes());
+        m
+    }
+    fn double(self, field: u64, v: f64) -> Pb {
+        let mut m = self.key(field, 1);
+        m.0.extend_from_slice(&v.to_le_bytes());
+        m
+    }
+    fn msg(self, field: u64, inner: &Pb) -> Pb {
+        let mut m = self.key(field, 2);
+        m.varint(inner.0.len() as u64);
+        m.0.extend_from_slice(&inner.0);
+        m
+    }
+}
+
+/// `SSL_DetectionRobot` (confidence 1, robot_id 2, x 3, y 4, orientation 5, pixel_x 6, pixel_y 7).
+fn robot(id: u64, x_mm: f32, y_mm: f32, theta: f32) -> Pb {
+    Pb::default()
+        .float(1, 0.9)
+        .uint(2, id)
+        .float(3, x_mm)
+        .float(4, y_mm)
+        .float(5, theta)
+        .float(6, 100.0)
+        .float(7, 100.0)
+}
+
+/// `SSL_DetectionBall` (confidence 1, x 3, y 4, pixel_x 6, pixel_y 7).
+fn ball(x_mm: f32, y_mm: f32) -> Pb {
+    Pb::default()
+        .float(1, 0.8)
+        .float(3, x_mm)
+        .float(4, y_mm)
+        .float(6, 1.0)
+        .float(7, 1.0)
+}
+
+/// A sender clock three hours ahead of anything of ours (Unix time, as SSL-Vision sends).
+const SENDER_EPOCH_S: f64 = 1_765_000_000.0 + 3.0 * 3600.0;
+
+/// `SSL_WrapperPacket{detection: SSL_DetectionFrame}` (frame_number 1, t_capture 2, t_sent 3,
+/// camera_id 4, balls 5, robots_yellow 6, robots_blue 7) of camera 0.
+fn frame(n: u64, balls: &[Pb], yellow: &[Pb], blue: &[Pb]) -> Vec<u8> {
+    let t = SENDER_EPOCH_S + n as f64 * 0.016;
+    let mut f = Pb::default()
+        .uint(1, n)
+        .double(2, t)
+        .double(3, t + 0.002)
+        .uint(4, 0);
+    for b in balls {
+        f = f.msg(5, b);
+    }
+    for r in yellow {
+        f = f.msg(6, r);
+    }
+    for r in blue {
+        f = f.msg(7, r);
+    }
+    Pb::default().msg(1, &f).0
+}
+
+/// A free UDP port on 127.0.0.1 (bound and released; the child binds it again).
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .expect("a free port")
+        .port()
+}
+
+/// A chase whose vision is an `SslVisionClient` on `127.0.0.1:port`: blue 3 is the striker.
+fn chase(port: u16, track_ball: bool) -> String {
+    let ball_track = if track_ball {
+        r#"<track entity="ball" ball="true" />"#
+    } else {
+        ""
+    };
+    format!(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" staleAfter="2s" commandTimeout="2s">
+  <sensor xsi:type="SslVisionClient" id="vision" period="16ms" address="127.0.0.1" port="{port}">
+    <track entity="striker" team="blue" robot="3" />
+    {ball_track}
+  </sensor>
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="OmnidirectionalRobot" id="striker" positionId="vision">
+    <maxspeed>1</maxspeed><maxspeed>1</maxspeed><maxspeed>2</maxspeed>
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="PotentialFieldsStrategy" id="chase" period="16ms">
+    <controlledRobot>striker</controlledRobot>
+    <referencedEntity>ball</referencedEntity>
+    <field xsi:type="FieldCircle" minWidth="0.1" maxWidth="20" powStart="-1" powEnd="-1">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+</application>
+"#
+    )
+}
+
+/// A running `easyrobots run`, its stderr read line by line on a thread.
+struct Run {
+    child: Child,
+    stderr: Receiver<String>,
+    trace: TempFile,
+    _file: TempFile,
+}
+
+impl Run {
+    /// Starts `run FILE --trace T` and waits for its "listening" line.
+    fn start(name: &str, xml: &str) -> Run {
+        let file = TempFile::with(&format!("{name}.xml"), xml);
+        let trace = TempFile::new(&format!("{name}.jsonl"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+            .args(["run".as_ref(), file.path().as_os_str()])
+            .args(["--trace".as_ref(), trace.path().as_os_str()])
+            .current_dir(root())
+            .env("NO_COLOR", "1")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start easyrobots run");
+        let (tx, rx) = std::sync::mpsc::channel();
+        let err = child.stderr.take().expect("piped stderr");
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let run = Run {
+            child,
+            stderr: rx,
+            trace,
+            _file: file,
+        };
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            match run
+                .stderr
+                .recv_timeout(deadline.saturating_duration_since(Instant::now()))
+            {
+                Ok(line) if line.starts_with("listening: ") => return run,
+                Ok(_) => {}
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => {
+                    panic!("`easyrobots run` never said it was listening")
+                }
+            }
+        }
+    }
+
+    /// The trace's lines so far.
+    fn lines(&self) -> Vec<Value> {
+        read_lines(self.trace.path())
+    }
+
+    /// Sends `datagram` to `port` every 16 ms until the trace satisfies `done`.
+    fn feed_until(
+        &self,
+        port: u16,
+        datagram: impl Fn(u64) -> Vec<u8>,
+        done: impl Fn(&[Value]) -> bool,
+    ) {
+        let socket = UdpSocket::bind("127.0.0.1:0").expect("a sending socket");
+        let deadline = Instant::now() + PATIENCE;
+        let mut n = 0;
+        while !done(&self.lines()) {
+            assert!(
+                Instant::now() < deadline,
+                "the trace never showed what was sent"
+            );
+            socket
+                .send_to(&datagram(n), ("127.0.0.1", port))
+                .expect("send a datagram");
+            n += 1;
+            std::thread::sleep(Duration::from_millis(16));
+        }
+    }
+
+    /// Sends SIGINT, as Ctrl-C does, and waits for the exit: (status, stdout, stderr).
+    fn interrupt(self) -> (Option<i32>, String, String, Vec<Value>) {
+        let Run {
+            child,
+            stderr,
+            trace,
+            _file,
+        } = self;
+        let pid = child.id().to_string();
+        let sent = Command::new("kill").args(["-INT", &pid]).status();
+        assert!(sent.is_ok_and(|s| s.success()), "kill -INT {pid} failed");
+        let out = child.wait_with_output().expect("wait for easyrobots run");
+        // The reader thread ends with the child's stderr.
+        let stderr: Vec<String> = stderr.iter().collect();
+        let lines = read_lines(trace.path());
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            stderr.join("\n"),
+            lines,
+        )
+    }
+}
+
+fn read_lines(path: &Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    // The last line may be half written while the run goes on: only whole lines count.
+    text.split_inclusive('\n')
+        .filter(|l| l.ends_with('\n'))
+        .map(|l| serde_json::from_str(l).expect("a trace line is JSON"))
+        .collect()
+}
+
+fn commanded(line: &Value, robot: &str) -> [f64; 3] {
+    let c = &line["commanded"][robot];
+    [0, 1, 2].map(|i| c[i].as_f64().expect("a number"))
+}
+
+#[test]
+fn run_believes_ssl_vision_drives_towards_the_ball_and_stops_the_robot_on_ctrl_c() {
+    let port = free_port();
+    let run = Run::start("run-ctrl-c", &chase(port, true));
+    // The striker at (-1, 0) m facing +x, the ball at (1, 0.5) m: in millimetres on the wire.
+    let datagram = |n| {
+        frame(
+            n,
+            &[ball(1000.0, 500.0)],
+            &[],
+            &[robot(3, -1000.0, 0.0, 0.0)],
+        )
+    };
+    let moving = |lines: &[Value]| {
+        lines.iter().any(|l| {
+            l["commanded"]["striker"][0]
+                .as_f64()
+                .is_some_and(|v| v != 0.0)
+        })
+    };
+    run.feed_until(port, datagram, moving);
+    let (status, stdout, stderr, lines) = run.interrupt();
+    assert_eq!(status, Some(0), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(stdout.contains("stopped by Ctrl-C"), "{stdout}");
+    // Millimetres to metres, exactly (1000 and 500 are exact in f32), and the ball's heading 0.
+    let believed = lines
+        .iter()
+        .find(|l| l["believed"]["ball"].is_array() && l["believed"]["striker"].is_array())
+        .expect("a line that believes both");
+    assert_eq!(
+        believed["believed"]["ball"],
+        serde_json::json!([1.0, 0.5, 0.0])
+    );
+    assert_eq!(
+        believed["believed"]["striker"],
+        serde_json::json!([-1.0, 0.0, 0.0])
+    );
+    assert!(!believed.as_object().unwrap().contains_key("truth"));
+    // Driven straight at the ball: direction atan2(0.5, 2) in the global frame.
+    let driving = lines
+        .iter()
+        .map(|l| commanded(l, "striker"))
+        .find(|c| c[0] != 0.0)
+        .expect("a command towards the ball");
+    let heading = driving[1].atan2(driving[0]);
+    let towards = 0.5f64.atan2(2.0);
+    assert!(
+        (heading - towards).abs() < 1e-6,
+        "drove at {heading} rad, the ball is at {towards} rad"
+    );
+    // The last line is the robot as the run left it: sent zero.
+    let last = lines.last().expect("a trace");
+    assert_eq!(commanded(last, "striker"), [0.0; 3], "{last}");
+}
+
+#[test]
+fn run_drops_and_counts_bad_datagrams_and_takes_the_good_ones_around_them() {
+    let port = free_port();
+    // Only the robot is tracked: the ball and yellow robot 5 are untracked detections.
+    let run = Run::start("run-bad", &chase(port, false));
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let send = |bytes: &[u8]| {
+        socket.send_to(bytes, ("127.0.0.1", port)).unwrap();
+    };
+    let good = |n, x: f32| frame(n, &[], &[], &[robot(3, x, 250.0, 0.5)]);
+    send(&good(0, 100.0));
+    let valid = good(1, 999.0);
+    send(b"hello, robots");
+    send(&valid[..valid.len() - 3]); // truncated
+    send(&[0xff; 40]); // garbage
+                       // Well formed but absurd: x is NaN.
+    send(&frame(2, &[], &[], &[robot(3, f32::NAN, 0.0, 0.0)]));
+    // The second good one, with an untracked yellow robot and an untracked ball beside it.
+    let last = frame(
+        3,
+        &[ball(0.0, 0.0)],
+        &[robot(5, 10.0, 10.0, 0.0)],
+        &[robot(3, 2000.0, -250.0, 1.0)],
+    );
+    let seen = |lines: &[Value]| {
+        lines
+            .iter()
+            .any(|l| l["believed"]["striker"][0].as_f64() == Some(2.0))
+    };
+    let deadline = Instant::now() + PATIENCE;
+    send(&last);
+    while !seen(&run.lines()) {
+        assert!(
+            Instant::now() < deadline,
+            "the last good datagram never arrived"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (status, stdout, stderr, _) = run.interrupt();
+    assert_eq!(status, Some(0), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("vision"))
+        .unwrap_or_else(|| panic!("no vision line in:\n{stdout}"));
+    // 6 datagrams: 2 good, 3 unreadable, 1 absurd; 2 untracked detections in the last one.
+    for part in [
+        "2 measurements",
+        "4 dropped",
+        "3 malformed",
+        "6 datagrams",
+        "1 absurd",
+        "2 untracked",
+    ] {
+        assert!(line.contains(part), "{part:?} missing from {line:?}");
+    }
+}
+
+#[test]
+fn run_with_its_port_taken_says_which_sensor_and_address_and_exits_2() {
+    let taken = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let file = TempFile::with("run-taken.xml", &chase(port, true));
+    let out = crate::util::easyrobots([
+        "run".as_ref(),
+        file.path().as_os_str(),
+        "--for".as_ref(),
+        "1s".as_ref(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("sensor \"vision\" cannot listen"),
+        "{stderr}"
+    );
+    assert!(stderr.contains(&format!("127.0.0.1:{port}")), "{stderr}");
+}
