@@ -257,7 +257,7 @@ impl Session {
     /// leaves the robots running at `end`, so that a run can go on in pieces; a shutdown has
     /// sent every robot zero. End a run with [`halt`](Session::halt).
     pub fn run_until(&mut self, end: Duration, mut on_step: impl FnMut(&Session)) -> Ended {
-        let ended = loop {
+        loop {
             if self.now() >= end {
                 self.driver.settle();
                 break Ended::Time;
@@ -271,7 +271,6 @@ impl Session {
             if flow == Flow::Shutdown {
                 break Ended::Shutdown;
             }
-        };
-        ended
+        }
     }
 }
