@@ -476,7 +476,7 @@ fn sim(
     let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, session.runtime_mut()));
     if let Some(out) = trace_out.as_mut() {
         let truth = |h| session.world().pose(h).to_array();
-        out.frame(&session.runtime(), Some(&truth))
+        out.frame(session.runtime(), Some(&truth))
             .map_err(|e| Failure::io(format!("writing the trace: {e}")))?;
     }
     let mut tracks = report::Tracks::new(&app, session.world());
@@ -495,7 +495,7 @@ fn sim(
         tracks.record(s.world());
         if let Some(out) = trace_out.as_mut() {
             let truth = |h| s.world().pose(h).to_array();
-            if let Err(e) = out.frame(&s.runtime(), Some(&truth)) {
+            if let Err(e) = out.frame(s.runtime(), Some(&truth)) {
                 io_error.get_or_insert(e);
             }
         }

@@ -77,10 +77,10 @@ fn notes(app: &Application) -> Vec<String> {
         ));
     }
     for (_, s) in app.sensors.iter() {
-        let fed = match &s.kind {
-            SensorKind::Plain | SensorKind::Global(GlobalSource::Bare) => false,
-            _ => true,
-        };
+        let fed = !matches!(
+            s.kind,
+            SensorKind::Plain | SensorKind::Global(GlobalSource::Bare)
+        );
         if !fed {
             notes.push(format!(
                 "sensor {:?} has no network source, so nothing feeds it in a real run",

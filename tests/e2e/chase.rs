@@ -120,7 +120,7 @@ pub fn run_chase(xml: &str, world_xml: Option<&str>, seconds: f64) -> ChaseRun {
         // The simulator moves the robot by the forward kinematics of the drive its World was
         // built with; build it from the true robot while the runtime keeps the declaration.
         let truth = app(truth);
-        *s.world_mut() = easyrobots_sim::World::new(&truth, &s.settings());
+        *s.world_mut() = easyrobots_sim::World::new(&truth, s.settings());
     }
     let robot = entity(&s, "striker");
     let ball = entity(&s, "ball");
