@@ -347,3 +347,50 @@ fn doraemon_refusals_are_counted_by_kind() {
     let s = f.stats();
     assert_eq!((s.datagrams, s.absurd, s.malformed), (4, 2, 2));
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        /// Whatever the bytes, a feed never panics, every datagram is counted once, and
+        /// nothing it delivers is dated after its arrival or more than 1 s before it.
+        #[test]
+        fn any_datagrams_are_counted_once_and_dated_within_a_second(
+            datagrams in proptest::collection::vec(proptest::collection::vec(any::<u8>(), 0..120), 1..20),
+            step_ms in 0u64..50,
+        ) {
+            let mut ssl = feed();
+            let mut dor = doraemon_feed();
+            for (i, bytes) in datagrams.iter().enumerate() {
+                let arrived = ms(1000 + step_ms * i as u64);
+                for m in ssl.datagram(bytes, arrived).into_iter().chain(dor.datagram(bytes, arrived)) {
+                    prop_assert!(m.measured_at <= arrived);
+                    prop_assert!(arrived - m.measured_at <= Duration::from_secs(1));
+                }
+            }
+            for s in [ssl.stats(), dor.stats()] {
+                prop_assert_eq!(s.datagrams, datagrams.len() as u64);
+                prop_assert!(s.malformed + s.absurd <= s.datagrams);
+            }
+        }
+
+        /// Any pair of sender times (finite, not negative, as the decoder lets through) maps to
+        /// an instant within 1 s before the arrival, or is refused.
+        #[test]
+        fn any_sender_times_map_within_a_second_or_are_refused(
+            times in proptest::collection::vec((0.0f64..1e10, 0.0f64..2.0, 0u64..100), 1..50),
+        ) {
+            let mut c = ClockMap::new();
+            let mut arrived = ms(10);
+            for (t_sent, back, step) in times {
+                arrived += ms(step);
+                if let Ok(at) = c.map(t_sent - back, t_sent, arrived) {
+                    prop_assert!(at <= arrived && arrived - at <= Duration::from_secs(1));
+                }
+            }
+        }
+    }
+}

@@ -13,12 +13,6 @@ fn frame(now: Duration, x_mm: f32) -> Frame {
     f
 }
 
-/// Waits for the delivery that accounts for `n` datagrams: a measurement's, or the counters'
-/// one that follows refused datagrams within 100 ms.
-fn counted(l: &Listening, n: u64) -> Delivery {
-    l.until(|d| d.stats.datagrams >= n)
-}
-
 #[test]
 fn ssl_garbage_interleaved_with_valid_frames_is_counted_and_blocks_nothing() {
     let l = listen(&ssl_source(endpoint("127.0.0.1", free_port("127.0.0.1"))));
