@@ -92,3 +92,50 @@ fn a_closure_that_returns_false_ends_the_thread() {
         Err(mpsc::RecvTimeoutError::Disconnected)
     );
 }
+
+/// A multicast group joined on a given interface: loopback works, an address no interface has
+/// is an error naming the group and the interface.
+#[test]
+fn a_given_multicast_interface_is_used_or_named_in_the_error() {
+    let port = free_port("0.0.0.0");
+    let on = |interface: &str| Endpoint {
+        interface: Some(interface.parse().unwrap()),
+        ..endpoint("224.5.23.2", port)
+    };
+    let l = try_listen(&ssl_source(on("127.0.0.1")))
+        .unwrap_or_else(|e| panic!("this machine refuses to join 224.5.23.2 on loopback: {e}"));
+    let err = try_listen(&ssl_source(on("192.0.2.77"))).err().unwrap();
+    assert!(
+        err.to_string().starts_with(&format!(
+            "cannot join multicast group 224.5.23.2:{port} on interface 192.0.2.77: "
+        )),
+        "{err}"
+    );
+    drop(l);
+}
+
+/// `is_finished` tells the driver a receiver whose closure gave up; the wait is bounded.
+#[test]
+fn is_finished_reports_a_thread_that_ended() {
+    let port = free_port("127.0.0.1");
+    let r = easyrobots_io::spawn(
+        SENSOR,
+        &ssl_source(endpoint("127.0.0.1", port)),
+        LocalClock::new(),
+        Box::new(|_| false),
+    )
+    .unwrap();
+    assert!(!r.is_finished());
+    let mut f = crate::wire::Frame::new(0, 0.0, 0.0);
+    f.balls.push(crate::wire::ball(0.5, 0.0, 0.0));
+    sender(r.local_addr())
+        .send_to(&f.datagram(), r.local_addr())
+        .unwrap();
+    for _ in 0..500 {
+        if r.is_finished() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("the thread still runs 5 s after its closure returned false");
+}
