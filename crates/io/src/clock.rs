@@ -11,17 +11,24 @@
 //! window is the offset plus the smallest delay of the window (on a LAN, tens of microseconds).
 //! The capture time is then `t_capture + offset`, never later than the arrival. The window
 //! slides, so a drifting clock is followed (100 ppm moves the offset by 0.1 ms within one
-//! window); a jump is noticed as a sample that disagrees with the estimate by more than
-//! [`JUMP`] and restarts the estimate. docs/protocols.md describes the same in prose.
+//! window). It spans [`WINDOW`] of the *sender's* time: when our receiver stalls and then reads
+//! a backlog of datagrams at once, the backlog spans the sender's time it took to build up, and
+//! the samples from before the stall still bound the offset. A jump is noticed as a sample that
+//! disagrees with the estimate by more than [`JUMP`] and restarts the estimate.
+//! docs/protocols.md describes the same in prose.
 
 use std::collections::VecDeque;
 use std::time::Duration;
 use thiserror::Error;
 
-/// How much local time the offset estimate looks back over.
+/// How much of the sender's time the offset estimate looks back over.
 pub const WINDOW: Duration = Duration::from_secs(1);
 /// A sample this far from the estimate means the sender's clock was set: restart.
 pub const JUMP: f64 = 0.5;
+/// How long (local time) samples must stay far above the estimate before they are believed:
+/// a backlog read at once after a stall looks late too, but all of it arrives within
+/// microseconds, while a sender's clock set back stays behind.
+pub const CONFIRM: Duration = Duration::from_millis(100);
 /// A frame captured this long before it arrived (after mapping) is refused as stale.
 pub const MAX_AGE: Duration = Duration::from_secs(1);
 /// A frame whose `t_capture` is more than this many seconds after its `t_sent` is refused.
@@ -49,12 +56,13 @@ pub enum ClockError {
 /// The offset between one sender's clock and ours, estimated from the frames it sends.
 #[derive(Debug, Clone, Default)]
 pub struct ClockMap {
-    /// `(arrived, arrived − t_sent)`, offsets increasing from front to back: the front is the
+    /// `(t_sent, arrived − t_sent)`, offsets increasing from front to back: the front is the
     /// window's minimum (a monotonic queue, so each sample costs O(1) amortised).
-    samples: VecDeque<(Duration, f64)>,
-    /// A sample far above the estimate, kept until the next one says whether the sender's
-    /// clock went back (both high) or that one datagram was merely late.
-    suspect: Option<f64>,
+    samples: VecDeque<(f64, f64)>,
+    /// The latest `t_sent` seen since the last restart: the window ends there.
+    newest_sent: f64,
+    /// Samples far above the estimate: since when (local) they keep coming, and the smallest.
+    suspect: Option<(Duration, f64)>,
     resets: u64,
 }
 
@@ -80,8 +88,8 @@ impl ClockMap {
     /// A sample below the estimate by more than [`JUMP`] (the sender's clock went forward, or
     /// ours back) restarts the estimate at once: a datagram cannot arrive before it was sent.
     /// One above it by more than [`JUMP`] may be a datagram that was merely late, so it is
-    /// mapped with the current estimate, and the estimate restarts only when the next sample
-    /// agrees with it (the sender's clock went back).
+    /// mapped with the current estimate, and the estimate restarts only when such samples keep
+    /// coming, and no ordinary one, for [`CONFIRM`] (the sender's clock went back).
     pub fn map(
         &mut self,
         t_capture_s: f64,
@@ -95,14 +103,19 @@ impl ClockMap {
         }
         let sample = arrived.as_secs_f64() - t_sent_s;
         match self.offset_s() {
-            Some(est) if sample < est - JUMP => self.restart(arrived, &[sample]),
-            Some(est) if sample > est + JUMP => match self.suspect.take() {
-                Some(s) if (sample - s).abs() <= JUMP => self.restart(arrived, &[s, sample]),
-                _ => self.suspect = Some(sample),
-            },
+            Some(est) if sample < est - JUMP => self.restart(t_sent_s, sample),
+            Some(est) if sample > est + JUMP => {
+                let (since, low) = *self.suspect.get_or_insert((arrived, sample));
+                let low = low.min(sample);
+                if arrived.saturating_sub(since) >= CONFIRM {
+                    self.restart(t_sent_s, low);
+                } else {
+                    self.suspect = Some((since, low));
+                }
+            }
             _ => {
                 self.suspect = None;
-                self.push(arrived, sample);
+                self.push(t_sent_s, sample);
             }
         }
         let local_s = t_capture_s + self.offset_s().unwrap_or(sample);
@@ -119,23 +132,27 @@ impl ClockMap {
             .min(arrived))
     }
 
-    fn restart(&mut self, arrived: Duration, samples: &[f64]) {
+    fn restart(&mut self, t_sent_s: f64, sample: f64) {
         self.samples.clear();
         self.suspect = None;
+        self.newest_sent = t_sent_s;
         self.resets += 1;
-        for &s in samples {
-            self.push(arrived, s);
-        }
+        self.push(t_sent_s, sample);
     }
 
-    fn push(&mut self, arrived: Duration, sample: f64) {
+    fn push(&mut self, t_sent_s: f64, sample: f64) {
+        if self.samples.is_empty() || t_sent_s > self.newest_sent {
+            self.newest_sent = t_sent_s;
+        }
         while self.samples.back().is_some_and(|&(_, o)| o >= sample) {
             self.samples.pop_back();
         }
-        self.samples.push_back((arrived, sample));
-        let oldest = arrived.saturating_sub(WINDOW);
-        while self.samples.len() > MAX_SAMPLES
-            || self.samples.front().is_some_and(|&(at, _)| at < oldest)
+        self.samples.push_back((t_sent_s, sample));
+        let oldest = self.newest_sent - WINDOW.as_secs_f64();
+        // The sample just pushed is never dropped: the window is never empty.
+        while self.samples.len() > 1
+            && (self.samples.len() > MAX_SAMPLES
+                || self.samples.front().is_some_and(|&(t, _)| t < oldest))
         {
             self.samples.pop_front();
         }
@@ -213,27 +230,59 @@ mod tests {
         assert_eq!(c.resets(), 1);
     }
 
-    /// The sender's clock is set 1 h back: the first far-high sample is taken for a late
-    /// datagram and mapped with the old estimate (so it is stale and refused); the second
-    /// confirms the jump and restarts the estimate.
+    /// The sender's clock is set 1 h back: samples far above the estimate are taken for late
+    /// datagrams and mapped with the old estimate (so they are stale and refused) until they
+    /// have kept coming for 100 ms; then the estimate restarts.
     #[test]
-    fn a_backward_jump_needs_a_second_sample() {
+    fn a_backward_jump_is_believed_after_100_ms() {
         let mut c = ClockMap::new();
         c.map(3599.99, 3600.0, ms(1000)).unwrap(); // offset −3599 s
-        let first = c.map(0.01, 0.02, ms(1016));
-        // Old offset: capture = 0.01 − 3599 s, 3600.006 s before the arrival.
-        let Err(ClockError::Stale { age }) = first else {
-            panic!("{first:?}")
-        };
-        assert!(
-            close(age, Duration::from_secs_f64(3600.006), 1.0),
-            "{age:?}"
-        );
-        assert_eq!(c.resets(), 0);
-        let second = c.map(0.026, 0.036, ms(1032)).unwrap();
-        // New offset: min(1.016 − 0.02, 1.032 − 0.036) = 0.996 s; capture 0.026 + 0.996.
-        assert!(close(second, ms(1022), 1.0), "{second:?}");
+                                                   // From local 1.016 s on, the sender reads local − 1.0 s (offset +1 s), every 16 ms.
+        for i in 0..7u64 {
+            let local = 1016 + 16 * i;
+            let t = local as f64 / 1000.0 - 1.0;
+            let got = c.map(t - 0.01, t, ms(local));
+            // Old offset: capture = t − 0.01 − 3599 s, an hour before the arrival.
+            let Err(ClockError::Stale { age }) = got else {
+                panic!("frame {i}: {got:?}")
+            };
+            assert!(close(age, Duration::from_secs_f64(3600.01), 1.0), "{age:?}");
+            assert_eq!(c.resets(), 0);
+        }
+        // 1.128 s: 112 ms after the first far-high sample.
+        let got = c.map(0.118, 0.128, ms(1128)).unwrap();
+        assert!(close(got, ms(1118), 1.0), "{got:?}");
         assert_eq!(c.resets(), 1);
+    }
+
+    /// Our receiver stalls for 0.7 s, then reads the 42 frames sent meanwhile at once: each is
+    /// dated by its true capture (plus the 1 ms the estimate cannot tell from offset), the
+    /// earliest (far above the estimate) included, and nothing restarts.
+    #[test]
+    fn a_backlog_read_at_once_keeps_its_capture_times() {
+        let mut c = ClockMap::new();
+        // Sender = local + 500 s; 1 ms of delay; 60 Hz until local 2.0 s.
+        let sender = |local: f64| local + 500.0;
+        for i in 0..=60u64 {
+            let local = 1.0 + i as f64 / 60.0;
+            let got = c
+                .map(
+                    sender(local),
+                    sender(local),
+                    Duration::from_secs_f64(local + 0.001),
+                )
+                .unwrap();
+            // The 1 ms of delay is all the estimate can see: it reads as offset.
+            assert!(close(got, Duration::from_secs_f64(local + 0.001), 1.0));
+        }
+        for k in 1..=42u64 {
+            let local = 2.0 + k as f64 / 60.0;
+            let arrived = Duration::from_secs_f64(2.701) + Duration::from_micros(k);
+            let got = c.map(sender(local), sender(local), arrived).unwrap();
+            let want = Duration::from_secs_f64(local + 0.001);
+            assert!(close(got, want, 1.0), "frame {k}: {got:?} vs {want:?}");
+        }
+        assert_eq!(c.resets(), 0);
     }
 
     /// One datagram delayed 0.7 s is mapped with the estimate the others made, keeping its true
@@ -278,7 +327,7 @@ mod tests {
         c.map(10.0, 10.0, ms(1001)).unwrap(); // delay 1 ms if the offset is −9 s
         c.map(10.5, 10.5, ms(1510)).unwrap(); // delay 10 ms
         assert!((c.offset_s().unwrap() + 8.999).abs() < 1e-9);
-        c.map(11.2, 11.2, ms(2210)).unwrap(); // 1.209 s after the first: it left the window
+        c.map(11.2, 11.2, ms(2210)).unwrap(); // sent 1.2 s after the first: it left the window
         assert!((c.offset_s().unwrap() + 8.99).abs() < 1e-9);
     }
 }
