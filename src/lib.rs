@@ -8,12 +8,14 @@
 //! - [`core`]: the model, geometry, kinematics, potential fields, waypoint tours, the behaviour
 //!   trait — pure, no I/O;
 //! - [`config`]: the application file loader and its diagnostics;
-//! - [`runtime`]: the controller facade, behaviour runners, safety and events;
+//! - [`runtime`]: the controller facade, behaviour runners, safety, events and the driver loop;
+//! - [`io`]: the vision wire formats, the network receivers and the wall-clock plant;
 //! - [`sim`]: the built-in simulator and the [`session`] that runs an application in it.
 #![deny(missing_docs)]
 
 pub use easyrobots_config as config;
 pub use easyrobots_core as core;
+pub use easyrobots_io as io;
 pub use easyrobots_runtime as runtime;
 pub use easyrobots_sim as sim;
 

@@ -810,6 +810,9 @@ pub fn run_summary(
                 if src.untracked > 0 {
                     let _ = write!(line, ", {} untracked detections", src.untracked);
                 }
+                if src.headless > 0 {
+                    let _ = write!(line, ", {} without a heading", src.headless);
+                }
                 if src.clock_resets > 0 {
                     let _ = write!(
                         line,

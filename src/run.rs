@@ -113,6 +113,7 @@ fn receivers(
                 malformed: d.stats.malformed,
                 absurd: d.stats.absurd,
                 untracked: d.stats.untracked,
+                headless: d.stats.headless,
                 clock_resets: d.stats.clock_resets,
             };
             let counted = to_driver.send(Input::Source {

@@ -113,6 +113,9 @@ pub struct SourceCounts {
     pub absurd: u64,
     /// Detections of objects no `<track>` names.
     pub untracked: u64,
+    /// Robot detections without a heading, of a robot whose heading was never seen: not
+    /// delivered.
+    pub headless: u64,
     /// Times the sender's clock was found to have jumped and its mapping was started afresh.
     pub clock_resets: u64,
 }

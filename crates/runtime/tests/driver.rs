@@ -306,6 +306,7 @@ fn every_sensor_is_reported_once_a_second_with_its_rate_and_its_source_counters(
         malformed: 3,
         absurd: 2,
         untracked: 0,
+        headless: 0,
         clock_resets: 0,
     };
     let at = script.iter().position(|(t, _)| *t > ms(1500)).unwrap();
