@@ -391,3 +391,106 @@ fn run_with_its_port_taken_says_which_sensor_and_address_and_exits_2() {
     );
     assert!(stderr.contains(&format!("127.0.0.1:{port}")), "{stderr}");
 }
+
+/// `run` with two cameras on two ports feeding an average fusion, and a predictor carrying the
+/// ball through an outage. Numbers by hand: the robot is seen at x = 1 m by `camA`
+/// (confidence 0.75) and at x = 2 m by `camB` (0.25), so the fusion believes
+/// 0.75·1 + 0.25·2 = 1.25 m. The ball rolls at 1 m/s along x on camA until camA loses it; then
+/// the predictor moves it on at 1 m/s from the last pose seen: at age a of that pose, a
+/// prediction made at most one predictor period (5 ms) earlier puts it between
+/// x_last + 1·(a − 0.005) and x_last + 1·a.
+#[test]
+fn run_fuses_two_cameras_by_confidence_and_predicts_the_ball_through_an_outage() {
+    let (pa, pb) = (free_port(), free_port());
+    let xml = format!(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" staleAfter="2s">
+  <sensor xsi:type="SslVisionClient" id="camA" confidence="0.75" address="127.0.0.1" port="{pa}">
+    <track entity="r" team="blue" robot="1" />
+    <track entity="ball" ball="true" />
+  </sensor>
+  <sensor xsi:type="SslVisionClient" id="camB" confidence="0.25" address="127.0.0.1" port="{pb}">
+    <track entity="r" team="blue" robot="1" />
+  </sensor>
+  <sensor xsi:type="AverageSensorFusion" id="fused" managedEntityId="r" period="10ms">
+    <fusionedSensorId>camA</fusionedSensorId>
+    <fusionedSensorId>camB</fusionedSensorId>
+  </sensor>
+  <sensor xsi:type="PredictionSensor" id="pred" managedEntityId="ball" referenceSensorId="camA" period="5ms" />
+  <entity xsi:type="AbstractRobot" id="r" positionId="fused" />
+  <entity xsi:type="Entity" id="ball" positionId="pred" />
+</application>
+"#
+    );
+    let run = Run::start("run-fusion", &xml);
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let ball_x_mm = |n: u64| -2000.0 + 16.0 * n as f32;
+    let n = std::cell::Cell::new(0u64);
+    let send = |with_ball: bool| {
+        let k = n.get();
+        let balls = if with_ball {
+            vec![ball(ball_x_mm(k), 300.0)]
+        } else {
+            vec![]
+        };
+        let a = frame(k, &balls, &[], &[robot(1, 1000.0, 0.0, 0.0)]);
+        let b = frame(k, &[], &[], &[robot(1, 2000.0, 0.0, 0.0)]);
+        socket.send_to(&a, ("127.0.0.1", pa)).unwrap();
+        socket.send_to(&b, ("127.0.0.1", pb)).unwrap();
+        n.set(k + 1);
+        std::thread::sleep(Duration::from_millis(16));
+    };
+    // Both cameras and the rolling ball, until the fusion has both and the ball has rolled a
+    // while.
+    let deadline = Instant::now() + PATIENCE;
+    let fused = |l: &Value| {
+        l["believed"]["r"][0]
+            .as_f64()
+            .is_some_and(|x| (x - 1.25).abs() < 1e-9)
+    };
+    let mut rolled = 0;
+    while rolled < 20 {
+        assert!(
+            Instant::now() < deadline,
+            "the fusion never saw both cameras"
+        );
+        send(true);
+        if run.lines().iter().any(fused) {
+            rolled += 1;
+        }
+    }
+    let last_seen = n.get() - 1;
+    // The outage: camA goes on seeing the robot, but no ball, for about 300 ms.
+    for _ in 0..20 {
+        send(false);
+    }
+    let (status, stdout, stderr, lines) = run.interrupt();
+    assert_eq!(status, Some(0), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    let last = lines
+        .iter()
+        .rev()
+        .find(|l| l["believed"]["r"].is_array())
+        .unwrap();
+    assert!(fused(last), "{last}");
+    assert_eq!(last["believed"]["r"][1], 0.0);
+    let x_last = f64::from(ball_x_mm(last_seen)) / 1000.0;
+    let mut bridged = 0;
+    for l in &lines {
+        let (Some(x), Some(age)) = (l["believed"]["ball"][0].as_f64(), l["age"]["ball"].as_f64())
+        else {
+            continue;
+        };
+        if age <= 0.2 {
+            continue;
+        }
+        bridged += 1;
+        // 2 mm for the sender-clock mapping, which can shift the two capture times the
+        // velocity comes from by a few microseconds.
+        let (low, high) = (x_last + (age - 0.005) - 0.002, x_last + age + 0.002);
+        assert!(
+            (low..=high).contains(&x),
+            "at age {age} s the ball is believed at x = {x}, not in [{low}, {high}]"
+        );
+        assert_eq!(l["believed"]["ball"][1], 0.3, "{l}");
+    }
+    assert!(bridged > 0, "the outage never lasted 200 ms in the trace");
+}
