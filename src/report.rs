@@ -141,10 +141,11 @@ fn sensor_kind(s: &Sensor) -> &'static str {
         SensorKind::Global(GlobalSource::Bare) => "GlobalPositionSensor",
         SensorKind::Global(GlobalSource::SslVision { .. }) => "SslVisionClient",
         SensorKind::Global(GlobalSource::Doraemon { .. }) => "DoraemonClient",
-        SensorKind::Fusion(f) => match (f.method, f.bare) {
+        SensorKind::Fusion(f) => match (&f.method, f.bare) {
             (FusionMethod::Average, true) => "SensorFusion",
             (FusionMethod::Average, false) => "AverageSensorFusion",
             (FusionMethod::FirstFresh { .. }, _) => "FashionSensorFusion",
+            (FusionMethod::Kalman(_), _) => "KalmanSensorFusion",
         },
         SensorKind::Prediction(_) => "PredictionSensor",
     }

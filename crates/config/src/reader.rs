@@ -289,7 +289,18 @@ impl<'e> Reader<'e> {
         self.finish_with(cx, false)
     }
 
+    /// Like [`Reader::finish`] for an element whose text is its value (a
+    /// `<fusionedSensorId noise="…">id</fusionedSensorId>`): only attributes and child
+    /// elements never asked for are reported.
+    pub fn finish_value(self, cx: &mut Cx) {
+        self.finish_inner(cx, true, false)
+    }
+
     fn finish_with(self, cx: &mut Cx, children: bool) {
+        self.finish_inner(cx, children, true)
+    }
+
+    fn finish_inner(self, cx: &mut Cx, children: bool, text: bool) {
         let mut known: Vec<&str> = Vec::new();
         for a in &self.attrs_asked {
             if !known.contains(a) {
@@ -312,7 +323,7 @@ impl<'e> Reader<'e> {
             )
             .help = Some(help);
         }
-        if let Some(t) = &self.el.text {
+        if let Some(t) = self.el.text.as_ref().filter(|_| text) {
             let shown: String = t.value.chars().take(40).collect();
             let more = if t.value.chars().count() > 40 {
                 "…"

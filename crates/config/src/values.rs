@@ -23,6 +23,11 @@ pub(crate) const MAX_SPEED_M_S: f64 = 100.0;
 pub(crate) const MAX_ANGULAR_SPEED_RAD_S: f64 = 1_000.0;
 /// The largest angle, rad (about 160 turns; larger values only lose precision).
 pub(crate) const MAX_ANGLE_RAD: f64 = 1_000.0;
+/// Largest acceleration (a Kalman fusion's process noise): a kicked ball reaches 10 m/s in a
+/// few milliseconds, some 10⁴ m/s².
+pub(crate) const MAX_ACCELERATION_M_S2: f64 = 10_000.0;
+/// Largest angular acceleration.
+pub(crate) const MAX_ANGULAR_ACCELERATION_RAD_S2: f64 = 100_000.0;
 /// The longest duration (periods, thresholds, latencies, timeouts): a day.
 pub(crate) const MAX_DURATION: Duration = Duration::from_secs(24 * 3600);
 
@@ -81,6 +86,16 @@ impl Bound {
     pub const ANGLE: Bound = Bound::new(Low::Symmetric, MAX_ANGLE_RAD, "rad");
     /// An angle that is a spread (a standard deviation), in [0, [`MAX_ANGLE_RAD`]].
     pub const ANGLE_SPREAD: Bound = Bound::new(Low::Zero, MAX_ANGLE_RAD, "rad");
+    /// A spread that must be positive (a filter's noise), in (0, [`MAX_ANGLE_RAD`]].
+    pub const POSITIVE_ANGLE_SPREAD: Bound = Bound::new(Low::AboveZero, MAX_ANGLE_RAD, "rad");
+    /// A probability that keeps something, in (0, 1].
+    pub const POSITIVE_UNIT: Bound = Bound::new(Low::AboveZero, 1.0, "");
+    /// An acceleration, in (0, [`MAX_ACCELERATION_M_S2`]].
+    pub const ACCELERATION: Bound =
+        Bound::new(Low::AboveZero, MAX_ACCELERATION_M_S2, "m/s²");
+    /// An angular acceleration, in (0, [`MAX_ANGULAR_ACCELERATION_RAD_S2`]].
+    pub const ANGULAR_ACCELERATION: Bound =
+        Bound::new(Low::AboveZero, MAX_ANGULAR_ACCELERATION_RAD_S2, "rad/s²");
 
     fn above_low(self, v: f64) -> bool {
         match self.low {

@@ -588,7 +588,7 @@ impl Team {
 }
 
 /// How a fusion combines its inputs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum FusionMethod {
     /// Confidence-weighted mean of the fresh measurements (`SensorFusion`,
     /// `AverageSensorFusion`).
@@ -599,6 +599,64 @@ pub enum FusionMethod {
         /// `checkThreshold`.
         check_threshold: Duration,
     },
+    /// A Kalman filter over pose and velocity (`KalmanSensorFusion`, beyond the seed).
+    Kalman(Kalman),
+}
+
+/// A `KalmanSensorFusion`'s settings (docs/application-file.md has the model and the defaults).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kalman {
+    /// Process noise: 1σ of the unmodelled acceleration, m/s² (`acceleration`).
+    pub acceleration: f64,
+    /// Process noise of the heading: 1σ of the unmodelled angular acceleration, rad/s²
+    /// (`angularAcceleration`).
+    pub angular_acceleration: f64,
+    /// Outlier gate: the probability mass of the innovation's χ² distribution kept
+    /// (`gate`); 1 keeps everything.
+    pub gate: f64,
+    /// After this many measurements rejected in a row, the filter starts again from the
+    /// last one (`resetAfter`).
+    pub reset_after: u32,
+    /// Each fused sensor's noise, one per [`Fusion::fused`] entry, in the same order.
+    pub noise: Vec<InputNoise>,
+}
+
+impl Kalman {
+    /// Default `acceleration`: 3 m/s², about what a small-size-league robot can do.
+    pub const DEFAULT_ACCELERATION: f64 = 3.0;
+    /// Default `angularAcceleration`: 20 rad/s².
+    pub const DEFAULT_ANGULAR_ACCELERATION: f64 = 20.0;
+    /// Default `gate`: χ² 99 %.
+    pub const DEFAULT_GATE: f64 = 0.99;
+    /// Default `resetAfter`.
+    pub const DEFAULT_RESET_AFTER: u32 = 5;
+    /// Position noise (1σ, m) of a fused sensor of confidence 1 without `noise`; a confidence
+    /// c gives the variance `σ² / c`, so simultaneous measurements are weighed as the average
+    /// fusion weighs them.
+    pub const DEFAULT_NOISE_M: f64 = 0.01;
+    /// Heading noise (1σ, rad) of a fused sensor of confidence 1 without `angleNoise`.
+    pub const DEFAULT_ANGLE_NOISE_RAD: f64 = 0.03;
+
+    /// The defaults for `inputs` fused sensors, all weighed by confidence.
+    pub fn new(inputs: usize) -> Kalman {
+        Kalman {
+            acceleration: Kalman::DEFAULT_ACCELERATION,
+            angular_acceleration: Kalman::DEFAULT_ANGULAR_ACCELERATION,
+            gate: Kalman::DEFAULT_GATE,
+            reset_after: Kalman::DEFAULT_RESET_AFTER,
+            noise: vec![InputNoise::default(); inputs],
+        }
+    }
+}
+
+/// What a Kalman fusion assumes of one fused sensor's measurements of its entity; what is not
+/// given comes from the sensor's confidence.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct InputNoise {
+    /// Position noise, 1σ per axis, m (`noise`).
+    pub position_m: Option<f64>,
+    /// Heading noise, 1σ, rad (`angleNoise`).
+    pub angle_rad: Option<f64>,
 }
 
 /// A fusion's settings.

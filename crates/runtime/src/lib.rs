@@ -39,7 +39,7 @@ use easyrobots_core::{Pose, Twist};
 
 pub use events::{BehaviourState, CommandReason, Event, EventKind, Events, Generation, Running};
 use sensing::Sensing;
-pub use sensing::SensorStats;
+pub use sensing::{FilterCounts, SensorStats};
 
 /// Nothing runs faster than this (SPEC §2): a behaviour period under 1 ms runs at 1 kHz.
 pub const MIN_PERIOD: Duration = Duration::from_millis(1);
@@ -561,6 +561,25 @@ impl Runtime {
     /// no sensor).
     pub fn sensor_stats(&self, sensor: SensorHandle) -> Option<SensorStats> {
         self.sensing.stats(sensor)
+    }
+
+    /// The latest measurement a sensor gave of an entity (a fusion's or predictor's latest
+    /// result included), as the runtime holds it: for comparing sensors with each other.
+    pub fn latest(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<Measurement> {
+        self.sensing
+            .latest(sensor, entity)
+            .map(|(pose, measured_at)| Measurement {
+                sensor,
+                entity,
+                pose,
+                measured_at,
+            })
+    }
+
+    /// What a `KalmanSensorFusion`'s filter did with its measurements (`None` for other
+    /// sensors).
+    pub fn filter_counts(&self, sensor: SensorHandle) -> Option<FilterCounts> {
+        self.sensing.filter_counts(sensor)
     }
 
     /// The earliest time at which [`advance`](Runtime::advance) has work: the next behaviour

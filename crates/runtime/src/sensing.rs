@@ -17,12 +17,16 @@
 //! went dark. Clamping rather than refusing keeps a source whose clock runs slightly ahead
 //! usable, and no pose ever looks younger than the moment we got it.
 
+mod kalman;
+
 use std::time::Duration;
+
+pub use kalman::Counts as FilterCounts;
 
 use easyrobots_core::behaviour::Observation;
 use easyrobots_core::geometry::wrap_angle;
 use easyrobots_core::model::{
-    Application, EntityHandle, FusionMethod, Measurement, SensorHandle, SensorKind,
+    Application, EntityHandle, FusionMethod, Kalman, Measurement, SensorHandle, SensorKind,
 };
 use easyrobots_core::{Pose, Twist};
 
@@ -62,6 +66,45 @@ pub(crate) struct Sensing {
     healthy: Vec<bool>,
     /// Health changes not yet published, each with the instant it happened, in time order.
     health_changes: Vec<(SensorHandle, bool, Duration)>,
+    /// The filters of the Kalman fusions.
+    kalmans: Vec<KalmanFusion>,
+    /// Per sensor: the Kalman fusions it feeds (indices into `kalmans`).
+    feeds: Vec<Vec<usize>>,
+    /// Per sensor: its filter, if it is a Kalman fusion.
+    kalman_of: Vec<Option<usize>>,
+}
+
+/// A Kalman fusion's filter and what it assumes of each fused sensor.
+struct KalmanFusion {
+    managed: EntityHandle,
+    /// Per fused sensor: variances of position (m²) and heading (rad²).
+    inputs: Vec<(SensorHandle, f64, f64)>,
+    track: kalman::Track,
+}
+
+impl KalmanFusion {
+    /// Per fused sensor: `noise²`, or else `σ₀² / confidence` (infinite, i.e. ignored, at
+    /// confidence 0), for position and heading.
+    fn new(app: &Application, fused: &[SensorHandle], k: &Kalman) -> Vec<(SensorHandle, f64, f64)> {
+        fused
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| {
+                let noise = k.noise.get(i).copied().unwrap_or_default();
+                let c = app.sensors[s].confidence;
+                let var = |given: Option<f64>, default: f64| match given {
+                    Some(n) => n * n,
+                    None if c > 0.0 => default * default / c,
+                    None => f64::INFINITY,
+                };
+                (
+                    s,
+                    var(noise.position_m, Kalman::DEFAULT_NOISE_M),
+                    var(noise.angle_rad, Kalman::DEFAULT_ANGLE_NOISE_RAD),
+                )
+            })
+            .collect()
+    }
 }
 
 /// The latest measurement of one (sensor, entity) pair, and the velocity its measurements show.
@@ -69,6 +112,9 @@ pub(crate) struct Sensing {
 struct Slot {
     pose: Pose,
     at: Duration,
+    /// When `pose` was true: `at` for a measurement, the run time for a predictor's or a
+    /// Kalman fusion's estimate (whose `at` stays the age of their information).
+    valid_at: Duration,
     /// From the last two measurements of different times; a predictor's is the velocity it
     /// extrapolated with, never one read off its own extrapolations.
     rate: Twist,
@@ -98,7 +144,28 @@ impl Sensing {
             })
             .collect();
         computed.sort_by_key(|(d, c)| (*d, c.sensor));
+        let mut kalmans = Vec::new();
+        let mut feeds = vec![Vec::new(); app.sensors.len()];
+        let mut kalman_of = vec![None; app.sensors.len()];
+        for (h, s) in app.sensors.iter() {
+            if let SensorKind::Fusion(f) = &s.kind {
+                if let FusionMethod::Kalman(k) = &f.method {
+                    for &input in &f.fused {
+                        feeds[input.index()].push(kalmans.len());
+                    }
+                    kalman_of[h.index()] = Some(kalmans.len());
+                    kalmans.push(KalmanFusion {
+                        managed: f.managed,
+                        inputs: KalmanFusion::new(app, &f.fused, k),
+                        track: kalman::Track::new(kalman::Params::new(k, app.safety.stale_after)),
+                    });
+                }
+            }
+        }
         Sensing {
+            kalmans,
+            feeds,
+            kalman_of,
             entities: n,
             observations: vec![None; n],
             commanded: vec![None; n],
@@ -137,12 +204,26 @@ impl Sensing {
         }
     }
 
-    fn latest(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<(Pose, Duration)> {
+    /// The latest pose a sensor gave of an entity, and its time.
+    pub(crate) fn latest(
+        &self,
+        sensor: SensorHandle,
+        entity: EntityHandle,
+    ) -> Option<(Pose, Duration)> {
         self.slot(sensor, entity).map(|s| (s.pose, s.at))
     }
 
     fn slot(&self, sensor: SensorHandle, entity: EntityHandle) -> Option<Slot> {
+        if sensor.index() * self.entities >= self.latest.len() || entity.index() >= self.entities {
+            return None;
+        }
         self.latest[sensor.index() * self.entities + entity.index()]
+    }
+
+    /// What a Kalman fusion's filter did with its measurements; `None` for other sensors.
+    pub(crate) fn filter_counts(&self, sensor: SensorHandle) -> Option<FilterCounts> {
+        let k = (*self.kalman_of.get(sensor.index())?)?;
+        Some(self.kalmans[k].track.counts())
     }
 
     /// Records a measurement that arrived at `arrived`; appends the entities whose belief
@@ -151,9 +232,23 @@ impl Sensing {
     pub(crate) fn measure(
         &mut self,
         app: &Application,
+        m: Measurement,
+        arrived: Duration,
+        rate: Option<Twist>,
+        changed: &mut Vec<(EntityHandle, Observation)>,
+    ) -> Taken {
+        self.take(app, m, arrived, rate, None, changed)
+    }
+
+    /// [`measure`](Sensing::measure), for a pose that was true at `valid_at` rather than at its
+    /// `measured_at` (an estimate).
+    fn take(
+        &mut self,
+        app: &Application,
         mut m: Measurement,
         arrived: Duration,
         rate: Option<Twist>,
+        valid_at: Option<Duration>,
         changed: &mut Vec<(EntityHandle, Observation)>,
     ) -> Taken {
         let (s, e) = (m.sensor.index(), m.entity.index());
@@ -171,6 +266,26 @@ impl Sensing {
             stats.future_stamped += 1;
             m.measured_at = arrived;
         }
+        let valid_at = valid_at.unwrap_or(m.measured_at).min(arrived);
+        // A Kalman fusion takes every measurement, even one older than this sensor's latest:
+        // it files it in its place in time.
+        for &k in &self.feeds[s] {
+            let kf = &mut self.kalmans[k];
+            if kf.managed != m.entity {
+                continue;
+            }
+            for &(_, var_position, var_heading) in kf.inputs.iter().filter(|i| i.0 == m.sensor) {
+                let input = kalman::Input {
+                    pose: m.pose,
+                    at: valid_at,
+                    stamp: m.measured_at,
+                    var_position,
+                    var_heading,
+                };
+                kf.track.add(input, arrived);
+            }
+        }
+        let stats = &mut self.stats[s];
         let slot = &mut self.latest[s * self.entities + e];
         if slot.is_some_and(|p| p.at > m.measured_at) {
             stats.out_of_order += 1;
@@ -191,6 +306,7 @@ impl Sensing {
         *slot = Some(Slot {
             pose: m.pose,
             at: m.measured_at,
+            valid_at,
             rate: estimated,
         });
         stats.delivered += 1;
@@ -233,22 +349,35 @@ impl Sensing {
                 c.next_run = t + c.period;
             }
             let sensor = c.sensor;
-            if let Some((m, rate)) = self.compute(app, sensor, t) {
+            if let Some((m, rate, valid_at)) = self.compute(app, sensor, t) {
                 // Computed from measurements already clamped to their arrival: never ahead.
-                self.measure(app, m, t, rate, changed);
+                self.take(app, m, t, rate, Some(valid_at), changed);
             }
         }
     }
 
-    /// A fusion's or predictor's measurement at `t`, and for a predictor the velocity it
-    /// extrapolated with.
+    /// A fusion's or predictor's measurement at `t`, for a predictor or a Kalman fusion the
+    /// velocity it estimated with, and the instant its pose is true.
     fn compute(
         &self,
         app: &Application,
         sensor: SensorHandle,
         t: Duration,
-    ) -> Option<(Measurement, Option<Twist>)> {
+    ) -> Option<(Measurement, Option<Twist>, Duration)> {
         match &app.sensors[sensor].kind {
+            SensorKind::Fusion(f) if matches!(f.method, FusionMethod::Kalman(_)) => {
+                // The filter's estimate predicted to now (what compensates the latency), dated
+                // by the newest measurement it holds, so that a lost sensor still goes stale.
+                let k = (*self.kalman_of.get(sensor.index())?)?;
+                let e = self.kalmans[k].track.estimate(t)?;
+                let m = Measurement {
+                    sensor,
+                    entity: f.managed,
+                    pose: e.pose,
+                    measured_at: e.stamp,
+                };
+                Some((m, Some(e.twist), t))
+            }
             SensorKind::Fusion(f) => {
                 let inputs = f.fused.iter().filter_map(|&s| {
                     self.latest(s, f.managed)
@@ -264,6 +393,7 @@ impl Sensing {
                             .collect();
                         average(&fresh)?
                     }
+                    FusionMethod::Kalman(_) => return None, // handled above
                 };
                 let m = Measurement {
                     sensor,
@@ -271,20 +401,28 @@ impl Sensing {
                     pose,
                     measured_at,
                 };
-                Some((m, None))
+                Some((m, None, measured_at))
             }
             SensorKind::Prediction(p) => {
                 // The velocity comes from measurements, never from this predictor's own
                 // extrapolations (their differences lag a non-robot's true speed); a robot
                 // goes where it was commanded.
-                let (base, at, rate) = match p.reference {
-                    Some(r) => self.slot(r, p.managed).map(|s| (s.pose, s.at, s.rate))?,
-                    None => self
-                        .observation(p.managed)
-                        .map(|o| (o.pose, o.measured_at, o.twist))?,
+                // It extrapolates from when the base pose was true (an estimate's run time, a
+                // measurement's capture time) and keeps the base's age.
+                let (base, at, valid_at, rate) = match p.reference {
+                    Some(r) => self
+                        .slot(r, p.managed)
+                        .map(|s| (s.pose, s.at, s.valid_at, s.rate))?,
+                    None => self.observation(p.managed).map(|o| {
+                        let own = self.slot(app.entities[p.managed].sensor, p.managed);
+                        let valid_at = own
+                            .filter(|s| s.pose == o.pose)
+                            .map_or(o.measured_at, |s| s.valid_at);
+                        (o.pose, o.measured_at, valid_at, o.twist)
+                    })?,
                 };
                 let twist = self.commanded[p.managed.index()].unwrap_or(rate);
-                let dt = t.saturating_sub(at).as_secs_f64();
+                let dt = t.saturating_sub(valid_at).as_secs_f64();
                 let pose = Pose::new(
                     base.x + twist.vx * dt,
                     base.y + twist.vy * dt,
@@ -296,7 +434,7 @@ impl Sensing {
                     pose,
                     measured_at: at,
                 };
-                Some((m, Some(twist)))
+                Some((m, Some(twist), t))
             }
             SensorKind::Plain | SensorKind::Global(_) => None,
         }

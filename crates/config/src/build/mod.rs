@@ -140,6 +140,12 @@ pub(crate) static KINDS: &[Kind] = &[
     ),
     kind(
         "sensor",
+        Some("KalmanSensorFusion"),
+        Some(Class::Sensor),
+        sensor::kalman_fusion,
+    ),
+    kind(
+        "sensor",
         Some("PredictionSensor"),
         Some(Class::Sensor),
         sensor::prediction,

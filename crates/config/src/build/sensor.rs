@@ -7,15 +7,15 @@ use std::time::Duration;
 use std::net::IpAddr;
 
 use easyrobots_core::model::{
-    Application, Endpoint, Fusion, FusionMethod, GlobalSource, Prediction, Sensor, SensorKind,
-    SslObject, Team, Track,
+    Application, Endpoint, Fusion, FusionMethod, GlobalSource, InputNoise, Kalman, Prediction,
+    Sensor, SensorKind, SslObject, Team, Track,
 };
 use easyrobots_core::text::did_you_mean;
 
 use super::link::{handle, Class, Linker};
 use super::{Decl, Want};
 use crate::raw::{Element, Spanned};
-use crate::reader::{Cx, Reader};
+use crate::reader::{parse_number, Cx, Reader};
 use crate::values::{self, Bound};
 
 /// The period of a sensor that does not give one: 33 ms, a 30 Hz camera.
@@ -377,16 +377,137 @@ pub(super) fn first_fresh_fusion(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     common(r, cx, kind)
 }
 
+/// The largest `resetAfter`.
+const MAX_RESET_AFTER: u32 = 1000;
+
+pub(super) fn kalman_fusion(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let acceleration = r.number_or(
+        cx,
+        "acceleration",
+        Bound::ACCELERATION,
+        Kalman::DEFAULT_ACCELERATION,
+    );
+    let angular_acceleration = r.number_or(
+        cx,
+        "angularAcceleration",
+        Bound::ANGULAR_ACCELERATION,
+        Kalman::DEFAULT_ANGULAR_ACCELERATION,
+    );
+    let gate = r.number_or(cx, "gate", Bound::POSITIVE_UNIT, Kalman::DEFAULT_GATE);
+    let reset_after = match r.text_opt("resetAfter") {
+        None => Some(Kalman::DEFAULT_RESET_AFTER),
+        Some(v) => match values::count(&v.value) {
+            Ok(n @ 1..=MAX_RESET_AFTER) => Some(n),
+            Ok(_) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `resetAfter`: `{}`", v.value.trim()),
+                    "out of range",
+                )
+                .help = Some(format!(
+                    "`resetAfter` counts measurements rejected in a row before the filter starts again from the last one: a whole number from 1 to {MAX_RESET_AFTER}"
+                ));
+                None
+            }
+            Err(bad) => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `resetAfter`: `{}`", v.value.trim()),
+                    bad.label,
+                )
+                .help = bad.help;
+                None
+            }
+        },
+    };
+    // The fused sensors may carry the noise the filter assumes of them.
+    let mut inputs: Vec<Option<(Spanned, InputNoise)>> = Vec::new();
+    for name in ["fusionedSensorId", "fusedSensorId"] {
+        for c in r.children(name) {
+            inputs.push(kalman_input(c, cx, name));
+        }
+    }
+    let mut noise: Vec<(usize, InputNoise)> = inputs
+        .iter()
+        .flatten()
+        .map(|(s, n)| (s.span.start, *n))
+        .collect();
+    noise.sort_by_key(|(start, _)| *start);
+    let method = match (acceleration, angular_acceleration, gate, reset_after) {
+        (Some(acceleration), Some(angular_acceleration), Some(gate), Some(reset_after)) => {
+            Some(FusionMethod::Kalman(Kalman {
+                acceleration,
+                angular_acceleration,
+                gate,
+                reset_after,
+                noise: noise.into_iter().map(|(_, n)| n).collect(),
+            }))
+        }
+        _ => None,
+    };
+    let fused = inputs.into_iter().map(|i| i.map(|(s, _)| s)).collect();
+    let kind = fusion_of(r, cx, fused, method, false);
+    common(r, cx, kind)
+}
+
+/// One `<fusionedSensorId>` of a Kalman fusion: the sensor's id, and `noise` and
+/// `angleNoise` if given.
+fn kalman_input(el: &Element, cx: &mut Cx, name: &'static str) -> Option<(Spanned, InputNoise)> {
+    let mut r = Reader::new(el, cx);
+    let mut read = |r: &mut Reader, attr: &'static str, bound: Bound| match r.text_opt(attr) {
+        None => Some(None),
+        Some(v) => parse_number(cx, v, attr, bound).map(Some),
+    };
+    let position_m = read(&mut r, "noise", Bound::POSITIVE_DISTANCE);
+    let angle_rad = read(&mut r, "angleNoise", Bound::POSITIVE_ANGLE_SPREAD);
+    r.finish_value(cx);
+    let Some(id) = &el.text else {
+        cx.error(
+            el.span.clone(),
+            format!("<{}> is empty", el.name),
+            "expected a value between the tags",
+        );
+        return None;
+    };
+    cx.refs.push((id.clone(), Want::Sensor, name));
+    Some((
+        id.clone(),
+        InputNoise {
+            position_m: position_m?,
+            angle_rad: angle_rad?,
+        },
+    ))
+}
+
 fn fusion(
     r: &mut Reader,
     cx: &mut Cx,
     method: Option<FusionMethod>,
     bare: bool,
 ) -> Option<SensorDeclKind> {
+    let mut fused: Vec<Option<Spanned>> = r
+        .reference_children(cx, "fusionedSensorId", Want::Sensor)
+        .into_iter()
+        .map(|s| s.cloned())
+        .collect();
+    fused.extend(
+        r.reference_children(cx, "fusedSensorId", Want::Sensor)
+            .into_iter()
+            .map(|s| s.cloned()),
+    );
+    fusion_of(r, cx, fused, method, bare)
+}
+
+/// A fusion's `managedEntityId` and its fused sensors (read by the caller, `None` where one
+/// failed), in declared order.
+fn fusion_of(
+    r: &mut Reader,
+    cx: &mut Cx,
+    fused: Vec<Option<Spanned>>,
+    method: Option<FusionMethod>,
+    bare: bool,
+) -> Option<SensorDeclKind> {
     let managed = r.reference(cx, "managedEntityId", Want::Entity);
-    let mut fused: Vec<Option<&Spanned>> =
-        r.reference_children(cx, "fusionedSensorId", Want::Sensor);
-    fused.extend(r.reference_children(cx, "fusedSensorId", Want::Sensor));
     if fused.is_empty() {
         cx.error(
             r.here(),
@@ -399,12 +520,7 @@ fn fusion(
         return None;
     }
     // Both spellings may be mixed; declared order is what counts.
-    let mut fused: Vec<Spanned> = fused
-        .into_iter()
-        .collect::<Option<Vec<_>>>()?
-        .into_iter()
-        .cloned()
-        .collect();
+    let mut fused: Vec<Spanned> = fused.into_iter().collect::<Option<Vec<_>>>()?;
     fused.sort_by_key(|s| s.span.start);
     Some(SensorDeclKind::Fusion {
         managed: managed?,
