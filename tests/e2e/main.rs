@@ -2,6 +2,7 @@
 //! built-in simulator through `easyrobots_sim::Session` or the `easyrobots` binary, and
 //! checked against ground truth and numbers worked out by hand.
 
+mod accuracy;
 mod chase;
 mod cli;
 mod conflict;

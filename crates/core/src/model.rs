@@ -622,8 +622,9 @@ pub struct Kalman {
 }
 
 impl Kalman {
-    /// Default `acceleration`: 3 m/s², about what a small-size-league robot can do.
-    pub const DEFAULT_ACCELERATION: f64 = 3.0;
+    /// Default `acceleration`: 2 m/s², a robot's ordinary manoeuvring (a small-size-league
+    /// robot peaks near 3–4 m/s²; a kick or a collision is left to the gate and the restart).
+    pub const DEFAULT_ACCELERATION: f64 = 2.0;
     /// Default `angularAcceleration`: 20 rad/s².
     pub const DEFAULT_ANGULAR_ACCELERATION: f64 = 20.0;
     /// Default `gate`: χ² 99 %.
