@@ -8,7 +8,8 @@ use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
 use easyrobots_core::{Pose, Twist, Vec2};
 use easyrobots_runtime::{
-    BehaviourState, CommandReason, EventKind, Runtime, RuntimeError, SensorStats, WheelSink,
+    BehaviourState, CommandReason, EventKind, FilterCounts, Runtime, RuntimeError, SensorStats,
+    WheelSink,
 };
 
 fn ms(n: u64) -> Duration {
@@ -937,6 +938,118 @@ fn a_predicted_ball_is_believed_to_move_at_its_measured_velocity_after_a_gap() {
         }
     }
     assert!(worst < 1e-9, "believed speed off by {worst} m/s");
+}
+
+/// A `KalmanSensorFusion` of `near` and `far` for `managed`, with the defaults.
+fn kalman_fusion(managed: EntityHandle) -> SensorKind {
+    SensorKind::Fusion(Fusion {
+        managed,
+        fused: vec![NEAR, FAR],
+        method: FusionMethod::Kalman(Kalman::new(2)),
+        bare: false,
+    })
+}
+
+/// The ball's true x at `t` ms: 0.5 m/s from x = 0.
+fn ball_x(t: u64) -> f64 {
+    0.5 * t as f64 / 1000.0
+}
+
+/// Feeds `near` with the true ball, captured every 10 ms from 0 to `until` ms and arriving
+/// 30 ms later, advancing the runtime every millisecond to `until + 30`.
+fn feed_late_ball(rt: &mut Runtime, until: u64) {
+    for t in 0..=until + 30 {
+        if t >= 30 && (t - 30) % 10 == 0 && t - 30 <= until {
+            measure(rt, NEAR, BALL, ball_x(t - 30), ms(t - 30), ms(t));
+        }
+        rt.advance(ms(t), &mut NoSinkRecorder);
+    }
+}
+
+#[test]
+fn a_kalman_fusion_predicts_a_late_camera_to_now_and_gives_the_ball_its_velocity() {
+    // The ball at 0.5 m/s, seen 30 ms late. At 1030 ms the fusion (every 10 ms) has the pose
+    // captured at 1000 ms: a raw camera would say x = 0.5, the truth is x(1030) = 0.515.
+    let mut rt = Runtime::new(computed_app(kalman_fusion(BALL), BALL));
+    feed_late_ball(&mut rt, 1000);
+    let obs = rt.observation(BALL).unwrap();
+    assert!((obs.pose.x - ball_x(1030)).abs() < 1e-6, "{obs:?}");
+    assert!(obs.pose.y.abs() < 1e-9);
+    // The filter's velocity is the entity's twist, not one read off its outputs.
+    assert!((obs.twist.vx - 0.5).abs() < 1e-6, "{obs:?}");
+    // Dated by its newest measurement: a prediction does not make vision look younger.
+    assert_eq!(obs.measured_at, ms(1000));
+    let counts = rt.filter_counts(SensorHandle::from_index(3)).unwrap();
+    assert_eq!(
+        counts,
+        FilterCounts {
+            rejected: 0,
+            restarts: 1,
+            too_late: 0
+        }
+    );
+    assert_eq!(rt.filter_counts(NEAR), None);
+}
+
+#[test]
+fn a_kalman_fusion_stops_publishing_once_its_information_is_stale() {
+    // Last capture at 500 ms; staleAfter is 250 ms. The fusion predicts on at 10 ms runs while
+    // its newest measurement is at most 250 ms old: the last run is at 750 ms, x(750) = 0.375,
+    // and the ball keeps that pose, dated 500 ms, from then on.
+    let mut rt = Runtime::new(computed_app(kalman_fusion(BALL), BALL));
+    feed_late_ball(&mut rt, 500);
+    for t in 531..=1200 {
+        rt.advance(ms(t), &mut NoSinkRecorder);
+    }
+    let obs = rt.observation(BALL).unwrap();
+    assert!((obs.pose.x - 0.375).abs() < 1e-6, "{obs:?}");
+    assert_eq!(obs.measured_at, ms(500));
+}
+
+#[test]
+fn a_late_camera_in_a_kalman_fusion_is_filed_in_its_place_in_time() {
+    // `near` sees the ball at once, `far` 95 ms late: every `far` pose is older than the
+    // newest `near` one, and the filter re-runs from it. Both see the truth, so re-run in
+    // time order the estimate stays the truth; dropping the late poses, or filtering them as
+    // if they were new (95 ms behind), would not.
+    let mut rt = Runtime::new(computed_app(kalman_fusion(BALL), BALL));
+    for t in 0..=1000 {
+        if t % 10 == 0 {
+            measure(&mut rt, NEAR, BALL, ball_x(t), ms(t), ms(t));
+        }
+        if t % 10 == 5 && t >= 100 {
+            measure(&mut rt, FAR, BALL, ball_x(t - 95), ms(t - 95), ms(t));
+        }
+        rt.advance(ms(t), &mut NoSinkRecorder);
+    }
+    let obs = rt.observation(BALL).unwrap();
+    assert!((obs.pose.x - ball_x(1000)).abs() < 1e-6, "{obs:?}");
+    assert!((obs.twist.vx - 0.5).abs() < 1e-6, "{obs:?}");
+    let counts = rt.filter_counts(SensorHandle::from_index(3)).unwrap();
+    assert_eq!((counts.rejected, counts.too_late), (0, 0));
+}
+
+#[test]
+fn a_predictor_from_a_kalman_fusion_extrapolates_from_the_estimates_instant() {
+    // The predictor reads the fusion's estimate, which is already the ball at the fusion's
+    // run; extrapolating it from the 30 ms older capture time would put the ball 15 mm ahead.
+    let mut a = computed_app(kalman_fusion(BALL), R2);
+    let kalman = SensorHandle::from_index(3);
+    let predictor = a.sensors.insert(Sensor {
+        id: "ahead".into(),
+        confidence: 1.0,
+        period: ms(10),
+        kind: SensorKind::Prediction(Prediction {
+            managed: BALL,
+            reference: Some(kalman),
+        }),
+    });
+    a.entities.get_mut(BALL).sensor = predictor;
+    let mut rt = Runtime::new(a);
+    feed_late_ball(&mut rt, 1000);
+    let obs = rt.observation(BALL).unwrap();
+    assert!((obs.pose.x - ball_x(1030)).abs() < 1e-6, "{obs:?}");
+    assert_eq!(obs.measured_at, ms(1000));
 }
 
 #[test]
