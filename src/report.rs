@@ -329,8 +329,23 @@ pub fn summary(app: &Application, file: &Path) -> String {
                         "; fuses {fused} for {}",
                         short(&app.entities[f.managed].id)
                     );
-                    if let FusionMethod::FirstFresh { check_threshold } = f.method {
-                        let _ = write!(line, " (fresher than {})", human_duration(check_threshold));
+                    match &f.method {
+                        FusionMethod::FirstFresh { check_threshold } => {
+                            let _ = write!(
+                                line,
+                                " (fresher than {})",
+                                human_duration(*check_threshold)
+                            );
+                        }
+                        FusionMethod::Kalman(k) => {
+                            let _ = write!(
+                                line,
+                                " (acceleration {} m/s², gate {})",
+                                num(k.acceleration),
+                                num(k.gate)
+                            );
+                        }
+                        FusionMethod::Average => {}
                     }
                 }
                 SensorKind::Prediction(p) => {
@@ -720,6 +735,17 @@ mod tests {
         let summary = summary(&app, Path::new("t.xml"));
         assert!(
             summary.contains("  d  DoraemonClient, every 33 ms, confidence 1; Doraemon client on"),
+            "{summary}"
+        );
+    }
+
+    #[test]
+    fn a_kalman_fusion_is_named_with_its_settings() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity xsi:type=\"Entity\" id=\"b\" positionId=\"k\" />\n  <sensor id=\"cam\" />\n  <sensor xsi:type=\"KalmanSensorFusion\" id=\"k\" managedEntityId=\"b\" period=\"10ms\" gate=\"0.95\"><fusionedSensorId noise=\"0.01\">cam</fusionedSensorId></sensor>\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let summary = summary(&app, Path::new("t.xml"));
+        assert!(
+            summary.contains("  k    KalmanSensorFusion, every 10 ms, confidence 1; fuses cam for b (acceleration 2 m/s², gate 0.95)"),
             "{summary}"
         );
     }

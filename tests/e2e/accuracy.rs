@@ -203,5 +203,9 @@ fn prediction_bridges_a_200_ms_outage() {
     // clearly better than holding the better camera's last pose.
     let held = rmse("camA");
     assert!(rmse("kalman") < 0.5 * held, "{} vs {held}", rmse("kalman"));
-    assert!(rmse("predictA") < 0.5 * held, "{} vs {held}", rmse("predictA"));
+    assert!(
+        rmse("predictA") < 0.5 * held,
+        "{} vs {held}",
+        rmse("predictA")
+    );
 }

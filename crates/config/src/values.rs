@@ -91,8 +91,7 @@ impl Bound {
     /// A probability that keeps something, in (0, 1].
     pub const POSITIVE_UNIT: Bound = Bound::new(Low::AboveZero, 1.0, "");
     /// An acceleration, in (0, [`MAX_ACCELERATION_M_S2`]].
-    pub const ACCELERATION: Bound =
-        Bound::new(Low::AboveZero, MAX_ACCELERATION_M_S2, "m/s²");
+    pub const ACCELERATION: Bound = Bound::new(Low::AboveZero, MAX_ACCELERATION_M_S2, "m/s²");
     /// An angular acceleration, in (0, [`MAX_ANGULAR_ACCELERATION_RAD_S2`]].
     pub const ANGULAR_ACCELERATION: Bound =
         Bound::new(Low::AboveZero, MAX_ANGULAR_ACCELERATION_RAD_S2, "rad/s²");

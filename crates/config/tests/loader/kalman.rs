@@ -11,7 +11,8 @@ fn with(fusion: &str) -> String {
     ))
 }
 
-const TWO: &str = "<fusionedSensorId>camA</fusionedSensorId><fusionedSensorId>camB</fusionedSensorId>";
+const TWO: &str =
+    "<fusionedSensorId>camA</fusionedSensorId><fusionedSensorId>camB</fusionedSensorId>";
 
 fn kalman(text: &str) -> (Vec<String>, Kalman) {
     let loaded = ok(text);
@@ -53,7 +54,12 @@ fn settings_and_each_fused_sensors_noise_are_read_in_declared_order() {
     ));
     assert_eq!(ids, ["camB", "camA"]);
     assert_eq!(
-        (k.acceleration, k.angular_acceleration, k.gate, k.reset_after),
+        (
+            k.acceleration,
+            k.angular_acceleration,
+            k.gate,
+            k.reset_after
+        ),
         (1.5, 8.0, 0.95, 3)
     );
     assert_eq!(

@@ -358,7 +358,7 @@ impl Track {
             || self
                 .history
                 .front()
-                .is_some_and(|e| e.input.at + self.params.window < newest)
+                .is_some_and(|e| e.input.at.saturating_add(self.params.window) < newest)
         {
             let e = self.history.pop_front().expect("not empty");
             self.base = Some(e.after);
@@ -513,7 +513,10 @@ mod tests {
         assert!((e.pose.x - 1.01).abs() < 1e-12, "{e:?}");
         assert!((e.pose.y - 1.99).abs() < 1e-12, "{e:?}");
         // 3.1 and −3.1 are 0.083 rad apart across ±π: their mean is π.
-        assert!((e.pose.theta.abs() - std::f64::consts::PI).abs() < 1e-9, "{e:?}");
+        assert!(
+            (e.pose.theta.abs() - std::f64::consts::PI).abs() < 1e-9,
+            "{e:?}"
+        );
     }
 
     #[test]
