@@ -85,7 +85,11 @@ struct KalmanFusion {
 impl KalmanFusion {
     /// Per fused sensor: `noise²`, or else `σ₀² / confidence` (infinite, i.e. ignored, at
     /// confidence 0), for position and heading.
-    fn new(app: &Application, fused: &[SensorHandle], k: &Kalman) -> Vec<(SensorHandle, f64, f64)> {
+    fn variances(
+        app: &Application,
+        fused: &[SensorHandle],
+        k: &Kalman,
+    ) -> Vec<(SensorHandle, f64, f64)> {
         fused
             .iter()
             .enumerate()
@@ -156,7 +160,7 @@ impl Sensing {
                     kalman_of[h.index()] = Some(kalmans.len());
                     kalmans.push(KalmanFusion {
                         managed: f.managed,
-                        inputs: KalmanFusion::new(app, &f.fused, k),
+                        inputs: KalmanFusion::variances(app, &f.fused, k),
                         track: kalman::Track::new(kalman::Params::new(k, app.safety.stale_after)),
                     });
                 }

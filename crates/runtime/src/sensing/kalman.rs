@@ -460,6 +460,7 @@ fn normal_quantile(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     fn ms(n: u64) -> Duration {
         Duration::from_millis(n)
@@ -638,5 +639,60 @@ mod tests {
         assert!((e.twist.omega + 0.2).abs() < 1e-6, "{e:?}");
         // At 2.99 s: x = 1.495, y = 1 − 0.897.
         assert!((e.pose.x - 1.495).abs() < 1e-6 && (e.pose.y - 0.103).abs() < 1e-6);
+    }
+
+    fn poses() -> impl Strategy<Value = Vec<(f64, f64, f64)>> {
+        prop::collection::vec((-0.05..0.05f64, -0.05..0.05f64, -3.2..3.2f64), 2..20)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+
+        /// Measurements of distinct times arriving in any order (within `staleAfter`) give
+        /// the estimate, and the counts, of the same measurements in time order.
+        #[test]
+        fn arrival_order_does_not_change_the_estimate(
+            (poses, order) in poses().prop_flat_map(|p| {
+                let n = p.len();
+                (Just(p), Just((0..n).collect::<Vec<_>>()).prop_shuffle())
+            })
+        ) {
+            let at = |i: usize| i as u64 * 7;
+            let m = |i: usize| input(poses[i].0, poses[i].1, poses[i].2, at(i));
+            let mut sorted = Track::new(params());
+            let mut shuffled = Track::new(params());
+            for i in 0..poses.len() {
+                sorted.add(m(i), ms(200));
+            }
+            for &i in &order {
+                shuffled.add(m(i), ms(200));
+            }
+            prop_assert_eq!(sorted.estimate(ms(200)), shuffled.estimate(ms(200)));
+            prop_assert_eq!(sorted.counts(), shuffled.counts());
+        }
+
+        /// Whatever finite poses, times and variances come in, the estimate is finite.
+        #[test]
+        fn the_estimate_stays_finite(
+            ms_in in prop::collection::vec(
+                (-1e4..1e4f64, -1e4..1e4f64, -1e3..1e3f64, 0..2_000u64, 0.0..1e4f64),
+                1..40,
+            )
+        ) {
+            let mut k = Track::new(params());
+            let mut now = 0;
+            for (x, y, theta, t, var) in ms_in {
+                now = now.max(t);
+                let mut i = input(x, y, theta, t);
+                i.var_position = var;
+                i.var_heading = var;
+                k.add(i, ms(now));
+            }
+            if let Some(e) = k.estimate(ms(now)) {
+                let all = [e.pose.x, e.pose.y, e.pose.theta, e.twist.vx, e.twist.vy, e.twist.omega];
+                prop_assert!(all.iter().all(|v| v.is_finite()), "{:?}", e);
+                prop_assert!(e.pose.theta.abs() <= std::f64::consts::PI);
+            }
+        }
     }
 }
