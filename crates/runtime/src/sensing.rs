@@ -4,7 +4,9 @@
 //! pose is the latest measurement of the sensor named by its `positionId`. Fusions and
 //! predictors run on their own periods, read those latest measurements, and publish their
 //! result as a measurement of their own — so fusions of fusions, and entities that follow a
-//! fusion, need nothing special. Fusions run inputs-first (by depth in the sensor graph).
+//! fusion, need nothing special. Fusions run inputs-first (by depth in the sensor graph). The
+//! Kalman fusion is the exception that reads more than the latest: it is handed every
+//! measurement of its inputs as it arrives ([`kalman`]).
 //!
 //! A predicted pose keeps the measurement time of the pose it was predicted from: prediction
 //! fills the gaps between measurements, it never makes a lost sensor look alive to the safety

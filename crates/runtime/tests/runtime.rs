@@ -989,6 +989,13 @@ fn a_kalman_fusion_predicts_a_late_camera_to_now_and_gives_the_ball_its_velocity
         }
     );
     assert_eq!(rt.filter_counts(NEAR), None);
+    // The raw camera's latest is the pose of 1000 ms, where the ball was then.
+    let raw = rt.latest(NEAR, BALL).unwrap();
+    assert_eq!((raw.pose.x, raw.measured_at), (ball_x(1000), ms(1000)));
+    // Handles that fit nothing give nothing.
+    assert_eq!(rt.latest(SensorHandle::from_index(99), BALL), None);
+    assert_eq!(rt.latest(NEAR, EntityHandle::from_index(99)), None);
+    assert_eq!(rt.filter_counts(SensorHandle::from_index(99)), None);
 }
 
 #[test]
