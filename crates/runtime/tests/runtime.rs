@@ -999,6 +999,27 @@ fn a_kalman_fusion_predicts_a_late_camera_to_now_and_gives_the_ball_its_velocity
 }
 
 #[test]
+fn a_kalman_fusion_without_noise_weighs_its_sensors_by_confidence() {
+    // Confidences 0.5 (`near`) and 0.25 (`far`): variances σ₀²/0.5 and σ₀²/0.25, weights 2:1,
+    // as the average would weigh them. Seen at one instant at x = 0 and x = 0.003: x = 0.001.
+    let mut a = computed_app(kalman_fusion(BALL), BALL);
+    a.sensors.get_mut(FAR).confidence = 0.25;
+    let mut rt = Runtime::new(a.clone());
+    measure(&mut rt, NEAR, BALL, 0.0, ms(0), ms(0));
+    measure(&mut rt, FAR, BALL, 0.003, ms(0), ms(0));
+    rt.advance(ms(0), &mut NoSinkRecorder);
+    let x = rt.observation(BALL).unwrap().pose.x;
+    assert!((x - 0.001).abs() < 1e-12, "{x}");
+    // Confidence 0: not weighed at all, as in the average.
+    a.sensors.get_mut(FAR).confidence = 0.0;
+    let mut rt = Runtime::new(a);
+    measure(&mut rt, NEAR, BALL, 0.0, ms(0), ms(0));
+    measure(&mut rt, FAR, BALL, 0.003, ms(0), ms(0));
+    rt.advance(ms(0), &mut NoSinkRecorder);
+    assert_eq!(rt.observation(BALL).unwrap().pose.x, 0.0);
+}
+
+#[test]
 fn a_kalman_fusion_stops_publishing_once_its_information_is_stale() {
     // Last capture at 500 ms; staleAfter is 250 ms. The fusion predicts on at 10 ms runs while
     // its newest measurement is at most 250 ms old: the last run is at 750 ms, x(750) = 0.375,
