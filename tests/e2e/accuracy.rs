@@ -77,7 +77,7 @@ const OUTAGE: Duration = Duration::from_millis(200);
 
 /// The session's runtime: the one place this file reaches into the session for it.
 fn runtime(s: &Session) -> &Runtime {
-    &s.runtime
+    s.runtime()
 }
 
 /// What the runtime holds as `sensor`'s latest pose of `entity`.
@@ -123,11 +123,12 @@ fn run(outages: &[Duration], count: impl Fn(Duration) -> bool) -> (Vec<Sum>, Fil
         t += SAMPLE;
         for &o in outages {
             if t == o {
-                cams.iter().for_each(|&c| s.vision.set_drop_rate(c, 1.0));
+                cams.iter()
+                    .for_each(|&c| s.vision_mut().set_drop_rate(c, 1.0));
             }
             if t == o + OUTAGE {
                 for (&c, &r) in cams.iter().zip(&rates) {
-                    s.vision.set_drop_rate(c, r);
+                    s.vision_mut().set_drop_rate(c, r);
                 }
             }
         }
@@ -135,7 +136,7 @@ fn run(outages: &[Duration], count: impl Fn(Duration) -> bool) -> (Vec<Sum>, Fil
         if t < WARM_UP || !count(t) {
             continue;
         }
-        let truth = s.world.pose(robot);
+        let truth = s.world().pose(robot);
         for (sum, &h) in sums.iter_mut().zip(&rows) {
             sum.add(truth, belief(&s, h, robot));
         }
