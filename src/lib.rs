@@ -20,6 +20,7 @@ pub use easyrobots_sim as sim;
 pub mod plot;
 pub mod report;
 pub mod trace;
+pub mod vision_out;
 
 /// The simulated session, which lives in the simulator's crate (kept here for old paths).
 pub use easyrobots_sim::session;

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
-use easyrobots::{plot, report, trace};
+use easyrobots::{plot, report, trace, vision_out};
 use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
@@ -78,9 +78,13 @@ enum Command {
         /// directory is created.
         #[arg(long, value_name = "FILE.svg")]
         plot: Option<PathBuf>,
-        /// Pace the simulation against the wall clock.
-        #[arg(long)]
-        realtime: bool,
+        /// Pace the simulation against the wall clock (`--realtime=false`: as fast as it
+        /// goes, even with `--vision-out`).
+        #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true,
+              default_missing_value = "true")]
+        realtime: Option<bool>,
+        #[command(flatten)]
+        vision_out: vision_out::Args,
     },
 }
 
@@ -191,6 +195,7 @@ fn main() -> ExitCode {
             trace,
             plot,
             realtime,
+            vision_out,
         } => (
             false,
             sim(
@@ -200,7 +205,8 @@ fn main() -> ExitCode {
                 seed,
                 trace.as_deref(),
                 plot.as_deref(),
-                realtime,
+                vision_out::realtime(realtime, &vision_out),
+                &vision_out,
             ),
         ),
     };
@@ -376,6 +382,7 @@ fn sim(
     trace_path: Option<&Path>,
     plot_path: Option<&Path>,
     realtime: bool,
+    vision_args: &vision_out::Args,
 ) -> Result<(), Failure> {
     // Usage errors first: nothing should run for minutes and then refuse the plot's name.
     if let Some(p) = plot_path {
@@ -393,6 +400,9 @@ fn sim(
             ));
         }
     }
+    // `--vision-out`: the socket is opened before anything runs; a bad one is a usage error.
+    let mut vision =
+        vision_out::VisionOut::open(vision_args, &session).map_err(|e| Failure::usage(e, None))?;
     if let Some(p) = plot_path {
         create_parent(p)?;
     }
@@ -431,6 +441,9 @@ fn sim(
         out.frame(&session.runtime, Some(&truth))
             .map_err(|e| Failure::io(format!("writing the trace: {e}")))?;
     }
+    if let Some(v) = vision.as_mut() {
+        v.step(&session);
+    }
     let mut tracks = report::Tracks::new(&app, &session.world);
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
@@ -448,6 +461,9 @@ fn sim(
             if !ahead.is_zero() {
                 std::thread::sleep(ahead);
             }
+        }
+        if let Some(v) = vision.as_mut() {
+            v.step(s);
         }
         if bar.is_none()
             && started.elapsed() > Duration::from_secs(2)
@@ -469,6 +485,9 @@ fn sim(
     });
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some(v) = vision {
+        v.finish();
     }
     let wall = started.elapsed();
     if let Some(mut out) = trace_out {

@@ -14,4 +14,5 @@ mod ssl_vision;
 mod tour;
 mod util;
 mod vision_loss;
+mod vision_out;
 mod wheel_declaration;

@@ -30,6 +30,23 @@ pub const DEFAULT_ANGLE_NOISE_RAD: f64 = 0.005;
 /// Shortest capture period: nothing runs faster than 1 kHz (SPEC §2). The seed's
 /// `period="0.03"` (0.03 ms) captures every millisecond.
 pub const MIN_PERIOD: Duration = Duration::from_millis(1);
+/// How many captures [`Vision::captures_since`] keeps: the latest ones. An observer that reads
+/// after every step needs only the few of one instant.
+pub const CAPTURE_LOG: usize = 256;
+
+/// What one camera saw at one capture, after noise and drop-outs, in capture order: for an
+/// observer that forwards simulated vision elsewhere (`sim --vision-out`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Capture {
+    /// Its sequence number: 0 for the session's first capture, then counting up.
+    pub seq: u64,
+    /// The sensor that captured.
+    pub sensor: SensorHandle,
+    /// When.
+    pub at: Duration,
+    /// What it saw, in entity order; a dropped entity is missing.
+    pub seen: Vec<Measurement>,
+}
 
 /// One simulated camera: a measuring sensor and the entities it sees.
 #[derive(Debug, Clone)]
@@ -64,6 +81,10 @@ pub struct Vision {
     by_sensor: Vec<Option<usize>>,
     /// Captured, not yet delivered, ordered by delivery time then capture order.
     pending: VecDeque<Pending>,
+    /// The latest captures, at most [`CAPTURE_LOG`], oldest first.
+    log: VecDeque<Capture>,
+    /// Captures taken so far: the next one's sequence number.
+    taken: u64,
 }
 
 impl Vision {
@@ -104,6 +125,8 @@ impl Vision {
             cameras,
             by_sensor,
             pending: VecDeque::new(),
+            log: VecDeque::new(),
+            taken: 0,
         }
     }
 
@@ -166,6 +189,22 @@ impl Vision {
         // Every capture of one camera has the same latency, so its measurements go after
         // everything that is delivered no later.
         let slot = self.pending.partition_point(|p| p.deliver_at <= deliver_at);
+        // The oldest entry's vector is reused once the log is full: no allocation per capture.
+        let mut logged = if self.log.len() >= CAPTURE_LOG {
+            self.log.pop_front().expect("full")
+        } else {
+            Capture {
+                seq: 0,
+                sensor: cam.sensor,
+                at,
+                seen: Vec::with_capacity(cam.entities.len()),
+            }
+        };
+        logged.seq = self.taken;
+        logged.sensor = cam.sensor;
+        logged.at = at;
+        logged.seen.clear();
+        self.taken += 1;
         let mut inserted = 0;
         for &entity in &cam.entities {
             let drop: f64 = self.rng.random();
@@ -194,8 +233,25 @@ impl Vision {
                     measurement,
                 },
             );
+            logged.seen.push(measurement);
             inserted += 1;
         }
+        self.log.push_back(logged);
+    }
+
+    /// The captures kept (the latest [`CAPTURE_LOG`]) whose sequence number is at least `seq`,
+    /// oldest first. An observer keeps the next number it wants; a gap between it and the
+    /// first capture returned is what it missed by reading too rarely.
+    pub fn captures_since(&self, seq: u64) -> impl Iterator<Item = &Capture> {
+        let skip = self.log.front().map_or(0, |c| {
+            seq.saturating_sub(c.seq).min(self.log.len() as u64) as usize
+        });
+        self.log.range(skip..)
+    }
+
+    /// How many captures were taken so far: the sequence number of the next one.
+    pub fn captures_taken(&self) -> u64 {
+        self.taken
     }
 
     /// Changes a sensor's drop rate from now on (clamped to [0, 1]); tests use 1 to make vision

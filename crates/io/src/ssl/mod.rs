@@ -9,6 +9,7 @@
 //! [`merge`] turns the frames several cameras sent for one instant into one sighting per
 //! object. The wire structs are in [`wire`]; docs/protocols.md lists what we read and refuse.
 
+pub mod server;
 pub mod wire;
 
 use prost::Message as _;
