@@ -1,0 +1,5 @@
+//! `ssl::decode`, `ssl::encode` and `ssl::merge` on arbitrary bytes: never a panic, and what
+//! is accepted keeps the documented bounds (`easyrobots_io::check::ssl`).
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| easyrobots_io::check::ssl(data));
