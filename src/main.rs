@@ -374,6 +374,8 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
     }
 }
 
+// One parameter per option of `sim`.
+#[allow(clippy::too_many_arguments)]
 fn sim(
     file: &Path,
     activate: &[String],

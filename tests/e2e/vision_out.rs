@@ -581,7 +581,7 @@ fn bad_destinations_are_usage_errors() {
         ),
     ] {
         let mut all: Vec<&OsStr> = vec!["sim".as_ref(), file.path().as_os_str()];
-        all.extend(args.iter().map(|a| OsStr::new(a)));
+        all.extend(args.iter().map(OsStr::new));
         let out = run(&all);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {}", describe(&out));
         let stderr = String::from_utf8_lossy(&out.stderr);

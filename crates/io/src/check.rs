@@ -64,7 +64,7 @@ pub fn ssl(data: &[u8]) {
         for b in &mut other.balls {
             b.confidence *= 0.5;
         }
-        merged(&[d.clone()]);
+        merged(std::slice::from_ref(&d));
         merged(&[other.clone(), d.clone()]);
         merged(&[d, other]);
     }

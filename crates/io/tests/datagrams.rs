@@ -208,8 +208,8 @@ proptest! {
     /// (round trip through `encode`, merge) hold for them.
     #[test]
     fn valid_ssl_frames_decode_to_their_values_and_keep_the_promises(
-        yellow in proptest::collection::btree_map(0u32..=15, (-100_000i32..=100_000, -100_000i32..=100_000, -6.28f32..6.28, 0.0f32..=1.0), 0..8),
-        blue in proptest::collection::btree_map(0u32..=15, (-100_000i32..=100_000, -100_000i32..=100_000, -6.28f32..6.28, 0.0f32..=1.0), 0..8),
+        yellow in proptest::collection::btree_map(0u32..=15, (-100_000i32..=100_000, -100_000i32..=100_000, -6.0f32..6.0, 0.0f32..=1.0), 0..8),
+        blue in proptest::collection::btree_map(0u32..=15, (-100_000i32..=100_000, -100_000i32..=100_000, -6.0f32..6.0, 0.0f32..=1.0), 0..8),
         ball in proptest::option::of((-100_000i32..=100_000, -100_000i32..=100_000)),
         camera in any::<u32>(), t in 0.0f64..4e9,
     ) {

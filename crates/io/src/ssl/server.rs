@@ -259,7 +259,7 @@ pub fn geometry(length_m: f64, width_m: f64) -> Option<Packet> {
         let mm = (m * 1000.0).round();
         mm.is_finite() && (1.0..=f64::from(MAX_FIELD_DIMENSION_MM)).contains(&mm)
     };
-    (fits(length_m) && fits(width_m)).then(|| Packet {
+    (fits(length_m) && fits(width_m)).then_some(Packet {
         detection: None,
         geometry: Some(FieldSize {
             field_length_m: length_m,
