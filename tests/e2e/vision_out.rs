@@ -694,3 +694,26 @@ fn the_capture_log_keeps_what_each_camera_saw_and_its_latest_captures() {
     assert_eq!(last.seen[1].pose, s.world.pose(ids[1]), "no noise");
     assert_eq!(s.vision.captures_since(301).count(), 0);
 }
+
+#[test]
+fn realtime_alone_still_means_true_and_other_values_are_refused() {
+    let file = TempFile::with("vision-out-rt.xml", TWO_ROBOTS);
+    let path = file.path().as_os_str();
+    let started = Instant::now();
+    let out = run(&[
+        "sim".as_ref(),
+        path,
+        "--realtime".as_ref(),
+        "--for".as_ref(),
+        "100ms".as_ref(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    assert!(started.elapsed() >= Duration::from_millis(100), "paced");
+    let out = run(&["sim".as_ref(), path, "--realtime=maybe".as_ref()]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("invalid value 'maybe' for '--realtime"),
+        "{}",
+        describe(&out)
+    );
+}

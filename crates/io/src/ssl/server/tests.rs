@@ -310,6 +310,24 @@ fn a_sender_delivers_packets_on_loopback_and_counts_them() {
     assert_eq!((tx.sent(), tx.failed()), (2, 1));
 }
 
+#[test]
+fn a_sender_speaks_ipv6_too() {
+    let rx = UdpSocket::bind("[::1]:0").expect("IPv6 loopback");
+    rx.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let to = rx.local_addr().unwrap();
+    let mut tx = Sender::new(to, None).unwrap();
+    let g = geometry(9.0, 6.0).unwrap();
+    tx.send(&g).unwrap();
+    let mut buf = [0u8; 2048];
+    let n = rx.recv(&mut buf).unwrap();
+    assert_eq!(decode(&buf[..n]), Ok(g));
+    let group: SocketAddr = "[ff02::1]:10006".parse().unwrap();
+    assert!(matches!(
+        Sender::new(group, Some(Ipv4Addr::LOCALHOST)),
+        Err(SenderError::InterfaceWithoutGroup(_))
+    ));
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
 
