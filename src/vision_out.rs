@@ -5,7 +5,6 @@
 //! docs/protocols.md ("Sending"); this module is the glue between the session and
 //! [`easyrobots_io::ssl::server`].
 
-use std::io::IsTerminal;
 use std::net::{Ipv4Addr, SocketAddr};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
@@ -211,11 +210,13 @@ impl VisionOut {
             line += &format!(", {failed} could not be sent");
         }
         if self.missed > 0 {
-            line += &format!(", {} missed", self.missed);
+            // Only if more cameras captured at one instant than the session's log keeps.
+            line += &format!(
+                ", {} missed",
+                easyrobots_core::text::plural(self.missed as usize, "capture")
+            );
         }
-        if std::io::stderr().is_terminal() || failed > 0 || self.missed > 0 || sent > 0 {
-            eprintln!("{line}");
-        }
+        eprintln!("{line}");
     }
 }
 

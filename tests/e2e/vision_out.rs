@@ -717,3 +717,45 @@ fn realtime_alone_still_means_true_and_other_values_are_refused() {
         describe(&out)
     );
 }
+
+#[test]
+fn captures_beyond_the_log_of_one_instant_are_counted_as_missed() {
+    // 260 cameras capturing at t = 0, one robot each: the log keeps the latest 256, so the
+    // first 4 (r0 … r3, blue 0 … 3) are missed.
+    let mut xml = String::from(
+        r#"<application name="crowd" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">"#,
+    );
+    for i in 0..260 {
+        xml += &format!(
+            "<sensor id=\"s{i}\" period=\"1s\" /><entity xsi:type=\"AbstractRobot\" id=\"r{i}\" positionId=\"s{i}\" />\n"
+        );
+    }
+    xml += r#"<simulation fieldLength="40" fieldWidth="40" /></application>"#;
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let to = rx.local_addr().unwrap().to_string();
+    let file = TempFile::with("vision-out-crowd.xml", &xml);
+    let out = run(&[
+        "sim".as_ref(),
+        file.path().as_os_str(),
+        "--for".as_ref(),
+        "0s".as_ref(),
+        "--realtime=false".as_ref(),
+        "--vision-out".as_ref(),
+        to.as_ref(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!(
+            "vision out: 1 frame to {to}, 2 datagrams sent, 4 captures missed"
+        )),
+        "{stderr}"
+    );
+    let got = receive(&rx, 2);
+    let Datagram::Frame(f) = &got[1] else {
+        panic!("{:?}", got[1])
+    };
+    let blue: Vec<u64> = f.blue.iter().map(|r| r.id.unwrap()).collect();
+    assert_eq!(blue, (4..16).collect::<Vec<u64>>());
+    assert_eq!(f.yellow.len(), 16);
+}

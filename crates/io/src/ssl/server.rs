@@ -218,8 +218,8 @@ impl Framer {
                     confidence,
                     x_m: m.pose.x,
                     y_m: m.pose.y,
-                    // Finite poses are wrapped to [-π, π] by the sensing; anything else is not
-                    // an angle to send.
+                    // Simulated headings are wrapped to [-π, π]; NaN, or beyond a turn, is no
+                    // angle to send.
                     orientation_rad: (m.pose.theta.abs() <= super::MAX_ORIENTATION_RAD)
                         .then_some(m.pose.theta),
                 }),
