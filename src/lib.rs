@@ -2,18 +2,21 @@
 //! application file.
 //!
 //! This crate is the umbrella: it re-exports the parts and holds what the `easyrobots` command
-//! needs around them — the run [`trace`], the trajectory [`plot`] and the printed [`report`]s.
+//! needs around them — the run [`trace`], the trajectory [`plot`], the printed [`report`]s and
+//! the simulator as an SSL-Vision server ([`vision_out`], `sim --vision-out`).
 //! The parts:
 //!
 //! - [`core`]: the model, geometry, kinematics, potential fields, waypoint tours, the behaviour
 //!   trait — pure, no I/O;
 //! - [`config`]: the application file loader and its diagnostics;
 //! - [`runtime`]: the controller facade, behaviour runners, safety and events;
-//! - [`sim`]: the built-in simulator and the [`session`] that runs an application in it.
+//! - [`sim`]: the built-in simulator and the [`session`] that runs an application in it;
+//! - [`io`]: the vision wire formats, and the SSL-Vision sender.
 #![deny(missing_docs)]
 
 pub use easyrobots_config as config;
 pub use easyrobots_core as core;
+pub use easyrobots_io as io;
 pub use easyrobots_runtime as runtime;
 pub use easyrobots_sim as sim;
 
