@@ -2,14 +2,16 @@
 //! application file.
 //!
 //! This crate is the umbrella: it re-exports the parts and holds what the `easyrobots` command
-//! needs around them — the run [`trace`], the trajectory [`plot`] and the printed [`report`]s.
+//! needs around them — the run [`trace`], the trajectory [`plot`], the printed [`report`]s and
+//! the simulator as an SSL-Vision server ([`vision_out`], `sim --vision-out`).
 //! The parts:
 //!
 //! - [`core`]: the model, geometry, kinematics, potential fields, waypoint tours, the behaviour
 //!   trait — pure, no I/O;
 //! - [`config`]: the application file loader and its diagnostics;
 //! - [`runtime`]: the controller facade, behaviour runners, safety, events and the driver loop;
-//! - [`io`]: the vision wire formats, the network receivers and the wall-clock plant;
+//! - [`io`]: the vision wire formats, the network receivers, the SSL-Vision sender and the
+//!   wall-clock plant;
 //! - [`sim`]: the built-in simulator and the [`session`] that runs an application in it.
 #![deny(missing_docs)]
 
@@ -22,6 +24,7 @@ pub use easyrobots_sim as sim;
 pub mod plot;
 pub mod report;
 pub mod trace;
+pub mod vision_out;
 
 /// The simulated session, which lives in the simulator's crate (kept here for old paths).
 pub use easyrobots_sim::session;

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 mod run;
 
 use clap::{Parser, Subcommand};
-use easyrobots::{plot, report, trace};
+use easyrobots::{plot, report, trace, vision_out};
 use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
@@ -82,9 +82,13 @@ enum Command {
         /// directory is created.
         #[arg(long, value_name = "FILE.svg")]
         plot: Option<PathBuf>,
-        /// Pace the simulation against the wall clock.
-        #[arg(long)]
-        realtime: bool,
+        /// Pace the simulation against the wall clock (`--realtime=false`: as fast as it
+        /// goes, even with `--vision-out`).
+        #[arg(long, value_name = "BOOL", num_args = 0..=1, require_equals = true,
+              default_missing_value = "true")]
+        realtime: Option<bool>,
+        #[command(flatten)]
+        vision_out: vision_out::Args,
     },
     /// Run the application on the wall clock, fed by the network vision its file declares
     /// (SSL-Vision, Doraemon), until Ctrl-C or the end of `--for`. Every robot is sent zero
@@ -215,6 +219,7 @@ fn main() -> ExitCode {
             trace,
             plot,
             realtime,
+            vision_out,
         } => (
             false,
             sim(
@@ -224,7 +229,8 @@ fn main() -> ExitCode {
                 seed,
                 trace.as_deref(),
                 plot.as_deref(),
-                realtime,
+                vision_out::realtime(realtime, &vision_out),
+                &vision_out,
             ),
         ),
         Command::Run {
@@ -440,6 +446,8 @@ fn start_behaviours(
     Ok(())
 }
 
+// One parameter per option of `sim`.
+#[allow(clippy::too_many_arguments)]
 fn sim(
     file: &Path,
     activate: &[String],
@@ -448,6 +456,7 @@ fn sim(
     trace_path: Option<&Path>,
     plot_path: Option<&Path>,
     realtime: bool,
+    vision_args: &vision_out::Args,
 ) -> Result<(), Failure> {
     // Usage errors first: nothing should run for minutes and then refuse the plot's name.
     if let Some(p) = plot_path {
@@ -457,6 +466,9 @@ fn sim(
     let mut session = Session::new(loaded.app, seed);
     let app = session.runtime().app().clone();
     check_ids(&app, activate)?;
+    // `--vision-out`: the socket is opened before anything runs; a bad one is a usage error.
+    let mut vision =
+        vision_out::VisionOut::open(vision_args, &session).map_err(|e| Failure::usage(e, None))?;
     if let Some(p) = plot_path {
         create_parent(p)?;
     }
@@ -478,6 +490,9 @@ fn sim(
         let truth = |h| session.world().pose(h).to_array();
         out.frame(session.runtime(), Some(&truth))
             .map_err(|e| Failure::io(format!("writing the trace: {e}")))?;
+    }
+    if let Some(v) = vision.as_mut() {
+        v.step(&session);
     }
     let mut tracks = report::Tracks::new(&app, session.world());
     let started = Instant::now();
@@ -504,6 +519,9 @@ fn sim(
             if !ahead.is_zero() {
                 std::thread::sleep(ahead);
             }
+        }
+        if let Some(v) = vision.as_mut() {
+            v.step(s);
         }
         if bar.is_none()
             && started.elapsed() > Duration::from_secs(2)
@@ -533,6 +551,9 @@ fn sim(
     }
     if let Some(b) = bar {
         b.finish_and_clear();
+    }
+    if let Some(v) = vision {
+        v.finish();
     }
     let wall = started.elapsed();
     if let Some(mut out) = trace_out {

@@ -1,16 +1,20 @@
-//! EasyRobots' network I/O: the vision wire formats and the receivers that read them off UDP.
+//! EasyRobots' network I/O: the vision wire formats, the receivers that read them off UDP,
+//! the SSL-Vision sender, and the driver's wall-clock plant.
 //!
 //! Pure, with time passed in (no socket, thread or clock):
 //! - [`ssl`]: SSL-Vision `SSL_WrapperPacket` (protobuf), the primary network vision input, and
-//!   the merge of several cameras' frames.
+//!   the merge of several cameras' frames; [`ssl::server`] sends them (`sim --vision-out`).
 //! - [`doraemon`]: Doraemon's ASCII datagrams, with the grammar docs/protocols.md defines.
 //! - [`clock`]: a sender's clock mapped onto ours.
 //! - [`feed`]: one datagram to measurements of entities on our clock, with counters.
+//! - [`check`]: the decoders' promises as checks, shared by the fuzz targets and the tests.
 //!
 //! At the edge: [`net`], one receiver thread per network sensor, from a socket to a closure;
-//! [`realtime`], the driver's plant on the wall clock.
+//! [`ssl::server`], the sender of `sim --vision-out`; [`realtime`], the driver's plant on the
+//! wall clock.
 #![deny(missing_docs)]
 
+pub mod check;
 pub mod clock;
 pub mod doraemon;
 pub mod feed;
