@@ -494,3 +494,78 @@ fn run_fuses_two_cameras_by_confidence_and_predicts_the_ball_through_an_outage()
     }
     assert!(bridged > 0, "the outage never lasted 200 ms in the trace");
 }
+
+/// `run` watching `sim --vision-out`: two processes, one file. The simulator sends what its
+/// cameras see as SSL-Vision frames to the port the file's `SslVisionClient` listens on; `run`
+/// believes them. At the end `run` believes where the simulated robot and ball really were,
+/// within what one frame's motion (1.5 m/s × 16 ms) and the simulated noise (2 mm) allow.
+#[test]
+fn run_believes_what_sim_vision_out_sends() {
+    let port = free_port();
+    let example = std::fs::read_to_string(root().join("examples/ssl-chase.xml")).unwrap();
+    let xml = example.replace(
+        r#"<sensor xsi:type="SslVisionClient" id="vision" confidence="0.9" period="16ms">"#,
+        &format!(
+            r#"<sensor xsi:type="SslVisionClient" id="vision" confidence="0.9" period="16ms" address="127.0.0.1" port="{port}">"#
+        ),
+    );
+    assert_ne!(xml, example, "the example's sensor line changed");
+    let run = Run::start("run-vs-sim", &xml);
+    let file = TempFile::with("run-vs-sim-sim.xml", &xml);
+    let sim_trace = TempFile::new("run-vs-sim-sim.jsonl");
+    let sim = crate::util::easyrobots([
+        "sim".as_ref(),
+        file.path().as_os_str(),
+        "--for".as_ref(),
+        "1500ms".as_ref(),
+        "--vision-out".as_ref(),
+        format!("127.0.0.1:{port}").as_ref(),
+        "--trace".as_ref(),
+        sim_trace.path().as_os_str(),
+    ]);
+    assert!(sim.status.success(), "{}", crate::util::describe(&sim));
+    let truth = read_lines(sim_trace.path());
+    let end = &truth.last().unwrap()["truth"];
+    // Until `run` has taken in the last frames (they are on their way, or already in).
+    let deadline = Instant::now() + PATIENCE;
+    let close = |lines: &[Value]| {
+        lines.last().is_some_and(|l| {
+            ["striker", "ball"].iter().all(|id| {
+                let (b, t) = (&l["believed"][id], &end[id]);
+                match (b[0].as_f64(), b[1].as_f64()) {
+                    (Some(x), Some(y)) => {
+                        let (tx, ty) = (t[0].as_f64().unwrap(), t[1].as_f64().unwrap());
+                        (x - tx).hypot(y - ty) < 0.03
+                    }
+                    _ => false,
+                }
+            })
+        })
+    };
+    while !close(&run.lines()) {
+        assert!(
+            Instant::now() < deadline,
+            "run never believed the simulation's end {end}: last line {:?}",
+            run.lines().last()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (status, stdout, stderr, _) = run.interrupt();
+    assert_eq!(status, Some(0), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    // Every frame the simulator sent arrived over loopback and none was refused.
+    let sent: u64 = String::from_utf8_lossy(&sim.stderr)
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .windows(2)
+        .find(|w| w[1] == "datagrams")
+        .map(|w| w[0].parse().unwrap())
+        .expect("the simulator says how many datagrams it sent");
+    assert!(
+        stdout.contains(&format!("; {sent} datagrams")),
+        "sent {sent}, run says:\n{stdout}"
+    );
+    assert!(
+        !stdout.contains("malformed") && !stdout.contains("absurd"),
+        "{stdout}"
+    );
+}
