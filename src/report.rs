@@ -723,11 +723,12 @@ pub fn rates(now: &Status, before: Option<&Status>) -> Vec<Option<f64>> {
         .collect()
 }
 
-/// A sensor's health in a few words: "60 Hz, 4 ms old" (+ ", 3 dropped, 1 malformed").
+/// A sensor's health in a few words: "120/s, 4 ms old" (+ ", 3 dropped, 1 malformed").
 fn sensor_health(s: &SensorStatus, rate: Option<f64>) -> String {
+    // Measurements per second: a camera seeing 6 entities at 60 Hz takes in 360/s.
     let mut out = match rate {
-        Some(r) => format!("{} Hz", significant(r, 3)),
-        None => "—".to_owned(),
+        Some(r) => format!("{}/s", significant(r, 3)),
+        None => "—/s".to_owned(),
     };
     match s.age {
         Some(age) => {
@@ -736,7 +737,12 @@ fn sensor_health(s: &SensorStatus, rate: Option<f64>) -> String {
         None => out.push_str(", nothing yet"),
     }
     let source = s.source.unwrap_or_default();
-    let dropped = s.stats.out_of_order + s.stats.non_finite + source.dropped();
+    let filter = s.filter.unwrap_or_default();
+    let dropped = s.stats.out_of_order
+        + s.stats.non_finite
+        + source.dropped()
+        + filter.rejected
+        + filter.too_late;
     if dropped > 0 {
         let _ = write!(out, ", {dropped} dropped");
     }
@@ -746,20 +752,12 @@ fn sensor_health(s: &SensorStatus, rate: Option<f64>) -> String {
     out
 }
 
-/// The live line `run` keeps at the bottom of a terminal: time, then each measuring sensor's
-/// rate and age, then each active behaviour's state. At most `width` characters.
-pub fn status_line(
-    app: &Application,
-    now: &Status,
-    before: Option<&Status>,
-    width: usize,
-) -> String {
+/// The live line `run` keeps at the bottom of a terminal: time, then each sensor's rate, age
+/// and drops, then each active behaviour's state. At most `width` characters.
+pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> String {
     let rates = rates(now, before);
     let mut parts = vec![human_duration(now.now)];
-    for ((_, sensor), (s, rate)) in app.sensors.iter().zip(now.sensors.iter().zip(&rates)) {
-        if !sensor.is_measuring() && s.age.is_none() {
-            continue;
-        }
+    for (s, rate) in now.sensors.iter().zip(&rates) {
         let mark = if s.healthy { "" } else { " (stale)" };
         parts.push(format!(
             "{}{mark} {}",
@@ -818,6 +816,15 @@ pub fn run_summary(
                 count(x.stats.delivered as usize, "measurement"),
                 sensor_health(x, rate)
             );
+            if let Some(f) = x.filter {
+                let _ = write!(
+                    line,
+                    "; {} refused, {} too late, {}",
+                    count(f.rejected as usize, "outlier"),
+                    f.too_late,
+                    count(f.restarts as usize, "restart")
+                );
+            }
             if let Some(src) = x.source {
                 let _ = write!(line, "; {}", count(src.datagrams as usize, "datagram"));
                 if src.absurd > 0 {
@@ -879,6 +886,103 @@ mod tests {
     use proptest::test_runner::{Config, TestRunner};
 
     use super::*;
+
+    /// A status as the driver would give it: `cam` (a network camera) and `kf` (a Kalman
+    /// fusion of it), and one behaviour.
+    fn status(now_ms: u64, delivered: u64) -> Status {
+        use easyrobots_runtime::driver::SourceCounts;
+        use easyrobots_runtime::{BehaviourReport, FilterCounts, SensorStats};
+        let stats = SensorStats {
+            delivered,
+            out_of_order: 1,
+            last_delivery: Some(Duration::from_millis(now_ms - 4)),
+            ..SensorStats::default()
+        };
+        Status {
+            now: Duration::from_millis(now_ms),
+            sensors: vec![
+                SensorStatus {
+                    id: "cam".into(),
+                    healthy: true,
+                    stats,
+                    source: Some(SourceCounts {
+                        datagrams: 500,
+                        malformed: 2,
+                        absurd: 1,
+                        untracked: 7,
+                        headless: 0,
+                        clock_resets: 1,
+                    }),
+                    filter: None,
+                    age: Some(Duration::from_millis(4)),
+                },
+                SensorStatus {
+                    id: "kf".into(),
+                    healthy: false,
+                    stats: SensorStats::default(),
+                    source: None,
+                    filter: Some(FilterCounts {
+                        rejected: 3,
+                        restarts: 1,
+                        too_late: 2,
+                    }),
+                    age: None,
+                },
+            ],
+            behaviours: vec![BehaviourReport {
+                id: "chase".into(),
+                state: BehaviourState::Active,
+                ticks: 600,
+                failures: 0,
+                status: None,
+            }],
+        }
+    }
+
+    fn two_sensor_app() -> Application {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"kf\" />\n  <sensor xsi:type=\"SslVisionClient\" id=\"cam\"><track entity=\"r\" team=\"blue\" robot=\"0\" /></sensor>\n  <sensor xsi:type=\"KalmanSensorFusion\" id=\"kf\" managedEntityId=\"r\"><fusionedSensorId>cam</fusionedSensorId></sensor>\n  <strategy xsi:type=\"Strategy\" id=\"chase\"><controlledRobot>r</controlledRobot></strategy>\n</application>\n";
+        parse_str(text, &Origin::named("t.xml"))
+            .unwrap_or_else(|e| panic!("{}", e.render(false)))
+            .app
+    }
+
+    #[test]
+    fn the_status_line_shows_rates_between_snapshots_ages_drops_and_states() {
+        // 120 measurements in the 250 ms between two snapshots: 480/s. Dropped: 1 out of order
+        // + 2 malformed + 1 absurd = 4 at the camera; 3 outliers + 2 too late at the filter.
+        let line = status_line(&status(10_250, 1120), Some(&status(10_000, 1000)), 200);
+        assert_eq!(
+            line,
+            "10.25 s │ cam 480/s, 4 ms old, 4 dropped, 2 malformed │ kf (stale) 0/s, nothing yet, 5 dropped │ chase active"
+        );
+        // Cut to the terminal's width, never longer.
+        let narrow = status_line(&status(10_250, 1120), None, 40);
+        assert!(narrow.chars().count() <= 40, "{narrow}");
+    }
+
+    #[test]
+    fn the_run_summary_counts_measurements_datagrams_and_filter_decisions() {
+        let app = two_sensor_app();
+        let s = run_summary(
+            &app,
+            &status(10_000, 1000),
+            Duration::from_secs(10),
+            true,
+            625,
+        );
+        assert!(
+            s.starts_with("ran 10 s on the wall clock (stopped by Ctrl-C)\n"),
+            "{s}"
+        );
+        // 1000 measurements in 10 s.
+        assert!(
+            s.contains("  cam    1000 measurements, 100/s, 4 ms old, 4 dropped, 2 malformed; 500 datagrams, 1 absurd, 7 untracked detections, 1 clock reset"),
+            "{s}"
+        );
+        assert!(s.contains("  kf     0 measurements, 0/s, nothing yet, 5 dropped; 3 outliers refused, 2 too late, 1 restart"), "{s}");
+        assert!(s.contains("  chase  active, 600 ticks, 0 failures"), "{s}");
+        assert!(s.ends_with("1 robot sent zero at the end; 625 wheel commands sent nowhere (no actuator is implemented yet)\n"), "{s}");
+    }
 
     #[test]
     fn network_sources_say_where_they_listen() {

@@ -165,7 +165,6 @@ fn receivers(
 
 /// Redraws the status line until `done`, asking the driver for a snapshot each time.
 fn status_thread(
-    app: Arc<Application>,
     inbox: Inbox,
     done: Arc<AtomicBool>,
 ) -> std::thread::JoinHandle<()> {
@@ -177,7 +176,7 @@ fn status_thread(
                 break;
             };
             let width = terminal_width().saturating_sub(1).max(20);
-            let line = report::status_line(&app, &now, before.as_ref(), width);
+            let line = report::status_line(&now, before.as_ref(), width);
             let mut err = std::io::stderr().lock();
             let _ = write!(err, "\r\x1b[2K{line}");
             let _ = err.flush();
@@ -249,7 +248,7 @@ pub fn run(
     let done = Arc::new(AtomicBool::new(false));
     let status_thread = std::io::stderr()
         .is_terminal()
-        .then(|| status_thread(app.clone(), inbox.clone(), done.clone()));
+        .then(|| status_thread(inbox.clone(), done.clone()));
     let end = duration.unwrap_or(Duration::MAX);
     // The trace is flushed after every line: a real run's trace can be followed as it grows.
     let mut frame = |runtime: &Runtime, io_error: &mut Option<std::io::Error>| {

@@ -138,6 +138,8 @@ pub struct SensorStatus {
     pub stats: SensorStats,
     /// A network source's counters (datagrams), if it is fed by one.
     pub source: Option<SourceCounts>,
+    /// A Kalman fusion's counters (outliers refused, restarts, too late), if it is one.
+    pub filter: Option<crate::FilterCounts>,
     /// Age of its last measurement at the snapshot's instant.
     pub age: Option<Duration>,
 }
@@ -427,6 +429,7 @@ impl<P: Plant> Driver<P> {
                     healthy: self.runtime.sensor_healthy(h),
                     stats,
                     source: self.sources.get(h.index()).copied().flatten(),
+                    filter: self.runtime.filter_counts(h),
                     age: stats.last_delivery.map(|t| now.saturating_sub(t)),
                 }
             })

@@ -175,8 +175,9 @@ pub enum EventKind {
         age: Option<Duration>,
         /// Measurements taken in, cumulative.
         delivered: u64,
-        /// Measurements and datagrams dropped, cumulative: out of order, not finite, and a
-        /// network source's refused datagrams.
+        /// Measurements and datagrams dropped, cumulative: out of order, not finite, a
+        /// network source's refused datagrams, a Kalman fusion's refused outliers and
+        /// measurements too late to use.
         dropped: u64,
         /// Of a network source's datagrams, those that were not its protocol, cumulative.
         malformed: u64,

@@ -907,13 +907,18 @@ impl Runtime {
             0.0
         };
         let source = source.unwrap_or_default();
+        let filter = self.sensing.filter_counts(sensor).unwrap_or_default();
         let kind = EventKind::SensorReport {
             sensor,
             healthy: self.sensing.healthy(sensor),
             rate_hz,
             age: stats.last_delivery.map(|t| now.saturating_sub(t)),
             delivered: stats.delivered,
-            dropped: stats.out_of_order + stats.non_finite + source.dropped(),
+            dropped: stats.out_of_order
+                + stats.non_finite
+                + source.dropped()
+                + filter.rejected
+                + filter.too_late,
             malformed: source.malformed,
         };
         self.publish_at(now, kind);
