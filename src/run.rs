@@ -164,10 +164,7 @@ fn receivers(
 }
 
 /// Redraws the status line until `done`, asking the driver for a snapshot each time.
-fn status_thread(
-    inbox: Inbox,
-    done: Arc<AtomicBool>,
-) -> std::thread::JoinHandle<()> {
+fn status_thread(inbox: Inbox, done: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let mut before = None;
         while !done.load(Ordering::Relaxed) {

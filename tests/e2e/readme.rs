@@ -25,6 +25,8 @@ fn commands(text: &str) -> Vec<String> {
             continue;
         }
         if in_sh {
+            // A trailing comment is the reader's, not the shell's business here.
+            let trimmed = trimmed.split(" #").next().unwrap_or_default().trim_end();
             if let Some(rest) = pending.strip_suffix('\\') {
                 pending = format!("{rest} {trimmed}");
             } else if trimmed.starts_with(PREFIX) {
@@ -81,6 +83,18 @@ impl Checkout {
             .expect("run the easyrobots binary")
     }
 
+    /// Starts a command in the background, its stderr piped.
+    fn spawn(&self, args: &[&str]) -> std::process::Child {
+        Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+            .args(args)
+            .current_dir(&self.0)
+            .env("NO_COLOR", "1")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("start the easyrobots binary")
+    }
+
     fn path(&self, p: &str) -> PathBuf {
         self.0.join(p)
     }
@@ -92,33 +106,78 @@ impl Drop for Checkout {
     }
 }
 
-/// `--realtime` runs are shortened to 1 s of wall time; everything else runs as written.
+/// `--realtime` runs are shortened to 1 s of wall time; everything else runs as written. A
+/// `run` that watches the `sim --vision-out` before it is started first, as in its second
+/// terminal, and stopped with Ctrl-C (SIGINT) once the simulation has ended.
 #[test]
 fn every_readme_command_works_as_written() {
     let text = readme();
     let commands = commands(&text);
     assert!(commands.len() >= 10, "found only {commands:?}");
     let checkout = Checkout::new();
-    for command in &commands {
+    let mut watched = None;
+    for (i, command) in commands.iter().enumerate() {
+        if watched == Some(i) {
+            continue;
+        }
         let mut args: Vec<&str> = command[PREFIX.len()..].split_whitespace().collect();
-        if args.contains(&"--realtime") {
+        let realtime = args.contains(&"--realtime") || args.contains(&"--vision-out");
+        if realtime {
             let at = args
                 .iter()
                 .position(|a| *a == "--for")
                 .expect("a realtime run has --for");
             args[at + 1] = "1s";
         }
+        // The `run` of the next line, listening before the simulation sends.
+        let watcher = match commands.get(i + 1) {
+            Some(next)
+                if args.contains(&"--vision-out") && next.starts_with(&format!("{PREFIX}run ")) =>
+            {
+                watched = Some(i + 1);
+                let run_args: Vec<&str> = next[PREFIX.len()..].split_whitespace().collect();
+                let mut child = checkout.spawn(&run_args);
+                let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+                let mut line = String::new();
+                while !line.starts_with("listening: ") {
+                    line.clear();
+                    let n = std::io::BufRead::read_line(&mut err, &mut line).unwrap();
+                    assert!(n > 0, "{next}: ended before it listened");
+                }
+                Some((next, run_args, child))
+            }
+            _ => None,
+        };
         let out = checkout.run(&args);
         assert_eq!(out.status.code(), Some(0), "{command}: {}", describe(&out));
-        for flag in ["--plot", "--trace"] {
-            if let Some(at) = args.iter().position(|a| *a == flag) {
-                let written = checkout.path(args[at + 1]);
-                assert!(written.is_file(), "{command}: no {}", written.display());
-                assert!(
-                    Path::new(args[at + 1]).starts_with("out"),
-                    "{command}: outputs belong in out/"
-                );
-            }
+        check_outputs(&checkout, command, &args);
+        if let Some((next, run_args, child)) = watcher {
+            let pid = child.id().to_string();
+            let sent = Command::new("kill").args(["-INT", &pid]).status();
+            assert!(sent.is_ok_and(|s| s.success()), "kill -INT {pid}");
+            let out = child.wait_with_output().expect("wait for run");
+            assert_eq!(out.status.code(), Some(0), "{next}: {}", describe(&out));
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert!(stdout.contains("stopped by Ctrl-C"), "{next}: {stdout}");
+            assert!(
+                !stdout.contains(" 0 datagrams") && stdout.contains(" datagrams"),
+                "{next} heard nothing of the simulation: {stdout}"
+            );
+            check_outputs(&checkout, next, &run_args);
+        }
+    }
+}
+
+/// What `--plot` and `--trace` name exists, under `out/`.
+fn check_outputs(checkout: &Checkout, command: &str, args: &[&str]) {
+    for flag in ["--plot", "--trace"] {
+        if let Some(at) = args.iter().position(|a| *a == flag) {
+            let written = checkout.path(args[at + 1]);
+            assert!(written.is_file(), "{command}: no {}", written.display());
+            assert!(
+                Path::new(args[at + 1]).starts_with("out"),
+                "{command}: outputs belong in out/"
+            );
         }
     }
 }
