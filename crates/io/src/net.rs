@@ -178,7 +178,7 @@ pub fn spawn(
             ))
         }
         GlobalSource::SslVision { endpoint, tracks } => {
-            (endpoint, Feed::Ssl(SslFeed::new(sensor, tracks)))
+            (endpoint, Feed::Ssl(Box::new(SslFeed::new(sensor, tracks))))
         }
         GlobalSource::Doraemon { endpoint, tracks } => {
             (endpoint, Feed::Doraemon(DoraemonFeed::new(sensor, tracks)))
@@ -203,7 +203,7 @@ pub fn spawn(
 }
 
 enum Feed {
-    Ssl(SslFeed),
+    Ssl(Box<SslFeed>),
     Doraemon(DoraemonFeed),
 }
 

@@ -70,15 +70,16 @@ pub(crate) struct Sensing {
     health_changes: Vec<(SensorHandle, bool, Duration)>,
     /// The filters of the Kalman fusions.
     kalmans: Vec<KalmanFusion>,
-    /// Per sensor: the Kalman fusions it feeds (indices into `kalmans`).
-    feeds: Vec<Vec<usize>>,
+    /// Per sensor: the Kalman fusions it feeds, with the entity each manages (indices into
+    /// `kalmans`; the entity beside the index, so that finding a measurement's filters reads
+    /// one short array, not every filter).
+    feeds: Vec<Vec<(EntityHandle, usize)>>,
     /// Per sensor: its filter, if it is a Kalman fusion.
     kalman_of: Vec<Option<usize>>,
 }
 
 /// A Kalman fusion's filter and what it assumes of each fused sensor.
 struct KalmanFusion {
-    managed: EntityHandle,
     /// Per fused sensor: variances of position (m²) and heading (rad²).
     inputs: Vec<(SensorHandle, f64, f64)>,
     track: kalman::Track,
@@ -157,11 +158,10 @@ impl Sensing {
             if let SensorKind::Fusion(f) = &s.kind {
                 if let FusionMethod::Kalman(k) = &f.method {
                     for &input in &f.fused {
-                        feeds[input.index()].push(kalmans.len());
+                        feeds[input.index()].push((f.managed, kalmans.len()));
                     }
                     kalman_of[h.index()] = Some(kalmans.len());
                     kalmans.push(KalmanFusion {
-                        managed: f.managed,
                         inputs: KalmanFusion::variances(app, &f.fused, k),
                         track: kalman::Track::new(kalman::Params::new(k, app.safety.stale_after)),
                     });
@@ -275,11 +275,11 @@ impl Sensing {
         let valid_at = valid_at.unwrap_or(m.measured_at).min(arrived);
         // A Kalman fusion takes every measurement, even one older than this sensor's latest:
         // it files it in its place in time.
-        for &k in &self.feeds[s] {
-            let kf = &mut self.kalmans[k];
-            if kf.managed != m.entity {
+        for &(managed, k) in &self.feeds[s] {
+            if managed != m.entity {
                 continue;
             }
+            let kf = &mut self.kalmans[k];
             for &(_, var_position, var_heading) in kf.inputs.iter().filter(|i| i.0 == m.sensor) {
                 let input = kalman::Input {
                     pose: m.pose,

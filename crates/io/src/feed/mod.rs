@@ -46,13 +46,33 @@ pub const SAME_INSTANT: Duration = Duration::from_millis(8);
 #[derive(Debug, Clone)]
 pub struct SslFeed {
     sensor: SensorHandle,
-    tracks: HashMap<SslObject, EntityHandle>,
+    /// The entity of each object, by [`slot`]: the ball, then blue 0–15, then yellow 0–15. A
+    /// flat table rather than a hash map: one frame looks every detection up twice.
+    tracks: [Option<EntityHandle>; SLOTS],
     cameras: BTreeMap<u32, Camera>,
-    headings: HashMap<EntityHandle, f64>,
-    /// Per entity: the time and camera of the last measurement delivered.
-    delivered: HashMap<EntityHandle, (Duration, u32)>,
+    /// Per object slot: the last heading seen.
+    headings: [Option<f64>; SLOTS],
+    /// Per object slot: the time and camera of the last measurement delivered.
+    delivered: [Option<(Duration, u32)>; SLOTS],
     field: Option<ssl::FieldSize>,
     stats: SourceStats,
+}
+
+/// The ball and 16 robots per team.
+const SLOTS: usize = 1 + 2 * (SslObject::MAX_ROBOT as usize + 1);
+
+/// An object's index in the feed's tables.
+fn slot(o: SslObject) -> usize {
+    match o {
+        SslObject::Ball => 0,
+        SslObject::Robot { team, number } => {
+            let team = match team {
+                ModelTeam::Blue => 0,
+                ModelTeam::Yellow => 1,
+            };
+            1 + team * (SslObject::MAX_ROBOT as usize + 1) + usize::from(number)
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default)]
@@ -65,12 +85,16 @@ struct Camera {
 impl SslFeed {
     /// A feed for `sensor` mapping the objects `tracks` names.
     pub fn new(sensor: SensorHandle, tracks: &[Track<SslObject>]) -> Self {
+        let mut table = [None; SLOTS];
+        for t in tracks {
+            table[slot(t.object)] = Some(t.entity);
+        }
         SslFeed {
             sensor,
-            tracks: tracks.iter().map(|t| (t.object, t.entity)).collect(),
+            tracks: table,
             cameras: BTreeMap::new(),
-            headings: HashMap::new(),
-            delivered: HashMap::new(),
+            headings: [None; SLOTS],
+            delivered: [None; SLOTS],
             field: None,
             stats: SourceStats::default(),
         }
@@ -115,11 +139,7 @@ impl SslFeed {
             self.stats.absurd += 1;
             return Vec::new();
         };
-        if camera.latest.as_ref().is_none_or(|(t, _)| *t <= captured) {
-            camera.latest = Some((captured, frame.clone()));
-        }
-
-        let tracked = |o: SslObject| self.tracks.contains_key(&o);
+        let tracked = |o: SslObject| self.tracks[slot(o)].is_some();
         let untracked = frame
             .balls
             .iter()
@@ -128,36 +148,59 @@ impl SslFeed {
             + frame.robots.iter().filter(|r| !tracked(object(r))).count();
         self.stats.untracked += untracked as u64;
 
+        // The frame becomes its camera's latest unless that one is newer; the merge reads the
+        // frames in place.
         let camera_id = frame.camera_id;
-        let mut group = vec![frame];
-        group.extend(self.cameras.iter().filter_map(|(&id, c)| match &c.latest {
-            Some((t, f)) if id != camera_id && t.abs_diff(captured) <= SAME_INSTANT => {
-                Some(f.clone())
+        let newest = camera.latest.as_ref().is_none_or(|(t, _)| *t <= captured);
+        let spare = if newest {
+            camera.latest = Some((captured, frame));
+            None
+        } else {
+            Some(frame)
+        };
+        let this = match &spare {
+            Some(f) => f,
+            None => {
+                &self.cameras[&camera_id]
+                    .latest
+                    .as_ref()
+                    .expect("just stored")
+                    .1
             }
+        };
+        let others = self.cameras.iter().filter_map(|(&id, c)| match &c.latest {
+            Some((t, f)) if id != camera_id && t.abs_diff(captured) <= SAME_INSTANT => Some(f),
             _ => None,
-        }));
-        let merged = ssl::merge(&group);
+        });
+        let merged = ssl::merge(std::iter::once(this).chain(others));
 
-        let mut out = Vec::new();
+        let mut out = Vec::with_capacity(merged.robots.len() + 1);
         let won = |camera: u32| camera == camera_id;
         if let Some(ball) = merged.ball.filter(|b| won(b.camera_id)) {
-            if let Some(&entity) = self.tracks.get(&SslObject::Ball) {
+            if let Some(entity) = self.tracks[slot(SslObject::Ball)] {
                 let pose = Pose::new(ball.detection.x_m, ball.detection.y_m, 0.0);
-                out.push(self.measurement(entity, pose, captured, camera_id));
+                out.push(self.measurement(
+                    slot(SslObject::Ball),
+                    entity,
+                    pose,
+                    captured,
+                    camera_id,
+                ));
             }
         }
         for s in merged.robots.iter().filter(|s| won(s.camera_id)) {
             let r = s.detection;
-            let Some(&entity) = self.tracks.get(&object(&r)) else {
+            let k = slot(object(&r));
+            let Some(entity) = self.tracks[k] else {
                 continue;
             };
             let theta = match r.orientation_rad {
                 Some(o) => {
-                    self.headings.insert(entity, o);
+                    self.headings[k] = Some(o);
                     o
                 }
-                None => match self.headings.get(&entity) {
-                    Some(&h) => h,
+                None => match self.headings[k] {
+                    Some(h) => h,
                     None => {
                         self.stats.headless += 1;
                         continue;
@@ -165,32 +208,30 @@ impl SslFeed {
                 },
             };
             let pose = Pose::new(r.x_m, r.y_m, theta);
-            out.push(self.measurement(entity, pose, captured, camera_id));
+            out.push(self.measurement(k, entity, pose, captured, camera_id));
         }
         out
     }
 
     fn measurement(
         &mut self,
+        k: usize,
         entity: EntityHandle,
         pose: Pose,
         captured: Duration,
         camera: u32,
     ) -> Measurement {
-        let measured_at = match self.delivered.get(&entity) {
-            Some(&(prev, by))
+        let measured_at = match self.delivered[k] {
+            Some((prev, by))
                 if by != camera && prev > captured && prev - captured <= SAME_INSTANT =>
             {
                 prev
             }
             _ => captured,
         };
-        let slot = self
-            .delivered
-            .entry(entity)
-            .or_insert((measured_at, camera));
-        if slot.0 <= measured_at {
-            *slot = (measured_at, camera);
+        let last = self.delivered[k].get_or_insert((measured_at, camera));
+        if last.0 <= measured_at {
+            *last = (measured_at, camera);
         }
         Measurement {
             sensor: self.sensor,

@@ -459,7 +459,7 @@ pub struct Merged {
 /// pull the average to where no robot is. Weighing sensors against each other is the fusion's
 /// job, on sightings. Several ball candidates (a reflection, a second ball) also keep only the
 /// most confident one: there is one ball, and tracking candidates over time comes later.
-pub fn merge(frames: &[Detection]) -> Merged {
+pub fn merge<'a>(frames: impl IntoIterator<Item = &'a Detection>) -> Merged {
     fn better<T>(new: &Sighting<T>, old: &Sighting<T>, conf: fn(&T) -> f64) -> bool {
         let (n, o) = (conf(&new.detection), conf(&old.detection));
         n > o || (n == o && new.camera_id < old.camera_id)
@@ -478,22 +478,31 @@ pub fn merge(frames: &[Detection]) -> Merged {
             detection,
         }
     }
+    // One slot per (team, id) the decoder lets through, yellow first: already in the order
+    // `Merged` promises, with no map to build per frame. A hand-made detection with a larger
+    // id (the decoder refuses them) goes through the slower map.
+    const PER_TEAM: usize = MAX_ROBOT_ID as usize + 1;
     let mut ball = None;
-    let mut robots: BTreeMap<(Team, u32), Option<Sighting<Robot>>> = BTreeMap::new();
+    let mut slots: [Option<Sighting<Robot>>; 2 * PER_TEAM] = [None; 2 * PER_TEAM];
+    let mut beyond: BTreeMap<(Team, u32), Option<Sighting<Robot>>> = BTreeMap::new();
     for f in frames {
         for &b in &f.balls {
             keep(&mut ball, seen(f, b), |b| b.confidence);
         }
         for &r in &f.robots {
-            keep(robots.entry((r.team, r.id)).or_default(), seen(f, r), |r| {
-                r.confidence
-            });
+            let slot = match (r.team, usize::try_from(r.id)) {
+                (team, Ok(id)) if id < PER_TEAM => &mut slots[team as usize * PER_TEAM + id],
+                _ => beyond.entry((r.team, r.id)).or_default(),
+            };
+            keep(slot, seen(f, r), |r| r.confidence);
         }
     }
-    Merged {
-        ball,
-        robots: robots.into_values().flatten().collect(),
+    let mut robots: Vec<Sighting<Robot>> = slots.into_iter().flatten().collect();
+    if !beyond.is_empty() {
+        robots.extend(beyond.into_values().flatten());
+        robots.sort_by_key(|s| (s.detection.team, s.detection.id));
     }
+    Merged { ball, robots }
 }
 
 #[cfg(test)]
