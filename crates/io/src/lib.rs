@@ -11,9 +11,10 @@
 //!
 //! At the edge: [`net`], one receiver thread per network sensor, from a socket to a closure;
 //! [`ssl::server`], the sender of `sim --vision-out`; [`realtime`], the driver's plant on the
-//! wall clock.
+//! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread.
 #![deny(missing_docs)]
 
+pub mod actuate;
 pub mod check;
 pub mod clock;
 pub mod doraemon;

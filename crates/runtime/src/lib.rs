@@ -58,6 +58,11 @@ pub trait WheelSink {
     /// robot's wheel order; empty for a holonomic robot, which takes `command.body`). Handles
     /// belong to the application the runtime was running when it called.
     fn send(&mut self, robot: EntityHandle, command: &WheelCommand, now: Duration);
+
+    /// Called once after each batch of [`send`](WheelSink::send)s the runtime makes at one
+    /// instant (a tick's robots, a stop-all): a sink that sends one message for several robots
+    /// (a grSim datagram per team) sends it now. Also called when the batch was empty.
+    fn flush(&mut self, _now: Duration) {}
 }
 
 /// A sink that discards everything (for checks and tests that only watch events).
@@ -700,6 +705,7 @@ impl Runtime {
                 sink.send(robot, command, self.now);
             }
         }
+        sink.flush(self.now);
     }
 
     /// One tick of one behaviour at `self.now`.
