@@ -58,7 +58,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Run the application in the built-in simulator, headless and faster than real time.
+    /// Run the application in the built-in simulator, headless and as fast as it goes (in real
+    /// time with `--realtime` or `--vision-out`).
     Sim {
         /// The application file.
         file: PathBuf,
@@ -303,10 +304,19 @@ fn clap_error(e: clap::Error, json: bool) -> ExitCode {
 }
 
 fn print_json(v: &Value) {
-    println!(
-        "{}",
+    out(&format!(
+        "{}\n",
         serde_json::to_string_pretty(v).expect("JSON values serialise")
-    );
+    ));
+}
+
+/// Writes to stdout. A reader that went away (`easyrobots … | head`) is no error: what it did
+/// not read, it did not want. (`print!` would panic on the broken pipe.)
+fn out(text: &str) {
+    let mut stdout = std::io::stdout().lock();
+    let _ = stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush());
 }
 
 fn parse_finite(s: &str) -> Result<f64, String> {
@@ -340,7 +350,7 @@ fn load(file: &Path) -> Result<Loaded, Failure> {
 fn check(file: &Path, json: bool) -> Result<(), Failure> {
     if !json {
         let loaded = load(file)?;
-        print!("{}", report::summary(&loaded.app, file));
+        out(&report::summary(&loaded.app, file));
         return Ok(());
     }
     match easyrobots_config::load(file) {
@@ -380,9 +390,9 @@ fn wheels(file: &Path, robot: &str, twist: Twist, json: bool) -> Result<(), Fail
             "limited": command.limited.to_vec(),
             "scale": command.scale,
         });
-        println!("{v}");
+        out(&format!("{v}\n"));
     } else {
-        print!("{}", report::wheels_text(robot, spec, twist, &command));
+        out(&report::wheels_text(robot, spec, twist, &command));
     }
     Ok(())
 }
@@ -579,8 +589,7 @@ fn sim(
         plot::draw(p, &scene).map_err(Failure::io)?;
     }
     let summary = report::sim_summary(&app, &session, &tracks, wall);
-    print!("{summary}");
-    std::io::stdout().flush().ok();
+    out(&summary);
     let failed: Vec<String> = session
         .runtime()
         .behaviours()

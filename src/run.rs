@@ -262,6 +262,18 @@ pub fn run(
     // driver drops its inbox, so a status request still queued there is answered with `None`.
     let status = driver.status();
     done.store(true, Ordering::Relaxed);
+    let fields: Vec<String> = receivers
+        .iter()
+        .filter_map(|r| {
+            let f = r.field()?;
+            Some(format!(
+                "SSL-Vision geometry: the field is {} m × {} m (between the lines; boundary {} m)",
+                text::significant(f.field_length_m, 4),
+                text::significant(f.field_width_m, 4),
+                text::significant(f.boundary_width_m, 3)
+            ))
+        })
+        .collect();
     drop(receivers);
     drop(driver);
     if let Some(t) = status_thread {
@@ -275,17 +287,18 @@ pub fn run(
     if let Some(e) = io_error {
         return Err(Failure::io(format!("writing the trace: {e}")));
     }
-    print!(
-        "{}",
-        report::run_summary(
-            &app,
-            &status,
-            status.now,
-            ended == Ended::Shutdown,
-            sent.load(Ordering::Relaxed)
-        )
+    let mut summary = report::run_summary(
+        &app,
+        &status,
+        status.now,
+        ended == Ended::Shutdown,
+        sent.load(Ordering::Relaxed),
     );
-    std::io::stdout().flush().ok();
+    for f in fields {
+        summary += &f;
+        summary.push('\n');
+    }
+    crate::out(&summary);
     let failed: Vec<String> = status
         .behaviours
         .iter()

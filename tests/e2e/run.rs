@@ -569,3 +569,48 @@ fn run_believes_what_sim_vision_out_sends() {
         "{stdout}"
     );
 }
+
+/// Ctrl-C in `sim` ends it as the end of `--for` does: every robot sent zero, the summary
+/// printed, status 0. A real-time run of 60 s is interrupted once its trace shows the robot
+/// driving.
+#[test]
+fn ctrl_c_stops_a_simulation_and_still_prints_its_summary() {
+    let trace = TempFile::new("sim-ctrl-c.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args([
+            "sim",
+            "examples/chase.xml",
+            "--for",
+            "60s",
+            "--realtime",
+            "--trace",
+        ])
+        .arg(trace.path())
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start easyrobots sim");
+    let deadline = Instant::now() + PATIENCE;
+    // The trace is written through a buffer: wait until some of it reached the file.
+    while std::fs::metadata(trace.path()).map_or(0, |m| m.len()) < 64 * 1024 {
+        assert!(Instant::now() < deadline, "the simulation never got going");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    // Nobody reads its stdout any more: the summary meets a closed pipe, which is no error.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("stopped by Ctrl-C at"), "{stderr}");
+    let lines = read_lines(trace.path());
+    let last_t = lines.last().unwrap()["t"].as_f64().unwrap();
+    assert!(last_t < 60.0, "ran to the end: {last_t}");
+}
