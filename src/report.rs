@@ -11,7 +11,7 @@ use easyrobots_core::kinematics::{Drive, WheelCommand};
 use easyrobots_core::model::*;
 use easyrobots_core::text::{self, fixed, human_duration, plural as count, significant};
 use easyrobots_core::Twist;
-use easyrobots_runtime::driver::{SensorStatus, Status};
+use easyrobots_runtime::driver::{ControllerHealth, ControllerStatus, SensorStatus, Status};
 use easyrobots_runtime::BehaviourState;
 use easyrobots_sim::{BodyKind, Session, World};
 use serde_json::{json, Value};
@@ -752,6 +752,36 @@ fn sensor_health(s: &SensorStatus, rate: Option<f64>) -> String {
     out
 }
 
+/// A controller in a few words: "up, 60 sent/s", "down: connection refused" (+ drops).
+fn controller_health(
+    c: &ControllerStatus,
+    before: Option<&ControllerHealth>,
+    span_s: Option<f64>,
+) -> String {
+    let Some(h) = &c.health else {
+        return "starting".to_owned();
+    };
+    let mut out = if h.connected {
+        "up".to_owned()
+    } else {
+        "DOWN".to_owned()
+    };
+    if let (Some(b), Some(span)) = (before, span_s) {
+        let _ = write!(
+            out,
+            ", {} sent/s",
+            significant(h.sent.saturating_sub(b.sent) as f64 / span, 3)
+        );
+    }
+    if h.dropped > 0 {
+        let _ = write!(out, ", {} dropped", h.dropped);
+    }
+    if let Some(e) = &h.last_error {
+        let _ = write!(out, ": {}", shorten(e, 60));
+    }
+    out
+}
+
 /// The live line `run` keeps at the bottom of a terminal: time, then each sensor's rate, age
 /// and drops, then each active behaviour's state. At most `width` characters.
 pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> String {
@@ -769,6 +799,20 @@ pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> Strin
         if b.state != BehaviourState::Inactive {
             parts.push(format!("{} {}", short(&b.id), b.state));
         }
+    }
+    for (i, c) in now.controllers.iter().enumerate() {
+        let earlier = before
+            .and_then(|b| b.controllers.get(i))
+            .and_then(|c| c.health.as_ref());
+        let span = before
+            .and_then(|b| now.now.checked_sub(b.now))
+            .map(|d| d.as_secs_f64())
+            .filter(|s| *s > 0.0);
+        parts.push(format!(
+            "{} {}",
+            short(&c.id),
+            controller_health(c, earlier, span)
+        ));
     }
     shorten(&parts.join(" │ "), width).into_owned()
 }
@@ -865,14 +909,45 @@ pub fn run_summary(
             line
         }),
     );
+    section(
+        &mut s,
+        "controllers",
+        "controller",
+        status.controllers.iter().map(|c| {
+            let line = match &c.health {
+                None => "never started".to_owned(),
+                Some(h) => {
+                    let mut line = format!(
+                        "{}, {} sent, {} dropped while down, {}",
+                        if h.connected {
+                            "connected"
+                        } else {
+                            "not connected"
+                        },
+                        count(h.sent as usize, "frame"),
+                        h.dropped,
+                        count(h.connects as usize, "connection")
+                    );
+                    if let Some(e) = &h.last_error {
+                        let _ = write!(line, "; last error: {e}");
+                    }
+                    line
+                }
+            };
+            format!("  {:width$}  {line}", short(&c.id))
+        }),
+    );
     let robots = app.robots().count();
     if robots > 0 {
-        let _ = writeln!(
-            s,
-            "\n{} sent zero at the end; {} sent nowhere (no actuator is implemented yet)",
-            count(robots, "robot"),
-            count(unrouted as usize, "wheel command")
-        );
+        let _ = write!(s, "\n{} sent zero at the end", count(robots, "robot"));
+        if unrouted > 0 {
+            let _ = write!(
+                s,
+                "; {} went to no controller",
+                count(unrouted as usize, "wheel command")
+            );
+        }
+        s.push('\n');
     }
     s
 }
@@ -936,6 +1011,7 @@ mod tests {
                 failures: 0,
                 status: None,
             }],
+            controllers: vec![],
         }
     }
 
@@ -981,7 +1057,54 @@ mod tests {
         );
         assert!(s.contains("  kf     0 measurements, 0/s, nothing yet, 5 dropped; 3 outliers refused, 2 too late, 1 restart"), "{s}");
         assert!(s.contains("  chase  active, 600 ticks, 0 failures"), "{s}");
-        assert!(s.ends_with("1 robot sent zero at the end; 625 wheel commands sent nowhere (no actuator is implemented yet)\n"), "{s}");
+        assert!(
+            s.ends_with("1 robot sent zero at the end; 625 wheel commands went to no controller\n"),
+            "{s}"
+        );
+    }
+
+    #[test]
+    fn controllers_show_their_link_their_send_rate_and_their_last_error() {
+        let app = two_sensor_app();
+        let with = |sent: u64, connected: bool, error: Option<&str>| {
+            let mut s = status(10_000, 1000);
+            s.controllers = vec![ControllerStatus {
+                id: "grsim".into(),
+                health: Some(ControllerHealth {
+                    connected,
+                    last_error: error.map(str::to_owned),
+                    sent,
+                    dropped: 4,
+                    connects: 2,
+                    last_sent: None,
+                }),
+            }];
+            s
+        };
+        let mut later = with(
+            630,
+            false,
+            Some("sending to 127.0.0.1:20011: connection refused"),
+        );
+        later.now = Duration::from_millis(10_500);
+        // 30 datagrams in 0.5 s.
+        let line = status_line(&later, Some(&with(600, true, None)), 300);
+        assert!(
+            line.ends_with("│ grsim DOWN, 60 sent/s, 4 dropped: sending to 127.0.0.1:20011: connection refused"),
+            "{line}"
+        );
+        let s = run_summary(
+            &app,
+            &with(600, true, None),
+            Duration::from_secs(10),
+            false,
+            0,
+        );
+        assert!(
+            s.contains("\ncontrollers:\n  grsim  connected, 600 frames sent, 4 dropped while down, 2 connections\n"),
+            "{s}"
+        );
+        assert!(s.ends_with("\n1 robot sent zero at the end\n"), "{s}");
     }
 
     #[test]

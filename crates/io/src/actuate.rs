@@ -115,22 +115,9 @@ impl Slots {
     }
 }
 
-/// A controller's health, as its thread reports it.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Health {
-    /// Whether its link is up (a TCP connection; for UDP, the last send succeeded).
-    pub connected: bool,
-    /// The last error, in words, if there was one since the link last came up.
-    pub last_error: Option<String>,
-    /// Frames or datagrams sent.
-    pub sent: u64,
-    /// Robot commands not sent because the link was down (dropped, never queued).
-    pub dropped: u64,
-    /// Times the link was (re)established.
-    pub connects: u64,
-    /// When the last frame or datagram went out (driver clock).
-    pub last_sent: Option<Duration>,
-}
+/// A controller's health, as its thread reports it: the driver's type, so a report goes on
+/// the inbox as it is.
+pub use easyrobots_runtime::driver::ControllerHealth as Health;
 
 /// Where the router sends a robot's commands: its controller and its index there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -23,7 +23,7 @@
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Duration;
 
-use easyrobots_core::model::{Measurement, SensorHandle};
+use easyrobots_core::model::{ControllerHandle, Measurement, SensorHandle};
 use easyrobots_core::Pose;
 
 use crate::{BehaviourReport, Generation, Runtime, RuntimeError, SensorStats, WheelSink};
@@ -49,6 +49,15 @@ pub enum Input {
         sensor: SensorHandle,
         /// Its counters now.
         counts: SourceCounts,
+    },
+    /// A physical controller's health, as its I/O thread reports it.
+    Controller {
+        /// The application the controller's handle belongs to.
+        generation: Generation,
+        /// The controller.
+        controller: ControllerHandle,
+        /// Its health now.
+        health: ControllerHealth,
     },
     /// A request to the controller facade.
     Command(Command),
@@ -127,6 +136,32 @@ impl SourceCounts {
     }
 }
 
+/// A physical controller's health, as its I/O thread reports it (`easyrobots_io::actuate`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ControllerHealth {
+    /// Whether its link is up (a TCP connection; for UDP, the last send succeeded).
+    pub connected: bool,
+    /// The last error, in words, if there was one since the link last came up.
+    pub last_error: Option<String>,
+    /// Frames or datagrams sent.
+    pub sent: u64,
+    /// Robot commands not sent because the link was down (dropped, never queued).
+    pub dropped: u64,
+    /// Times the link was (re)established.
+    pub connects: u64,
+    /// When the last frame or datagram went out (driver clock).
+    pub last_sent: Option<Duration>,
+}
+
+/// One controller's health, as the status line and the API show it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerStatus {
+    /// Its id.
+    pub id: String,
+    /// What its thread last reported; `None` before its first report.
+    pub health: Option<ControllerHealth>,
+}
+
 /// One sensor's health, as the status line and the API show it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorStatus {
@@ -153,6 +188,8 @@ pub struct Status {
     pub sensors: Vec<SensorStatus>,
     /// Every behaviour, in declaration order.
     pub behaviours: Vec<BehaviourReport>,
+    /// Every physical controller, in declaration order.
+    pub controllers: Vec<ControllerStatus>,
 }
 
 /// The sending side of a driver's inbox: clone it for every source of inputs.
@@ -223,6 +260,7 @@ pub struct Driver<P: Plant> {
     plant: P,
     inputs: Vec<Input>,
     sources: Vec<Option<SourceCounts>>,
+    controllers: Vec<Option<ControllerHealth>>,
     next_report: Duration,
     shut_down: bool,
 }
@@ -240,11 +278,13 @@ impl<P: Plant> Driver<P> {
     /// A driver of `runtime` on `plant`.
     pub fn new(runtime: Runtime, plant: P) -> Driver<P> {
         let sensors = runtime.app().sensors.len();
+        let controllers = runtime.app().controllers.len();
         Driver {
             runtime,
             plant,
             inputs: Vec::new(),
             sources: vec![None; sensors],
+            controllers: vec![None; controllers],
             next_report: REPORT_PERIOD,
             shut_down: false,
         }
@@ -372,6 +412,20 @@ impl<P: Plant> Driver<P> {
                     }
                 }
             }
+            Input::Controller {
+                generation,
+                controller,
+                health,
+            } => {
+                if generation == self.runtime.generation() {
+                    if let Some(slot) = self.controllers.get_mut(controller.index()) {
+                        if slot.as_ref() != Some(&health) {
+                            self.runtime.publish_controller(controller, &health, now);
+                        }
+                        *slot = Some(health);
+                    }
+                }
+            }
             Input::Command(command) => self.command(command, now),
             Input::Shutdown => {
                 self.halt();
@@ -434,10 +488,19 @@ impl<P: Plant> Driver<P> {
                 }
             })
             .collect();
+        let controllers = app
+            .controllers
+            .iter()
+            .map(|(h, c)| ControllerStatus {
+                id: c.id.clone(),
+                health: self.controllers.get(h.index()).cloned().flatten(),
+            })
+            .collect();
         Status {
             now,
             sensors,
             behaviours: self.runtime.behaviours(),
+            controllers,
         }
     }
 

@@ -18,7 +18,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots_core::kinematics::WheelSpeeds;
-use easyrobots_core::model::{Application, BehaviourHandle, EntityHandle, SensorHandle};
+use easyrobots_core::model::{
+    Application, BehaviourHandle, ControllerHandle, EntityHandle, SensorHandle,
+};
 use easyrobots_core::{Pose, Twist};
 
 /// Which application a runtime is running: a new generation with every replacement, never
@@ -181,6 +183,20 @@ pub enum EventKind {
         dropped: u64,
         /// Of a network source's datagrams, those that were not its protocol, cumulative.
         malformed: u64,
+    },
+    /// A physical controller's link came up, went down, or reported a new error (published
+    /// when its health changes, at most as often as its thread reports).
+    Controller {
+        /// The controller.
+        controller: ControllerHandle,
+        /// Whether its link is up.
+        connected: bool,
+        /// Its last error, if any since the link came up.
+        last_error: Option<String>,
+        /// Frames or datagrams sent, cumulative.
+        sent: u64,
+        /// Robot commands dropped while the link was down, cumulative.
+        dropped: u64,
     },
     /// This observer's queue overflowed and it missed this many events.
     Lagged {

@@ -33,7 +33,8 @@ use std::time::Duration;
 use easyrobots_core::behaviour::{self, BehaviourLogic, Commands, Observation, Snapshot, Tick};
 use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
-    Application, BehaviourHandle, EntityHandle, Measurement, SensorHandle, SensorKind,
+    Application, BehaviourHandle, ControllerHandle, EntityHandle, Measurement, SensorHandle,
+    SensorKind,
 };
 use easyrobots_core::text;
 use easyrobots_core::{Pose, Twist};
@@ -928,6 +929,26 @@ impl Runtime {
             malformed: source.malformed,
         };
         self.publish_at(now, kind);
+    }
+
+    /// Publishes a controller's health ([`EventKind::Controller`]) at `now` (the driver, when
+    /// the controller's thread reports a change).
+    pub fn publish_controller(
+        &mut self,
+        controller: ControllerHandle,
+        health: &driver::ControllerHealth,
+        now: Duration,
+    ) {
+        self.publish_at(
+            now.max(self.now),
+            EventKind::Controller {
+                controller,
+                connected: health.connected,
+                last_error: health.last_error.clone(),
+                sent: health.sent,
+                dropped: health.dropped,
+            },
+        );
     }
 
     fn publish_health(&mut self) {
