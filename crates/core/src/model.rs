@@ -690,12 +690,27 @@ pub struct Behaviour {
     pub id: String,
     /// How often it runs (default 16 ms).
     pub period: Duration,
+    /// When it runs: on its period only, or also as soon as fresh data arrives.
+    pub tick: TickMode,
     /// The robots it commands, in declared order.
     pub controlled: Vec<EntityHandle>,
     /// Other entities whose positions it reads.
     pub referenced: Vec<EntityHandle>,
     /// Kind and settings.
     pub kind: BehaviourKind,
+}
+
+/// When a behaviour ticks (`<strategy tick="…">`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum TickMode {
+    /// Every `period`, as the seed's runner threads (`tick="period"`, the default). A pose
+    /// that arrives waits for the next tick: up to a period of delay.
+    #[default]
+    Period,
+    /// As soon as a new pose of any entity it reads (its robots and referenced entities)
+    /// has been taken in, and every `period` when none comes (`tick="onData"`): the least
+    /// delay from a camera to the wheels.
+    OnData,
 }
 
 impl Named for Behaviour {

@@ -34,7 +34,7 @@ use easyrobots_core::behaviour::{self, BehaviourLogic, Commands, Observation, Sn
 use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
     Application, BehaviourHandle, ControllerHandle, EntityHandle, Measurement, SensorHandle,
-    SensorKind,
+    SensorKind, TickMode,
 };
 use easyrobots_core::text;
 use easyrobots_core::{Pose, Twist};
@@ -188,6 +188,8 @@ pub struct Runtime {
     snapshot: Snapshot,
     /// Per sensor: delivered count and time of its last [`EventKind::SensorReport`].
     reported: Vec<Option<(u64, Duration)>>,
+    /// Per entity: the `tick="onData"` behaviours that read it.
+    on_data: Vec<Vec<BehaviourHandle>>,
 }
 
 impl std::fmt::Debug for Runtime {
@@ -221,7 +223,18 @@ impl Runtime {
             .iter()
             .map(|(_, e)| e.robot().map(|_| RobotState::default()))
             .collect();
+        let mut on_data = vec![Vec::new(); app.entities.len()];
+        for (h, b) in app.behaviours.iter() {
+            if b.tick == TickMode::OnData {
+                for e in b.needed_entities() {
+                    if let Some(list) = on_data.get_mut(e.index()) {
+                        list.push(h);
+                    }
+                }
+            }
+        }
         Runtime {
+            on_data,
             sensing: Sensing::new(&app),
             runners,
             robots,
@@ -494,6 +507,7 @@ impl Runtime {
             );
         }
         for (entity, obs) in changed {
+            self.wake_on_data(entity, arrived);
             self.publish_at(
                 arrived,
                 EventKind::Pose {
@@ -687,11 +701,27 @@ impl Runtime {
         self.sensing.run_due(&self.app, t, &mut changed);
         self.publish_health();
         for (entity, obs) in changed {
+            self.wake_on_data(entity, t);
             self.publish(EventKind::Pose {
                 entity,
                 pose: obs.pose,
                 measured_at: obs.measured_at,
             });
+        }
+    }
+
+    /// A new believed pose of `entity` at `t`: every active `tick="onData"` behaviour that
+    /// reads it is due at `t`, unless it is due sooner anyway. Several poses taken in at once
+    /// make one tick.
+    fn wake_on_data(&mut self, entity: EntityHandle, t: Duration) {
+        let Some(list) = self.on_data.get(entity.index()) else {
+            return;
+        };
+        for h in list {
+            let r = &mut self.runners[h.index()];
+            if r.logic.is_some() && r.next_tick > t {
+                r.next_tick = t;
+            }
         }
     }
 

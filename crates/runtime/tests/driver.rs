@@ -18,6 +18,10 @@ fn ms(n: u64) -> Duration {
 /// One holonomic robot chasing a ball, both seen by one plain sensor; `chase` ticks every
 /// 10 ms.
 fn app() -> Application {
+    app_ticking(TickMode::Period)
+}
+
+fn app_ticking(tick: TickMode) -> Application {
     let mut app = Application::default();
     let vision = app.sensors.insert(Sensor {
         id: "vision".into(),
@@ -45,6 +49,7 @@ fn app() -> Application {
     app.behaviours.insert(Behaviour {
         id: "chase".into(),
         period: ms(10),
+        tick,
         controlled: vec![robot],
         referenced: vec![],
         kind: BehaviourKind::Fields(vec![Field::Circle {
@@ -394,4 +399,32 @@ fn an_inbox_carries_inputs_from_other_threads_and_ask_waits_for_the_answer() {
     drop(rx);
     assert!(inbox.ask(|reply| Command::Status { reply }).is_none());
     assert!(!inbox.send(Input::Shutdown));
+}
+
+#[test]
+fn an_on_data_behaviour_ticks_when_its_poses_arrive_and_on_its_period_when_none_do() {
+    let rt = Runtime::new(app_ticking(TickMode::OnData));
+    // Poses at 4 ms and 7 ms (both taken in one turn at 7 ms make one tick), then nothing.
+    let (first, second) = (seen(&rt, ms(4)), seen(&rt, ms(7)));
+    let mut d = Driver::new(
+        rt,
+        Scripted {
+            script: vec![(ms(4), first), (ms(7), second)].into(),
+            ..Scripted::default()
+        },
+    );
+    d.runtime_mut().activate("chase").unwrap();
+    d.run_until(ms(30), |_| {});
+    let (_, r1, _) = handles(d.runtime());
+    let times: Vec<Duration> = d
+        .plant()
+        .sent
+        .iter()
+        .filter(|s| s.1 == r1)
+        .map(|s| s.0)
+        .collect();
+    // 0: the first tick (no pose yet: zero). 4: the first pose. 7: the second. Then one period
+    // (10 ms) after the last tick, 17 and 27; 30: the end of the run sends zero.
+    assert_eq!(times, [ms(0), ms(4), ms(7), ms(17), ms(27), ms(30)]);
+    assert_eq!(d.plant().sent[1].2, Twist::new(1.0, 0.0, 0.0));
 }

@@ -54,6 +54,7 @@ fn app() -> Application {
     let behaviour = |id: &str, controlled: Vec<EntityHandle>, kind| Behaviour {
         id: id.into(),
         period: ms(10),
+        tick: easyrobots_core::model::TickMode::Period,
         controlled,
         referenced: vec![],
         kind,
@@ -580,6 +581,7 @@ fn swapped_app() -> Application {
     b.behaviours.insert(Behaviour {
         id: "drive".into(),
         period: ms(10),
+        tick: easyrobots_core::model::TickMode::Period,
         controlled: vec![r1],
         referenced: vec![],
         kind: BehaviourKind::Fields(vec![Field::Uniform {
@@ -804,6 +806,7 @@ fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
     a.behaviours.insert(Behaviour {
         id: "mine".into(),
         period: ms(10),
+        tick: easyrobots_core::model::TickMode::Period,
         controlled: vec![R1],
         referenced: vec![],
         kind: BehaviourKind::Java {

@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use easyrobots_core::model::{Behaviour, BehaviourKind, Dot, Field, Waypoints, Window};
-use easyrobots_core::text::plural;
+use easyrobots_core::model::{Behaviour, BehaviourKind, Dot, Field, TickMode, Waypoints, Window};
+use easyrobots_core::text::{did_you_mean, plural};
 use easyrobots_core::Vec2;
 
 use super::link::{handle, Linker};
@@ -16,6 +16,7 @@ use crate::values::{self, Bound};
 /// A behaviour (`<strategy>`) before linking.
 pub(crate) struct BehaviourDecl {
     pub period: Duration,
+    pub tick: TickMode,
     pub controlled: Vec<Spanned>,
     pub referenced: Vec<Spanned>,
     pub kind: BehaviourDeclKind,
@@ -62,16 +63,40 @@ pub(crate) enum DotDecl {
 /// What every behaviour has: `period`, `controlledRobot`s and `referencedEntity`s.
 fn common(r: &mut Reader, cx: &mut Cx, kind: Option<BehaviourDeclKind>) -> Option<Decl> {
     let period = r.duration_or(cx, "period", Behaviour::DEFAULT_PERIOD, true);
+    let tick = tick_mode(r, cx);
     let controlled = r.reference_children(cx, "controlledRobot", Want::Robot);
     let referenced = r.reference_children(cx, "referencedEntity", Want::Entity);
     let controlled: Option<Vec<Spanned>> = controlled.into_iter().map(|s| s.cloned()).collect();
     let referenced: Option<Vec<Spanned>> = referenced.into_iter().map(|s| s.cloned()).collect();
     Some(Decl::Behaviour(BehaviourDecl {
         period: period?,
+        tick: tick?,
         controlled: controlled?,
         referenced: referenced?,
         kind: kind?,
     }))
+}
+
+/// `tick`: `period` (the default) or `onData`, any case.
+fn tick_mode(r: &mut Reader, cx: &mut Cx) -> Option<TickMode> {
+    const MODES: [(&str, TickMode); 2] =
+        [("period", TickMode::Period), ("onData", TickMode::OnData)];
+    let Some(v) = r.text_opt("tick") else {
+        return Some(TickMode::Period);
+    };
+    let name = v.value.trim();
+    match MODES.iter().find(|(m, _)| m.eq_ignore_ascii_case(name)) {
+        Some(&(_, mode)) => Some(mode),
+        None => {
+            cx.error(
+                v.span.clone(),
+                format!("unknown tick mode `{name}`"),
+                "not `period` or `onData`",
+            )
+            .help = Some(did_you_mean(name, MODES.map(|m| m.0), "tick mode"));
+            None
+        }
+    }
 }
 
 pub(super) fn hold(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
@@ -464,6 +489,7 @@ impl Linker<'_, '_> {
         Some(Behaviour {
             id: id.value,
             period: b.period,
+            tick: b.tick,
             controlled: controlled
                 .into_iter()
                 .map(|h| h.map(handle))

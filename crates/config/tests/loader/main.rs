@@ -8,6 +8,7 @@ mod render;
 mod rules;
 mod seed;
 mod simulation;
+mod tick;
 mod vision;
 
 use std::path::{Path, PathBuf};

@@ -33,6 +33,7 @@ fn scene(latency: Duration) -> (Scene, EntityHandle, EntityHandle) {
         s.app.behaviours.insert(Behaviour {
             id: id.into(),
             period: Duration::from_millis(16),
+            tick: easyrobots_core::model::TickMode::Period,
             controlled: vec![robot],
             referenced: vec![],
             kind: BehaviourKind::Fields(vec![Field::Uniform { value: v }]),
