@@ -297,12 +297,35 @@ pub fn summary(app: &Application, file: &Path) -> String {
             if let Some(w) = r.limits.max_wheel_rim_m_s {
                 let _ = write!(line, "; wheel rim ≤ {} m/s", num(w));
             }
-            if let Some(PhysicalRobot::Nxt { mac, controller }) = &r.physical {
-                let _ = write!(
-                    line,
-                    "; NXT {mac} via {}",
-                    short(&app.controllers[*controller].id)
-                );
+            match &r.physical {
+                Some(PhysicalRobot::Nxt { mac, controller }) => {
+                    let _ = write!(
+                        line,
+                        "; NXT {mac} via {}",
+                        short(&app.controllers[*controller].id)
+                    );
+                }
+                Some(PhysicalRobot::GrSim {
+                    team,
+                    robot,
+                    mode,
+                    controller,
+                }) => {
+                    let _ = write!(
+                        line,
+                        "; {} robot {robot} ({}) via {}",
+                        match team {
+                            SimTeam::Blue => "blue",
+                            SimTeam::Yellow => "yellow",
+                        },
+                        match mode {
+                            GrSimMode::Velocity => "velocity",
+                            GrSimMode::Wheels => "wheels",
+                        },
+                        short(&app.controllers[*controller].id)
+                    );
+                }
+                None => {}
             }
             let _ = write!(line, "; position from {}", short(&app.sensors[e.sensor].id));
             line
@@ -393,13 +416,32 @@ pub fn summary(app: &Application, file: &Path) -> String {
         "controllers",
         "controller",
         controllers.iter().map(|c| {
-            let ControllerKind::Nxt { host, port, period } = &c.kind;
-            format!(
-                "  {:width$}  NXTController {}:{port}, every {}",
-                short(&c.id),
-                short(host),
-                human_duration(*period)
-            )
+            match &c.kind {
+                ControllerKind::Nxt { host, port, period } => format!(
+                    "  {:width$}  NXTController {}:{port}, every {}",
+                    short(&c.id),
+                    short(host),
+                    human_duration(*period)
+                ),
+                ControllerKind::GrSim {
+                    address,
+                    port,
+                    protocol,
+                } => {
+                    let (name, port) = match (protocol, port) {
+                        (GrSimProtocol::GrSim, p) => ("grsim", p.unwrap_or(protocol.default_port(SimTeam::Blue)).to_string()),
+                        (GrSimProtocol::Simulation, Some(p)) => ("simulation", p.to_string()),
+                        (GrSimProtocol::Simulation, None) => {
+                            ("simulation", "10301 (blue), 10302 (yellow)".to_owned())
+                        }
+                    };
+                    format!(
+                        "  {:width$}  GrSimController ({name}) {}:{port}",
+                        short(&c.id),
+                        short(address)
+                    )
+                }
+            }
         }),
     );
     s

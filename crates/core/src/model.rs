@@ -368,13 +368,65 @@ pub enum PhysicalRobot {
         /// The controller that relays to it.
         controller: ControllerHandle,
     },
+    /// A robot of an SSL simulator, driven through a [`ControllerKind::GrSim`].
+    GrSim {
+        /// Its team's colour.
+        team: SimTeam,
+        /// Its id in that team, 0–15.
+        robot: u8,
+        /// What is sent: the body twist or its wheel speeds.
+        mode: GrSimMode,
+        /// The controller that sends its commands.
+        controller: ControllerHandle,
+    },
 }
 
 impl PhysicalRobot {
     /// The controller this robot's commands go through.
     pub fn controller(&self) -> ControllerHandle {
         match self {
-            PhysicalRobot::Nxt { controller, .. } => *controller,
+            PhysicalRobot::Nxt { controller, .. } | PhysicalRobot::GrSim { controller, .. } => {
+                *controller
+            }
+        }
+    }
+}
+
+/// A team of an SSL simulator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SimTeam {
+    /// The blue team.
+    Blue,
+    /// The yellow team.
+    Yellow,
+}
+
+/// What a `GrSimRobot` is sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GrSimMode {
+    /// The body twist (forward, left, counter-clockwise).
+    Velocity,
+    /// The wheel speeds of the robot's own kinematics (four wheels, rad/s).
+    Wheels,
+}
+
+/// The wire protocol of a [`ControllerKind::GrSim`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GrSimProtocol {
+    /// grSim's own `grSim_Packet`, one port for both teams.
+    GrSim,
+    /// The common SSL simulation protocol (`RobotControl`), one port per team.
+    Simulation,
+}
+
+impl GrSimProtocol {
+    /// Where a team's commands go when no `port` is given: grSim's 20011 for both teams, the
+    /// simulation protocol's 10301 (blue) and 10302 (yellow).
+    pub fn default_port(self, team: SimTeam) -> u16 {
+        match (self, team) {
+            (GrSimProtocol::GrSim, _) => 20011,
+            (GrSimProtocol::Simulation, SimTeam::Blue) => 10301,
+            (GrSimProtocol::Simulation, SimTeam::Yellow) => 10302,
         }
     }
 }
@@ -405,6 +457,16 @@ pub enum ControllerKind {
         port: u16,
         /// How often the latest wheel speeds are sent.
         period: Duration,
+    },
+    /// An SSL simulator: grSim or one speaking the SSL simulation protocol (SPEC §8).
+    GrSim {
+        /// Host name or IP address of the simulator.
+        address: String,
+        /// The port given, or `None` for the protocol's default (20011; 10301 blue, 10302
+        /// yellow).
+        port: Option<u16>,
+        /// Which protocol it speaks.
+        protocol: GrSimProtocol,
     },
 }
 

@@ -2,11 +2,18 @@
 //! robot, read and linked. Wheel sets are checked here, at load, by building their kinematics.
 
 use easyrobots_core::kinematics::{Differential, Drive, KinematicsError, Omni, Wheel};
-use easyrobots_core::model::{Entity, EntityKind, Limits, MacAddress, PhysicalRobot, Robot};
+use std::collections::HashMap;
+use std::ops::Range;
+
+use easyrobots_core::model::{
+    ControllerKind, Entity, EntityKind, GrSimMode, GrSimProtocol, Limits, MacAddress,
+    PhysicalRobot, Robot, SimTeam,
+};
 use easyrobots_core::text::plural;
 use easyrobots_core::Twist;
 
-use super::link::{handle, Linker};
+use super::controller::keyword;
+use super::link::{handle, Class, Linker};
 use super::{lookup_type, Decl, Want};
 use crate::raw::{Element, Spanned};
 use crate::reader::{parse_number, Cx, Reader};
@@ -28,9 +35,39 @@ pub(crate) enum EntityDeclKind {
     Robot {
         drive: Drive,
         limits: Limits,
-        /// MAC and `physicalControllerId` of an `NXTRobot`.
-        physical: Option<(MacAddress, Spanned)>,
+        physical: Option<PhysicalDecl>,
     },
+}
+
+/// A `<physicalRobot>` before linking.
+pub(crate) enum PhysicalDecl {
+    /// MAC and `physicalControllerId` of an `NXTRobot`.
+    Nxt(MacAddress, Spanned),
+    /// A `GrSimRobot`.
+    GrSim {
+        team: SimTeam,
+        robot: u8,
+        mode: GrSimMode,
+        controller: Spanned,
+        /// The element's name, to point at.
+        span: Range<usize>,
+    },
+}
+
+impl PhysicalDecl {
+    fn controller(&self) -> &Spanned {
+        match self {
+            PhysicalDecl::Nxt(_, c) | PhysicalDecl::GrSim { controller: c, .. } => c,
+        }
+    }
+
+    /// The controller type it must be linked to.
+    fn controller_type(&self) -> &'static str {
+        match self {
+            PhysicalDecl::Nxt(..) => "NXTController",
+            PhysicalDecl::GrSim { .. } => "GrSimController",
+        }
+    }
 }
 
 pub(super) fn object(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
@@ -244,11 +281,12 @@ fn limits(r: &mut Reader, cx: &mut Cx) -> Option<Limits> {
 }
 
 /// The kinds of `<physicalRobot>`.
-type PhysicalFn = fn(&mut Reader, &mut Cx) -> Option<(MacAddress, Spanned)>;
-static PHYSICAL_ROBOTS: &[(&str, PhysicalFn)] = &[("NXTRobot", nxt_robot)];
+type PhysicalFn = fn(&mut Reader, &mut Cx) -> Option<PhysicalDecl>;
+static PHYSICAL_ROBOTS: &[(&str, PhysicalFn)] =
+    &[("NXTRobot", nxt_robot), ("GrSimRobot", grsim_robot)];
 
 /// The optional `<physicalRobot>`: `Some(None)` when absent, `None` when invalid.
-fn physical(r: &mut Reader, cx: &mut Cx) -> Option<Option<(MacAddress, Spanned)>> {
+fn physical(r: &mut Reader, cx: &mut Cx) -> Option<Option<PhysicalDecl>> {
     let elements = r.children("physicalRobot");
     for extra in elements.iter().skip(1) {
         cx.error(
@@ -275,7 +313,7 @@ fn physical(r: &mut Reader, cx: &mut Cx) -> Option<Option<(MacAddress, Spanned)>
     out.map(Some)
 }
 
-fn nxt_robot(r: &mut Reader, cx: &mut Cx) -> Option<(MacAddress, Spanned)> {
+fn nxt_robot(r: &mut Reader, cx: &mut Cx) -> Option<PhysicalDecl> {
     let mac = r.text(cx, "physicalAddress").and_then(|v| {
         match v.value.trim().parse::<MacAddress>() {
             Ok(m) => Some(m),
@@ -291,7 +329,46 @@ fn nxt_robot(r: &mut Reader, cx: &mut Cx) -> Option<(MacAddress, Spanned)> {
         }
     });
     let controller = r.reference(cx, "physicalControllerId", Want::Controller);
-    Some((mac?, controller?))
+    Some(PhysicalDecl::Nxt(mac?, controller?))
+}
+
+fn grsim_robot(r: &mut Reader, cx: &mut Cx) -> Option<PhysicalDecl> {
+    let team = keyword(
+        r,
+        cx,
+        "team",
+        &[("blue", SimTeam::Blue), ("yellow", SimTeam::Yellow)],
+        None,
+    );
+    let robot = r.text(cx, "robot").and_then(|v| {
+        match v.value.trim().parse::<u64>() {
+            Ok(id @ 0..=15) => Some(id as u8),
+            _ => {
+                cx.error(
+                    v.span.clone(),
+                    format!("invalid `robot`: `{}`", v.value.trim()),
+                    "not a robot id from 0 to 15",
+                )
+                .help = Some("`robot` is the robot's id in its team, a whole number from 0 to 15 (SSL vision patterns identify 16 robots per team)".into());
+                None
+            }
+        }
+    });
+    let mode = keyword(
+        r,
+        cx,
+        "mode",
+        &[("velocity", GrSimMode::Velocity), ("wheels", GrSimMode::Wheels)],
+        Some(GrSimMode::Velocity),
+    );
+    let controller = r.reference(cx, "physicalControllerId", Want::Controller);
+    Some(PhysicalDecl::GrSim {
+        team: team?,
+        robot: robot?,
+        mode: mode?,
+        controller: controller?,
+        span: r.here(),
+    })
 }
 
 fn wheel(el: &Element, cx: &mut Cx) -> Option<Wheel> {
@@ -323,14 +400,7 @@ impl Linker<'_, '_> {
             } => {
                 let physical = match physical {
                     None => Some(None),
-                    Some((mac, controller)) => self
-                        .resolve(&controller, Want::Controller, "physicalControllerId")
-                        .map(|c| {
-                            Some(PhysicalRobot::Nxt {
-                                mac,
-                                controller: handle(c),
-                            })
-                        }),
+                    Some(p) => self.physical(&id.value, &drive, p).map(Some),
                 };
                 physical.map(|physical| {
                     EntityKind::Robot(Robot {
@@ -347,4 +417,157 @@ impl Linker<'_, '_> {
             kind: kind?,
         })
     }
+
+    /// Links a robot's `<physicalRobot>`: its controller must be of the matching type, and a
+    /// `GrSimRobot` in `wheels` mode must have grSim's four wheels.
+    fn physical(&mut self, robot: &str, drive: &Drive, p: PhysicalDecl) -> Option<PhysicalRobot> {
+        let c = p.controller();
+        let index = self.resolve(c, Want::Controller, "physicalControllerId");
+        let wanted = p.controller_type();
+        let sym = self.symbols.get(&c.value);
+        if let Some(sym) = sym.filter(|s| s.type_name != wanted && s.type_name != "unknown type")
+        {
+            let d = self.cx.error(
+                c.span.clone(),
+                format!("`{}` is a {}, not a {wanted}", c.value, sym.type_name),
+                format!("expected a {wanted}"),
+            );
+            d.help = Some(match &p {
+                PhysicalDecl::Nxt(..) => "an NXTRobot is driven through an NXTController".into(),
+                PhysicalDecl::GrSim { .. } => {
+                    "a GrSimRobot is driven through a GrSimController".into()
+                }
+            });
+            d.related
+                .push((sym.span.clone(), format!("`{}` is defined here", c.value)));
+            return None;
+        }
+        let controller = handle(index?);
+        match p {
+            PhysicalDecl::Nxt(mac, _) => Some(PhysicalRobot::Nxt { mac, controller }),
+            PhysicalDecl::GrSim {
+                team,
+                robot: id,
+                mode,
+                span,
+                ..
+            } => {
+                let wheels = drive.wheel_count();
+                if mode == GrSimMode::Wheels && wheels != GRSIM_WHEELS {
+                    self.cx
+                        .error(
+                            span,
+                            format!(
+                                "robot `{robot}` has {}, but mode=\"wheels\" sends grSim's four",
+                                plural(wheels, "wheel")
+                            ),
+                            "mode=\"wheels\" needs 4 wheels",
+                        )
+                        .help = Some("declare the simulator's four wheels (grSim's default robot: gamma = 60°, 135°, 225°, 300°, d = 0.09, radius = 0.027, beta = gamma + π, alpha = π/2), or use mode=\"velocity\" to send the body twist".into());
+                    return None;
+                }
+                Some(PhysicalRobot::GrSim {
+                    team,
+                    robot: id,
+                    mode,
+                    controller,
+                })
+            }
+        }
+    }
+
+    /// Reports two robots with the same (team, robot) on one `GrSimController`, and a
+    /// simulation-protocol controller with a `port` given that drives both teams (that protocol
+    /// tells the teams apart by port).
+    pub(super) fn grsim_conflicts(
+        &mut self,
+        entities: &[(Spanned, EntityDecl)],
+        controllers: &[(Spanned, ControllerKind)],
+    ) {
+        let mut seen: HashMap<(usize, SimTeam, u8), (&str, Range<usize>)> = HashMap::new();
+        let mut teams: HashMap<usize, (SimTeam, &str, Range<usize>)> = HashMap::new();
+        for (id, e) in entities {
+            let EntityDeclKind::Robot {
+                physical:
+                    Some(PhysicalDecl::GrSim {
+                        team,
+                        robot,
+                        controller,
+                        span,
+                        ..
+                    }),
+                ..
+            } = &e.kind
+            else {
+                continue;
+            };
+            let Some(c) = self
+                .symbols
+                .get(&controller.value)
+                .filter(|s| s.class == Class::Controller)
+                .and_then(|s| s.index)
+            else {
+                continue;
+            };
+            if let Some((first, first_span)) = seen.get(&(c, *team, *robot)) {
+                let team_name = team_word(*team);
+                let d = self.cx.error(
+                    span.clone(),
+                    format!(
+                        "robots `{first}` and `{}` are both {team_name} robot {robot} of `{}`",
+                        id.value, controller.value
+                    ),
+                    "same team and robot id",
+                );
+                d.help = Some("each simulated robot is one (team, robot) pair; give one of them another `robot` id or team".into());
+                d.related
+                    .push((first_span.clone(), format!("`{first}` is declared here")));
+                continue;
+            }
+            seen.insert((c, *team, *robot), (&id.value, span.clone()));
+            let fixed_port = matches!(
+                controllers.get(c),
+                Some((
+                    _,
+                    ControllerKind::GrSim {
+                        port: Some(_),
+                        protocol: GrSimProtocol::Simulation,
+                        ..
+                    }
+                ))
+            );
+            if !fixed_port {
+                continue;
+            }
+            match teams.get(&c) {
+                None => {
+                    teams.insert(c, (*team, &id.value, span.clone()));
+                }
+                Some((t, first, first_span)) if t != team => {
+                    let d = self.cx.error(
+                        span.clone(),
+                        format!(
+                            "`{}` speaks the simulation protocol on one `port`, but drives {} robot `{first}` and {} robot `{}`",
+                            controller.value, team_word(*t), team_word(*team), id.value
+                        ),
+                        "the other team",
+                    );
+                    d.help = Some("the simulation protocol tells the teams apart by port (10301 blue, 10302 yellow): leave `port` out, or declare one GrSimController per team".into());
+                    d.related
+                        .push((first_span.clone(), format!("`{first}` is declared here")));
+                }
+                Some(_) => {}
+            }
+        }
+    }
 }
+
+fn team_word(t: SimTeam) -> &'static str {
+    match t {
+        SimTeam::Blue => "blue",
+        SimTeam::Yellow => "yellow",
+    }
+}
+
+/// grSim's robots have four wheels.
+const GRSIM_WHEELS: usize = 4;

@@ -101,6 +101,12 @@ pub(crate) static KINDS: &[Kind] = &[
         controller::nxt_controller,
     ),
     kind(
+        "physicalController",
+        Some("GrSimController"),
+        Some(Class::Controller),
+        controller::grsim_controller,
+    ),
+    kind(
         "entity",
         Some("Entity"),
         Some(Class::Entity),
@@ -377,6 +383,7 @@ impl Linker<'_, '_> {
     /// discards the result when anything was reported.
     fn link(&mut self, decls: Decls) -> Application {
         let mut app = Application::default();
+        self.grsim_conflicts(&decls.entities, &decls.controllers);
         for (id, kind) in decls.controllers {
             app.controllers.insert(Controller { id: id.value, kind });
         }

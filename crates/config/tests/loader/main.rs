@@ -2,6 +2,7 @@
 
 mod files;
 mod golden;
+mod grsim;
 mod kalman;
 mod proptests;
 mod render;

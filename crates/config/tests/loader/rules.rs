@@ -49,7 +49,10 @@ fn defaults_apply_when_attributes_are_absent() {
     assert_eq!(a.period, Duration::from_millis(33));
     assert_eq!(l.app.safety, easyrobots_core::model::Safety::default());
     let ControllerKind::Nxt { host, port, period } =
-        &l.app.controllers[l.app.controllers.find("c").unwrap()].kind;
+        &l.app.controllers[l.app.controllers.find("c").unwrap()].kind
+    else {
+        panic!("c is an NXTController")
+    };
     assert_eq!(
         (host.as_str(), *port, *period),
         ("comm.local", 9000, Duration::from_millis(50))
