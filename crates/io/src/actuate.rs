@@ -15,6 +15,7 @@
 //! at the end of a run, zeros — and to end.
 
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use easyrobots_core::kinematics::WheelCommand;
@@ -130,6 +131,32 @@ pub struct Health {
     pub connects: u64,
     /// When the last frame or datagram went out (driver clock).
     pub last_sent: Option<Duration>,
+}
+
+/// A controller's running I/O thread. Dropping it closes the slots (the thread sends what is
+/// latest once more) and joins the thread.
+pub struct ControllerThread {
+    slots: Slots,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl ControllerThread {
+    /// Owns `thread`, which waits on `slots`.
+    pub fn new(slots: Slots, thread: JoinHandle<()>) -> Self {
+        ControllerThread {
+            slots,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for ControllerThread {
+    fn drop(&mut self) {
+        self.slots.close();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// Where the router sends a robot's commands: its controller and its index there.

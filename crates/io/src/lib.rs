@@ -11,7 +11,9 @@
 //!
 //! At the edge: [`net`], one receiver thread per network sensor, from a socket to a closure;
 //! [`ssl::server`], the sender of `sim --vision-out`; [`realtime`], the driver's plant on the
-//! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread.
+//! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread;
+//! [`grsim`], the controller that drives an SSL simulator (grSim or the SSL simulation
+//! protocol) over UDP.
 #![deny(missing_docs)]
 
 pub mod actuate;
@@ -19,6 +21,7 @@ pub mod check;
 pub mod clock;
 pub mod doraemon;
 pub mod feed;
+pub mod grsim;
 pub mod net;
 pub mod realtime;
 pub mod ssl;
