@@ -8,9 +8,12 @@
 //! documents — every number finite, coordinates within ±100 m, angles within a turn either
 //! way, confidences in [0, 1], robot ids at most 15, times not negative. For SSL-Vision also:
 //! an accepted packet survives [`ssl::encode`] unchanged, and [`ssl::merge`] keeps one
-//! sighting per object, the most confident.
+//! sighting per object, the most confident. For a simulator's `RobotControlResponse`
+//! ([`grsim::decode_response`]): each entry took at least two bytes, and every error, put in
+//! words for the controller's health, is at most [`grsim::MAX_ERROR_CHARS`] characters with no
+//! control character.
 
-use crate::{doraemon, ssl};
+use crate::{doraemon, grsim, ssl};
 
 /// Decodes `data` as an SSL-Vision datagram and checks every promise of [`ssl::decode`],
 /// [`ssl::encode`] and [`ssl::merge`]; panics when one is broken.
@@ -240,5 +243,31 @@ mod tests {
             }],
             robots: vec![],
         });
+    }
+}
+
+/// Decodes `data` as a simulator's `RobotControlResponse` and checks every promise of
+/// [`grsim::decode_response`] and [`grsim::describe_error`]; panics when one is broken.
+pub fn grsim_response(data: &[u8]) {
+    let decoded = grsim::decode_response(data);
+    if data.len() > grsim::MAX_DATAGRAM_BYTES {
+        assert!(
+            matches!(decoded, Err(grsim::ResponseError::Oversized { .. })),
+            "{} bytes accepted",
+            data.len()
+        );
+        return;
+    }
+    let Ok(response) = decoded else {
+        return;
+    };
+    // Every entry is a key and a length at least.
+    assert!(2 * (response.errors.len() + response.feedback) <= data.len());
+    for (code, message) in &response.errors {
+        assert!(code.len() + message.len() <= data.len());
+        let words = grsim::describe_error(code, message);
+        assert!(words.chars().count() <= grsim::MAX_ERROR_CHARS, "{words:?}");
+        assert!(!words.chars().any(char::is_control), "{words:?}");
+        assert!(!words.is_empty());
     }
 }

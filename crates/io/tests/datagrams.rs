@@ -7,7 +7,7 @@
 //! Bounded by case count (256 per property), so `cargo test` stays quick; `cargo fuzz` runs the
 //! same checks without a bound (docs/protocols.md, "Fuzzing").
 
-use easyrobots_io::{check, doraemon, ssl};
+use easyrobots_io::{check, doraemon, grsim, ssl};
 use proptest::prelude::*;
 
 // --- SSL-Vision datagrams assembled by hand: tag = (field << 3) | wire type. ---
@@ -176,8 +176,65 @@ fn apply(mut bytes: Vec<u8>, damage: &[Damage]) -> Vec<u8> {
     bytes
 }
 
+// --- Simulator responses (RobotControlResponse), assembled by hand. ---
+
+fn string(field: u64, v: &str, out: &mut Vec<u8>) {
+    message(field, v.as_bytes(), out);
+}
+
+/// `RobotControlResponse { errors = 1 { code = 1, message = 2 }…, feedback = 2 { id = 1 { id
+/// = 1, team = 2 }, dribbler_ball_contact = 2 }… }`.
+fn response(errors: &[(String, String)], feedback: &[(u32, bool)]) -> Vec<u8> {
+    let mut out = Vec::new();
+    for (code, text) in errors {
+        let mut e = Vec::new();
+        string(1, code, &mut e);
+        string(2, text, &mut e);
+        message(1, &e, &mut out);
+    }
+    for &(id, contact) in feedback {
+        let mut rid = Vec::new();
+        uint(1, id.into(), &mut rid);
+        uint(2, 2, &mut rid);
+        let mut f = Vec::new();
+        message(1, &rid, &mut f);
+        uint(2, contact.into(), &mut f);
+        message(2, &f, &mut out);
+    }
+    out
+}
+
+fn response_seed() -> Vec<u8> {
+    response(
+        &[("E42".into(), "wheel_velocity unsupported".into())],
+        &[(5, true), (0, false)],
+    )
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn grsim_response_arbitrary_bytes_keep_the_promises(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        check::grsim_response(&bytes);
+    }
+
+    #[test]
+    fn grsim_response_damaged_datagrams_keep_the_promises(damage in damage()) {
+        check::grsim_response(&apply(response_seed(), &damage));
+    }
+
+    #[test]
+    fn grsim_valid_responses_decode_to_what_was_written(
+        errors in proptest::collection::vec((".{0,40}", ".{0,300}"), 0..4),
+        feedback in proptest::collection::vec((0u32..16, any::<bool>()), 0..12),
+    ) {
+        let bytes = response(&errors, &feedback);
+        check::grsim_response(&bytes);
+        let r = grsim::decode_response(&bytes).unwrap();
+        prop_assert_eq!(&r.errors, &errors);
+        prop_assert_eq!(r.feedback, feedback.len());
+    }
 
     #[test]
     fn ssl_arbitrary_bytes_keep_the_promises(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
@@ -294,4 +351,30 @@ fn every_bit_flip_and_every_cut_of_the_seeds_keeps_the_promises() {
         }
     }
     assert!(accepted[0] > 50 && accepted[1] > 50, "{accepted:?}");
+}
+
+/// The same for a simulator's response: every single-bit flip and cut, and one oversized.
+/// A flip inside a string that keeps it valid UTF-8 is still accepted, so the checks of what is
+/// accepted run too.
+#[test]
+fn every_bit_flip_and_cut_of_a_simulator_response_keeps_the_promises() {
+    let seed = response_seed();
+    let mut accepted = 0;
+    for bit in 0..seed.len() * 8 {
+        let mut v = seed.clone();
+        v[bit / 8] ^= 1 << (bit % 8);
+        check::grsim_response(&v);
+        accepted += usize::from(grsim::decode_response(&v).is_ok());
+    }
+    for cut in 0..seed.len() {
+        check::grsim_response(&seed[..cut]);
+    }
+    assert!(accepted > 50, "{accepted}");
+    let mut big = seed;
+    big.resize(grsim::MAX_DATAGRAM_BYTES + 1, 0);
+    check::grsim_response(&big);
+    assert!(matches!(
+        grsim::decode_response(&big),
+        Err(grsim::ResponseError::Oversized { .. })
+    ));
 }
