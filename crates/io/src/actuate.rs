@@ -15,6 +15,7 @@
 //! at the end of a run, zeros — and to end.
 
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use easyrobots_core::kinematics::WheelCommand;
@@ -118,6 +119,32 @@ impl Slots {
 /// A controller's health, as its thread reports it: the driver's type, so a report goes on
 /// the inbox as it is.
 pub use easyrobots_runtime::driver::ControllerHealth as Health;
+
+/// A controller's running I/O thread. Dropping it closes the slots (the thread sends what is
+/// latest once more) and joins the thread.
+pub struct ControllerThread {
+    slots: Slots,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl ControllerThread {
+    /// Owns `thread`, which waits on `slots`.
+    pub fn new(slots: Slots, thread: JoinHandle<()>) -> Self {
+        ControllerThread {
+            slots,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for ControllerThread {
+    fn drop(&mut self) {
+        self.slots.close();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
 
 /// Where the router sends a robot's commands: its controller and its index there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
