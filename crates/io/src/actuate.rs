@@ -15,6 +15,7 @@
 //! at the end of a run, zeros — and to end.
 
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::thread::JoinHandle;
 use std::time::Duration;
 
 use easyrobots_core::kinematics::WheelCommand;
@@ -112,6 +113,32 @@ impl Slots {
     /// Whether [`close`](Slots::close) was called.
     pub fn is_closed(&self) -> bool {
         self.lock().closed
+    }
+}
+
+/// A running controller thread. Dropping it closes its slots (the thread sends what is latest
+/// once more and ends) and joins it.
+pub struct ControllerThread {
+    slots: Slots,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl ControllerThread {
+    /// Owns `thread`, which serves `slots`.
+    pub fn new(slots: Slots, thread: JoinHandle<()>) -> Self {
+        ControllerThread {
+            slots,
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for ControllerThread {
+    fn drop(&mut self) {
+        self.slots.close();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
     }
 }
 

@@ -11,7 +11,8 @@
 //!
 //! At the edge: [`net`], one receiver thread per network sensor, from a socket to a closure;
 //! [`ssl::server`], the sender of `sim --vision-out`; [`realtime`], the driver's plant on the
-//! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread.
+//! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread;
+//! [`nxt`], the NXTController's thread and the NXT communication server (TCP in, serial out).
 #![deny(missing_docs)]
 
 pub mod actuate;
@@ -20,6 +21,7 @@ pub mod clock;
 pub mod doraemon;
 pub mod feed;
 pub mod net;
+pub mod nxt;
 pub mod realtime;
 pub mod ssl;
 
