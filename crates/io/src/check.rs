@@ -8,8 +8,11 @@
 //! documents — every number finite, coordinates within ±100 m, angles within a turn either
 //! way, confidences in [0, 1], robot ids at most 15, times not negative. For SSL-Vision also:
 //! an accepted packet survives [`ssl::encode`] unchanged, and [`ssl::merge`] keeps one
-//! sighting per object, the most confident.
+//! sighting per object, the most confident. For the NXT bridge's stream ([`nxt`]): the same
+//! events whatever the reads' sizes, bounds kept, bounded memory, and every accepted frame
+//! re-encodes to the very bytes it came from.
 
+use crate::nxt::proto::{self, Decoder, Event, Frame, ProtoError};
 use crate::{doraemon, ssl};
 
 /// Decodes `data` as an SSL-Vision datagram and checks every promise of [`ssl::decode`],
@@ -241,4 +244,78 @@ mod tests {
             robots: vec![],
         });
     }
+}
+
+/// Decodes `data` as an NXT bridge stream (hello, then frames) three ways — whole, cut in
+/// two at a point the data picks, and a byte at a time — and checks every promise of
+/// [`proto::Decoder`]: the same events and the same error in all three; every speeds frame
+/// within [`proto::MAX_ROBOTS`], [`proto::MAX_WHEELS`] and finite; every frame re-encoded by
+/// [`Frame::encode`] to the very bytes it was read from; and, while more bytes are awaited,
+/// never more held than one incomplete hello or frame. Panics when one is broken.
+pub fn nxt(data: &[u8]) {
+    let whole = nxt_events(&[data]);
+    let cut = data.first().map_or(0, |&b| usize::from(b)) % (data.len() + 1);
+    assert_eq!(nxt_events(&[&data[..cut], &data[cut..]]), whole, "cut at {cut}");
+    let bytes: Vec<&[u8]> = data.chunks(1).collect();
+    assert_eq!(nxt_events(&bytes), whole, "a byte at a time");
+}
+
+/// The events the decoder yields for `chunks` pushed one after another, with their bytes,
+/// then the error that ended them, if one did.
+fn nxt_events(chunks: &[&[u8]]) -> (Vec<(Event, Vec<u8>)>, Option<ProtoError>) {
+    let mut d = Decoder::new();
+    let mut events = Vec::new();
+    let mut stream: Vec<u8> = Vec::new();
+    let mut at = 0;
+    for c in chunks {
+        d.push(c);
+        stream.extend_from_slice(c);
+        loop {
+            match d.next_event() {
+                Ok(Some(e)) => {
+                    let end = stream.len() - d.pending();
+                    let raw = stream[at..end].to_vec();
+                    at = end;
+                    nxt_event(&e, &raw);
+                    events.push((e, raw));
+                }
+                Ok(None) => {
+                    let limit = if events.is_empty() {
+                        proto::HELLO_BYTES
+                    } else {
+                        proto::HEADER_BYTES + proto::MAX_FRAME_BYTES
+                    };
+                    assert!(d.pending() < limit, "{} bytes held", d.pending());
+                    break;
+                }
+                Err(e) => return (events, Some(e)),
+            }
+        }
+    }
+    (events, None)
+}
+
+fn nxt_event(e: &Event, raw: &[u8]) {
+    let frame = match e {
+        Event::Hello(v) => {
+            assert_eq!(raw.len(), proto::HELLO_BYTES);
+            assert_eq!(raw[..4], proto::MAGIC);
+            assert_eq!(u16::from_le_bytes([raw[4], raw[5]]), *v);
+            return;
+        }
+        Event::Frame(f) => f,
+    };
+    match frame {
+        Frame::Speeds { robots, .. } => {
+            assert!(robots.len() <= proto::MAX_ROBOTS);
+            for r in robots {
+                assert!(r.wheels.len() <= proto::MAX_WHEELS);
+                assert!(r.wheels.iter().all(|w| w.is_finite()), "{r:?}");
+            }
+        }
+        Frame::Error(m) => assert!(m.len() <= proto::MAX_MESSAGE_BYTES),
+    }
+    let mut again = Vec::new();
+    frame.encode(&mut again);
+    assert_eq!(again, raw, "re-encoded {frame:?}");
 }

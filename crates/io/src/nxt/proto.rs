@@ -71,7 +71,7 @@ pub enum Event {
 /// Why bytes are not the protocol. After one, the connection cannot be trusted.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProtoError {
-    /// The first bytes are not the hello's magic.
+    /// The first bytes are not the hello's magic: they are given up to the first wrong one.
     #[error("not an NXT bridge peer (it began with {})", hex(.0))]
     NotOurs(Vec<u8>),
     /// A frame's length is zero or over the limit.
@@ -265,10 +265,11 @@ impl Decoder {
     pub fn next_event(&mut self) -> Result<Option<Event>, ProtoError> {
         let buf = &self.buf[self.start..];
         if !self.hello {
-            // The magic is checked on its first bytes, so a stranger is refused at once.
+            // The magic is checked byte by byte as it comes, so a stranger is refused at its
+            // first wrong byte (and the error is the same however the bytes were cut).
             let n = buf.len().min(MAGIC.len());
-            if buf[..n] != MAGIC[..n] {
-                return Err(ProtoError::NotOurs(buf[..n].to_vec()));
+            if let Some(i) = (0..n).find(|&i| buf[i] != MAGIC[i]) {
+                return Err(ProtoError::NotOurs(buf[..=i].to_vec()));
             }
             if buf.len() < HELLO_BYTES {
                 return Ok(None);

@@ -140,7 +140,7 @@ fn a_stranger_is_sent_our_hello_and_an_error_then_closed() {
     assert_eq!(out[..8].to_vec(), hello(1));
     assert_eq!(
         error_text(&out[8..]),
-        "not an NXT bridge peer (it began with 47 45 54 20)"
+        "not an NXT bridge peer (it began with 47)"
     );
 }
 

@@ -7,6 +7,7 @@
 
 mod bridge;
 mod client;
+mod props;
 mod proto;
 
 use easyrobots_io::nxt::bridge::Log;

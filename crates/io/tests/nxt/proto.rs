@@ -95,11 +95,15 @@ fn a_stranger_is_refused_at_its_first_bytes() {
     let mut d = Decoder::new();
     d.push(b"GE");
     let e = d.next_event().unwrap_err();
-    assert_eq!(e, ProtoError::NotOurs(b"GE".to_vec()));
-    assert_eq!(
-        e.to_string(),
-        "not an NXT bridge peer (it began with 47 45)"
-    );
+    assert_eq!(e, ProtoError::NotOurs(b"G".to_vec()));
+    assert_eq!(e.to_string(), "not an NXT bridge peer (it began with 47)");
+    // Refused at the first wrong byte, with what came up to it.
+    let mut d = Decoder::new();
+    d.push(b"ERN");
+    assert_eq!(d.next_event(), Ok(None));
+    d.push(b"Y\x01\x00\x00\x00");
+    let e = d.next_event().unwrap_err();
+    assert_eq!(e.to_string(), "not an NXT bridge peer (it began with 45 52 4e 59)");
 }
 
 fn after_hello(frame: &[u8]) -> Result<Option<Event>, ProtoError> {
