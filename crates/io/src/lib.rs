@@ -13,7 +13,7 @@
 //! [`ssl::server`], the sender of `sim --vision-out`; [`realtime`], the driver's plant on the
 //! wall clock; [`actuate`], the slots between the driver's sink and each controller's thread;
 //! [`grsim`], the controller that drives an SSL simulator (grSim or the SSL simulation
-//! protocol) over UDP.
+//! protocol) over UDP; [`nxt`], the NXTController's thread and the NXT communication server (TCP in, serial out).
 #![deny(missing_docs)]
 
 pub mod actuate;
@@ -23,6 +23,7 @@ pub mod doraemon;
 pub mod feed;
 pub mod grsim;
 pub mod net;
+pub mod nxt;
 pub mod realtime;
 pub mod ssl;
 
