@@ -4,59 +4,36 @@
 //! The main thread becomes the control thread: it owns the driver, which owns the runtime.
 //! Each network sensor gets a receiver thread that decodes datagrams and puts measurements on
 //! the driver's inbox; Ctrl-C (or SIGTERM) puts a shutdown there; on a terminal, a status
-//! thread asks the driver for a snapshot four times a second and redraws one line. Actuators
-//! come with the next release: wheel speeds are computed and go nowhere, and `run` says so once
-//! per controller.
+//! thread asks the driver for a snapshot four times a second and redraws one line. The driver's
+//! sink is a `Router`: each robot's commands go into its controller's latest-value slots, and
+//! each physical controller (NXT, grSim) sends them from its own thread, reporting its health
+//! on the inbox.
 
 use std::io::{IsTerminal, Write};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots::{report, trace};
-use easyrobots_core::kinematics::WheelCommand;
-use easyrobots_core::model::{Application, EntityHandle, GlobalSource, SensorKind};
+use easyrobots_core::model::{
+    Application, ControllerKind, EntityHandle, GlobalSource, PhysicalRobot, SensorKind,
+};
 use easyrobots_core::text;
+use easyrobots_io::actuate::{ControllerThread, Route, Router, Slots};
 use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, SourceCounts};
-use easyrobots_runtime::{BehaviourState, Runtime, WheelSink};
+use easyrobots_runtime::{BehaviourState, Runtime};
 
 use crate::{create_parent, load, start_behaviours, Failure};
 
 /// How often the status line is redrawn.
 const STATUS_EVERY: Duration = Duration::from_millis(250);
 
-/// Where `run` sends wheel speeds until actuators exist: nowhere. Counted, for the summary.
-struct Unrouted(Arc<AtomicU64>);
-
-impl WheelSink for Unrouted {
-    fn send(&mut self, _: EntityHandle, _: &WheelCommand, _: Duration) {
-        self.0.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-/// Says, once per controller, that its robots' wheel speeds go nowhere yet, and which sensors
-/// nothing feeds in a real run.
+/// Says which robots have no controller, and which sensors nothing feeds in a real run.
 fn notes(app: &Application) -> Vec<String> {
     let mut notes = Vec::new();
-    for (h, c) in app.controllers.iter() {
-        let robots: Vec<&str> = app
-            .robots()
-            .filter(|(_, _, r)| r.physical.as_ref().is_some_and(|p| p.controller() == h))
-            .map(|(_, e, _)| e.id.as_str())
-            .collect();
-        notes.push(format!(
-            "controller {:?} is not implemented yet: the wheel speeds of {} are computed and sent nowhere",
-            report::short(&c.id),
-            if robots.is_empty() {
-                "its robots".to_owned()
-            } else {
-                text::list(robots.iter().map(|r| report::short(r)), 8)
-            }
-        ));
-    }
     let loose: Vec<&str> = app
         .robots()
         .filter(|(_, _, r)| r.physical.is_none())
@@ -89,6 +66,68 @@ fn notes(app: &Application) -> Vec<String> {
         }
     }
     notes
+}
+
+/// Starts every physical controller's thread, and the router that is the driver's sink.
+fn controllers(
+    runtime: &Runtime,
+    clock: LocalClock,
+    inbox: &Inbox,
+) -> Result<(Router, Vec<ControllerThread>), Failure> {
+    let app = runtime.app();
+    let generation = runtime.generation();
+    let mut routes = vec![None; app.entities.len()];
+    let (mut all_slots, mut threads) = (Vec::new(), Vec::new());
+    for (i, (h, c)) in app.controllers.iter().enumerate() {
+        let mine: Vec<EntityHandle> = app
+            .robots()
+            .filter(|(_, _, r)| r.physical.as_ref().is_some_and(|p| p.controller() == h))
+            .map(|(e, _, _)| e)
+            .collect();
+        for (index, e) in mine.iter().enumerate() {
+            routes[e.index()] = Some(Route {
+                controller: i,
+                index,
+            });
+        }
+        let slots = Slots::new(mine.len());
+        let to_driver = inbox.clone();
+        let report = Box::new(move |health| {
+            to_driver.send(Input::Controller {
+                generation,
+                controller: h,
+                health,
+            })
+        });
+        let started = match &c.kind {
+            ControllerKind::Nxt { .. } => {
+                let macs = mine
+                    .iter()
+                    .filter_map(|&e| match app.entities[e].robot()?.physical.as_ref()? {
+                        PhysicalRobot::Nxt { mac, .. } => Some(*mac),
+                        _ => None,
+                    })
+                    .collect();
+                easyrobots_io::nxt::spawn(c, macs, slots.clone(), clock, report)
+            }
+            ControllerKind::GrSim { .. } => {
+                let robots = easyrobots_io::grsim::robots_of(app, h)
+                    .into_iter()
+                    .map(|(_, r)| r)
+                    .collect();
+                easyrobots_io::grsim::spawn(c, robots, slots.clone(), clock, report)
+            }
+        };
+        let thread = started.map_err(|e| {
+            Failure::io(format!(
+                "controller {:?} cannot start: {e}",
+                report::short(&c.id)
+            ))
+        })?;
+        all_slots.push(slots);
+        threads.push(thread);
+    }
+    Ok((Router::new(all_slots, routes), threads))
 }
 
 /// Starts one receiver per network sensor, each putting what it decodes on the inbox.
@@ -218,6 +257,7 @@ pub fn run(
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
     let receivers = receivers(&runtime, clock, &inbox)?;
+    let (router, controllers) = controllers(&runtime, clock, &inbox)?;
     {
         let inbox = inbox.clone();
         ctrlc::set_handler(move || {
@@ -225,13 +265,7 @@ pub fn run(
         })
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
     }
-    let sent = Arc::new(AtomicU64::new(0));
-    let plant = RealTime::new(
-        clock.instant(Duration::ZERO),
-        inbox.clone(),
-        rx,
-        Unrouted(sent.clone()),
-    );
+    let plant = RealTime::new(clock.instant(Duration::ZERO), inbox.clone(), rx, router);
     let mut driver = Driver::new(runtime, plant);
     start_behaviours(&app, activate, |id| driver.runtime_mut().activate(id))?;
     driver.settle();
@@ -258,8 +292,17 @@ pub fn run(
     let ended = driver.run_until(end, |d| frame(d.runtime(), &mut io_error));
     // The last line shows what the robots were left with: zero, sent by `run_until`.
     frame(driver.runtime(), &mut io_error);
-    // Every robot has been sent zero; now the threads around the driver end. Dropping the
-    // driver drops its inbox, so a status request still queued there is answered with `None`.
+    // Every robot has been sent zero; now the threads around the driver end. The controllers
+    // first: each sends its latest commands, the zeros, once more, reports, and ends. Then the
+    // reports are taken in for the summary. Dropping the driver drops its inbox, so a status
+    // request still queued there is answered with `None`.
+    drop(controllers);
+    for input in driver.plant_mut().pending() {
+        if !matches!(input, Input::Shutdown | Input::Command(_)) {
+            driver.handle(input);
+        }
+    }
+    let unrouted = driver.plant().sink_ref().unrouted();
     let status = driver.status();
     done.store(true, Ordering::Relaxed);
     let fields: Vec<String> = receivers
@@ -292,7 +335,7 @@ pub fn run(
         &status,
         status.now,
         ended == Ended::Shutdown,
-        sent.load(Ordering::Relaxed),
+        unrouted,
     );
     for f in fields {
         summary += &f;

@@ -36,6 +36,12 @@ impl<S: WheelSink> RealTime<S> {
     pub fn sink_ref(&self) -> &S {
         &self.sink
     }
+
+    /// What is waiting on the inbox, taken without waiting (the reports that come in after a
+    /// run ended, for its summary).
+    pub fn pending(&mut self) -> Vec<Input> {
+        self.inbox.try_iter().collect()
+    }
 }
 
 impl<S: WheelSink> Plant for RealTime<S> {
