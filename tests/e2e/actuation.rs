@@ -1,0 +1,369 @@
+//! `easyrobots run` driving robots through a `GrSimController`, watched from the wire: the
+//! test is the vision system (hand-assembled SSL-Vision datagrams) and grSim (a UDP socket
+//! whose datagrams it decodes by hand). Each watchdog's reaction time is measured against the
+//! bound docs/cli.md documents: the rule's own time, plus at most 100 ms for the loop and the
+//! link on a loaded machine.
+
+use std::net::UdpSocket;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::util::{root, TempFile};
+
+const PATIENCE: Duration = Duration::from_secs(60);
+/// What a reaction may take beyond its rule's time: a wake-up of the control loop and one of
+/// the controller's thread, on a loaded 2-core machine.
+const SLACK: Duration = Duration::from_millis(100);
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .and_then(|s| s.local_addr())
+        .unwrap()
+        .port()
+}
+
+// --- SSL-Vision out, by hand (wrapper 1 → frame: 1 number, 2 t_capture, 3 t_sent, 4 camera,
+// 7 robots_blue → robot: 1 confidence, 2 id, 3 x, 4 y, 5 orientation, 6/7 pixels).
+
+fn varint(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push(v as u8 | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
+}
+
+fn key(out: &mut Vec<u8>, field: u64, wire: u64) {
+    varint(out, field << 3 | wire);
+}
+
+fn f32_field(out: &mut Vec<u8>, field: u64, v: f32) {
+    key(out, field, 5);
+    out.extend_from_slice(&v.to_le_bytes());
+}
+
+fn nested(out: &mut Vec<u8>, field: u64, inner: &[u8]) {
+    key(out, field, 2);
+    varint(out, inner.len() as u64);
+    out.extend_from_slice(inner);
+}
+
+/// A frame of blue robots 0 and 1 at (x, 0) and (x, 1) m, heading 0, sender time `t`.
+fn frame(n: u64, t: f64, x_mm: f32) -> Vec<u8> {
+    let mut f = Vec::new();
+    key(&mut f, 1, 0);
+    varint(&mut f, n);
+    for field in [2, 3] {
+        key(&mut f, field, 1);
+        f.extend_from_slice(&t.to_le_bytes());
+    }
+    key(&mut f, 4, 0);
+    varint(&mut f, 0);
+    for (id, y) in [(0u64, 0.0f32), (1, 1000.0)] {
+        let mut r = Vec::new();
+        f32_field(&mut r, 1, 0.9);
+        key(&mut r, 2, 0);
+        varint(&mut r, id);
+        f32_field(&mut r, 3, x_mm);
+        f32_field(&mut r, 4, y);
+        f32_field(&mut r, 5, 0.0);
+        f32_field(&mut r, 6, 1.0);
+        f32_field(&mut r, 7, 1.0);
+        nested(&mut f, 7, &r);
+    }
+    let mut w = Vec::new();
+    nested(&mut w, 1, &f);
+    w
+}
+
+// --- grSim in, by hand: grSim_Packet{1 commands{1 timestamp, 2 isteamyellow,
+// 3 robot_commands{1 id, 4 veltangent, 5 velnormal, 6 velangular, …}}}.
+
+fn read_varint(b: &[u8], at: &mut usize) -> Option<u64> {
+    let mut v = 0;
+    for shift in (0..64).step_by(7) {
+        let byte = *b.get(*at)?;
+        *at += 1;
+        v |= u64::from(byte & 0x7f) << shift;
+        if byte < 0x80 {
+            return Some(v);
+        }
+    }
+    None
+}
+
+/// Every (field, raw value) of a message: varints as numbers, fixed32 as f32 bits, nested
+/// messages as bytes.
+fn fields(b: &[u8]) -> Option<Vec<(u64, u64, &[u8])>> {
+    let mut out = Vec::new();
+    let mut at = 0;
+    while at < b.len() {
+        let k = read_varint(b, &mut at)?;
+        let (v, bytes): (u64, &[u8]) = match k & 7 {
+            0 => (read_varint(b, &mut at)?, &[]),
+            1 => {
+                at += 8;
+                (0, b.get(at - 8..at)?)
+            }
+            2 => {
+                let n = read_varint(b, &mut at)? as usize;
+                at += n;
+                (0, b.get(at - n..at)?)
+            }
+            5 => {
+                at += 4;
+                let raw = b.get(at - 4..at)?;
+                (u64::from(u32::from_le_bytes(raw.try_into().ok()?)), raw)
+            }
+            _ => return None,
+        };
+        out.push((k >> 3, v, bytes));
+    }
+    Some(out)
+}
+
+/// Robot id → (veltangent, velnormal, velangular) of one grSim datagram.
+fn commands(datagram: &[u8]) -> Vec<(u64, [f32; 3])> {
+    let Some(top) = fields(datagram) else {
+        return vec![];
+    };
+    let Some((_, _, cmds)) = top.iter().find(|f| f.0 == 1) else {
+        return vec![];
+    };
+    let mut out = Vec::new();
+    for (n, _, robot) in fields(cmds).unwrap_or_default() {
+        if n != 3 {
+            continue;
+        }
+        let f = fields(robot).unwrap_or_default();
+        let get = |k| f.iter().find(|x| x.0 == k).map(|x| f32::from_bits(x.1 as u32));
+        let id = f.iter().find(|x| x.0 == 1).map_or(u64::MAX, |x| x.1);
+        out.push((id, [get(4).unwrap_or(f32::NAN), get(5).unwrap_or(f32::NAN), get(6).unwrap_or(f32::NAN)]));
+    }
+    out
+}
+
+/// Two robots driven at +x by one field, vision from 127.0.0.1:`vision`, commands to grSim at
+/// 127.0.0.1:`grsim` in velocity mode.
+fn app(vision: u16, grsim: u16, safety: &str, period: &str) -> String {
+    let robot = |n: u32| {
+        format!(
+            r#"  <entity xsi:type="AbstractRobot" id="r{n}" positionId="ssl">
+    <maxspeed>1</maxspeed><maxspeed>1</maxspeed><maxspeed>2</maxspeed>
+    <physicalRobot xsi:type="GrSimRobot" physicalControllerId="grsim" team="blue" robot="{n}" mode="velocity" />
+  </entity>
+"#
+        )
+    };
+    format!(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" {safety}>
+  <physicalController xsi:type="GrSimController" id="grsim" address="127.0.0.1" port="{grsim}" />
+  <sensor xsi:type="SslVisionClient" id="ssl" address="127.0.0.1" port="{vision}">
+    <track entity="r0" team="blue" robot="0" />
+    <track entity="r1" team="blue" robot="1" />
+  </sensor>
+{}{}  <strategy xsi:type="PotentialFieldsStrategy" id="drive" period="{period}">
+    <controlledRobot>r0</controlledRobot>
+    <controlledRobot>r1</controlledRobot>
+    <field xsi:type="FieldUniform" vX="0.5" vY="0" />
+  </strategy>
+</application>
+"#,
+        robot(0),
+        robot(1)
+    )
+}
+
+struct Rig {
+    child: Child,
+    grsim: UdpSocket,
+    vision: u16,
+    out: UdpSocket,
+    _file: TempFile,
+    frames: u64,
+    start: Instant,
+}
+
+impl Rig {
+    fn start(name: &str, safety: &str, period: &str, extra: &[&str]) -> Rig {
+        let (vision, grsim_port) = (free_port(), free_port());
+        let grsim = UdpSocket::bind(("127.0.0.1", grsim_port)).unwrap();
+        grsim.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
+        let file = TempFile::with(&format!("{name}.xml"), &app(vision, grsim_port, safety, period));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+            .args(["run".as_ref(), file.path().as_os_str()])
+            .args(extra)
+            .current_dir(root())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        while !line.starts_with("listening: ") {
+            line.clear();
+            let n = std::io::BufRead::read_line(&mut err, &mut line).unwrap();
+            assert!(n > 0, "run ended before it listened");
+        }
+        std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
+        Rig {
+            child,
+            grsim,
+            vision,
+            out: UdpSocket::bind("127.0.0.1:0").unwrap(),
+            _file: file,
+            frames: 0,
+            start: Instant::now(),
+        }
+    }
+
+    /// Sends the next frame (sender clock hours ahead, as a vision PC may be), and returns when.
+    fn see(&mut self) -> Instant {
+        self.frames += 1;
+        let t = 40_000.0 + self.start.elapsed().as_secs_f64();
+        let d = frame(self.frames, t, 100.0);
+        let at = Instant::now();
+        self.out.send_to(&d, ("127.0.0.1", self.vision)).unwrap();
+        at
+    }
+
+    /// The next grSim datagram's commands and when it arrived, or `None` after 20 ms.
+    fn command(&self) -> Option<(Instant, Vec<(u64, [f32; 3])>)> {
+        let mut buf = [0u8; 2048];
+        let n = self.grsim.recv(&mut buf).ok()?;
+        Some((Instant::now(), commands(&buf[..n])))
+    }
+}
+
+fn moving(c: &[(u64, [f32; 3])]) -> bool {
+    c.iter().any(|(_, v)| v[0] != 0.0)
+}
+
+fn stopped(c: &[(u64, [f32; 3])]) -> bool {
+    c.len() == 2 && c.iter().all(|(_, v)| *v == [0.0; 3])
+}
+
+/// Vision stops: the robots' poses go stale after `staleAfter` (200 ms) and they are sent
+/// zero then — not before, and within the slack after.
+#[test]
+fn a_robot_whose_pose_goes_stale_is_sent_zero_after_stale_after() {
+    let mut rig = Rig::start("stale", r#"staleAfter="200ms" commandTimeout="5s""#, "16ms", &[]);
+    let deadline = Instant::now() + PATIENCE;
+    // Frames at 60 Hz until the robots are driven, then a few more.
+    let mut driving = 0;
+    let mut last = rig.see();
+    while driving < 5 {
+        assert!(Instant::now() < deadline, "never driven");
+        while let Some((_, c)) = rig.command() {
+            if moving(&c) {
+                driving += 1;
+            }
+        }
+        std::thread::sleep(Duration::from_millis(16));
+        last = rig.see();
+    }
+    // Vision goes dark after `last`.
+    let zero = loop {
+        assert!(Instant::now() < deadline, "never stopped");
+        if let Some((at, c)) = rig.command() {
+            if stopped(&c) {
+                break at;
+            }
+            assert!(moving(&c) || c.is_empty(), "{c:?}");
+        }
+    };
+    let reaction = zero.duration_since(last);
+    assert!(
+        reaction >= Duration::from_millis(195) && reaction <= Duration::from_millis(200) + SLACK,
+        "zero {reaction:?} after the last frame; staleAfter is 200 ms"
+    );
+    let _ = rig.child.kill();
+}
+
+/// Fresh poses, but the behaviour ticks only every 2 s: `commandTimeout` (150 ms) after each
+/// command the robots are sent zero.
+#[test]
+fn a_command_older_than_command_timeout_is_replaced_by_zero() {
+    let mut rig = Rig::start("timeout", r#"staleAfter="1s" commandTimeout="150ms""#, "2s", &[]);
+    let deadline = Instant::now() + PATIENCE;
+    let mut driven = None;
+    let zero = loop {
+        assert!(Instant::now() < deadline, "no command and timeout seen");
+        rig.see();
+        std::thread::sleep(Duration::from_millis(10));
+        while let Some((at, c)) = rig.command() {
+            if moving(&c) && driven.is_none() {
+                driven = Some(at);
+            } else if driven.is_some() && stopped(&c) {
+                break;
+            }
+        }
+        if let (Some(d), true) = (driven, true) {
+            // Keep looking for the zero after the drive.
+            if let Some((at, c)) = rig.command() {
+                if stopped(&c) {
+                    break at.duration_since(d);
+                }
+            }
+        }
+    };
+    let _ = rig.child.kill();
+    // The first tick had no pose yet (zero), then a tick came with poses after at most 2 s.
+    assert!(
+        zero >= Duration::from_millis(145) && zero <= Duration::from_millis(150) + SLACK,
+        "zero {zero:?} after the command; commandTimeout is 150 ms"
+    );
+}
+
+/// Ctrl-C: every robot is sent zero before the process exits, through the controller.
+#[test]
+fn ctrl_c_sends_every_robot_zero_before_exit() {
+    let mut rig = Rig::start("ctrl-c", r#"staleAfter="1s""#, "16ms", &[]);
+    let deadline = Instant::now() + PATIENCE;
+    loop {
+        assert!(Instant::now() < deadline, "never driven");
+        rig.see();
+        if rig.command().is_some_and(|(_, c)| moving(&c)) {
+            break;
+        }
+    }
+    let pid = rig.child.id().to_string();
+    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    let status = rig.child.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+    // Everything the controller sent is in the socket's buffer now: the last is zeros.
+    let mut last = None;
+    while let Some((_, c)) = rig.command() {
+        last = Some(c);
+    }
+    let last = last.expect("datagrams");
+    assert!(stopped(&last), "the last command was {last:?}");
+}
+
+/// The end of `--for`: the same.
+#[test]
+fn the_end_of_for_sends_every_robot_zero_and_reports_the_controller() {
+    let mut rig = Rig::start("for", r#"staleAfter="1s""#, "16ms", &["--for", "1500ms"]);
+    let deadline = Instant::now() + PATIENCE;
+    let mut datagrams = Vec::new();
+    loop {
+        assert!(Instant::now() < deadline, "never ended");
+        rig.see();
+        while let Some((_, c)) = rig.command() {
+            datagrams.push(c);
+        }
+        if rig.child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(16));
+    }
+    while let Some((_, c)) = rig.command() {
+        datagrams.push(c);
+    }
+    assert!(datagrams.iter().any(|c| moving(c)), "never driven");
+    assert!(stopped(datagrams.last().unwrap()), "{:?}", datagrams.last());
+    let out = rig.child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("\ncontrollers:\n  grsim"), "{stdout}");
+    assert!(stdout.contains("datagram") || stdout.contains("frames sent"), "{stdout}");
+}
