@@ -291,3 +291,25 @@ fn mecanum_robot_slides_round_its_square_without_turning() {
         "a slide keeps the heading: turned {worst_turn} rad"
     );
 }
+
+#[test]
+fn grsim_robot_drives_to_its_point_and_stops_there() {
+    // In `sim` the GrSimController is replaced by the built-in simulator; the robot, with
+    // grSim's wheel geometry, must still reach (1, 0.5) from (-2, -1) and stay.
+    let frames = run_example("grsim.xml", 10);
+    let last = frames.len() - 1;
+    let end = at(&frames, "blue0", last);
+    assert!(
+        d2(end, (1.0, 0.5)) < 0.05,
+        "ends at {end:?}, not by (1, 0.5)"
+    );
+    assert!(d2(at(&frames, "blue0", 0), (1.0, 0.5)) > 3.0);
+    // Stopped: the last second moves it less than a centimetre.
+    let second_before = frames
+        .iter()
+        .position(|f| f.t >= frames[last].t - 1.0)
+        .unwrap();
+    let moved = d2(at(&frames, "blue0", second_before), (end[0], end[1]));
+    assert!(moved < 0.01, "still moving: {moved} m in the last second");
+    assert_eq!(frames[last].active, ["toPoint"]);
+}
