@@ -415,32 +415,34 @@ pub fn summary(app: &Application, file: &Path) -> String {
         &mut s,
         "controllers",
         "controller",
-        controllers.iter().map(|c| {
-            match &c.kind {
-                ControllerKind::Nxt { host, port, period } => format!(
-                    "  {:width$}  NXTController {}:{port}, every {}",
+        controllers.iter().map(|c| match &c.kind {
+            ControllerKind::Nxt { host, port, period } => format!(
+                "  {:width$}  NXTController {}:{port}, every {}",
+                short(&c.id),
+                short(host),
+                human_duration(*period)
+            ),
+            ControllerKind::GrSim {
+                address,
+                port,
+                protocol,
+            } => {
+                let (name, port) = match (protocol, port) {
+                    (GrSimProtocol::GrSim, p) => (
+                        "grsim",
+                        p.unwrap_or(protocol.default_port(SimTeam::Blue))
+                            .to_string(),
+                    ),
+                    (GrSimProtocol::Simulation, Some(p)) => ("simulation", p.to_string()),
+                    (GrSimProtocol::Simulation, None) => {
+                        ("simulation", "10301 (blue), 10302 (yellow)".to_owned())
+                    }
+                };
+                format!(
+                    "  {:width$}  GrSimController ({name}) {}:{port}",
                     short(&c.id),
-                    short(host),
-                    human_duration(*period)
-                ),
-                ControllerKind::GrSim {
-                    address,
-                    port,
-                    protocol,
-                } => {
-                    let (name, port) = match (protocol, port) {
-                        (GrSimProtocol::GrSim, p) => ("grsim", p.unwrap_or(protocol.default_port(SimTeam::Blue)).to_string()),
-                        (GrSimProtocol::Simulation, Some(p)) => ("simulation", p.to_string()),
-                        (GrSimProtocol::Simulation, None) => {
-                            ("simulation", "10301 (blue), 10302 (yellow)".to_owned())
-                        }
-                    };
-                    format!(
-                        "  {:width$}  GrSimController ({name}) {}:{port}",
-                        short(&c.id),
-                        short(address)
-                    )
-                }
+                    short(address)
+                )
             }
         }),
     );

@@ -213,6 +213,32 @@ pub fn doraemon(data: &[u8]) {
     }
 }
 
+/// Decodes `data` as a simulator's `RobotControlResponse` and checks every promise of
+/// [`grsim::decode_response`] and [`grsim::describe_error`]; panics when one is broken.
+pub fn grsim_response(data: &[u8]) {
+    let decoded = grsim::decode_response(data);
+    if data.len() > grsim::MAX_DATAGRAM_BYTES {
+        assert!(
+            matches!(decoded, Err(grsim::ResponseError::Oversized { .. })),
+            "{} bytes accepted",
+            data.len()
+        );
+        return;
+    }
+    let Ok(response) = decoded else {
+        return;
+    };
+    // Every entry is a key and a length at least.
+    assert!(2 * (response.errors.len() + response.feedback) <= data.len());
+    for (code, message) in &response.errors {
+        assert!(code.len() + message.len() <= data.len());
+        let words = grsim::describe_error(code, message);
+        assert!(words.chars().count() <= grsim::MAX_ERROR_CHARS, "{words:?}");
+        assert!(!words.chars().any(char::is_control), "{words:?}");
+        assert!(!words.is_empty());
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -243,31 +269,5 @@ mod tests {
             }],
             robots: vec![],
         });
-    }
-}
-
-/// Decodes `data` as a simulator's `RobotControlResponse` and checks every promise of
-/// [`grsim::decode_response`] and [`grsim::describe_error`]; panics when one is broken.
-pub fn grsim_response(data: &[u8]) {
-    let decoded = grsim::decode_response(data);
-    if data.len() > grsim::MAX_DATAGRAM_BYTES {
-        assert!(
-            matches!(decoded, Err(grsim::ResponseError::Oversized { .. })),
-            "{} bytes accepted",
-            data.len()
-        );
-        return;
-    }
-    let Ok(response) = decoded else {
-        return;
-    };
-    // Every entry is a key and a length at least.
-    assert!(2 * (response.errors.len() + response.feedback) <= data.len());
-    for (code, message) in &response.errors {
-        assert!(code.len() + message.len() <= data.len());
-        let words = grsim::describe_error(code, message);
-        assert!(words.chars().count() <= grsim::MAX_ERROR_CHARS, "{words:?}");
-        assert!(!words.chars().any(char::is_control), "{words:?}");
-        assert!(!words.is_empty());
     }
 }

@@ -358,7 +358,10 @@ fn grsim_robot(r: &mut Reader, cx: &mut Cx) -> Option<PhysicalDecl> {
         r,
         cx,
         "mode",
-        &[("velocity", GrSimMode::Velocity), ("wheels", GrSimMode::Wheels)],
+        &[
+            ("velocity", GrSimMode::Velocity),
+            ("wheels", GrSimMode::Wheels),
+        ],
         Some(GrSimMode::Velocity),
     );
     let controller = r.reference(cx, "physicalControllerId", Want::Controller);
@@ -425,8 +428,7 @@ impl Linker<'_, '_> {
         let index = self.resolve(c, Want::Controller, "physicalControllerId");
         let wanted = p.controller_type();
         let sym = self.symbols.get(&c.value);
-        if let Some(sym) = sym.filter(|s| s.type_name != wanted && s.type_name != "unknown type")
-        {
+        if let Some(sym) = sym.filter(|s| s.type_name != wanted && s.type_name != "unknown type") {
             let d = self.cx.error(
                 c.span.clone(),
                 format!("`{}` is a {}, not a {wanted}", c.value, sym.type_name),

@@ -85,15 +85,22 @@ fn a_grsim_controller_and_its_robots_load_with_the_defaults() {
             controller: l.app.controllers.find("sim").unwrap()
         })
     );
-    assert_eq!(physical("b").unwrap().controller(), l.app.controllers.find("sim").unwrap());
+    assert_eq!(
+        physical("b").unwrap().controller(),
+        l.app.controllers.find("sim").unwrap()
+    );
     assert_eq!(GrSimProtocol::GrSim.default_port(SimTeam::Yellow), 20011);
     assert_eq!(GrSimProtocol::Simulation.default_port(SimTeam::Blue), 10301);
-    assert_eq!(GrSimProtocol::Simulation.default_port(SimTeam::Yellow), 10302);
+    assert_eq!(
+        GrSimProtocol::Simulation.default_port(SimTeam::Yellow),
+        10302
+    );
 }
 
 #[test]
 fn an_unknown_protocol_suggests_the_closest() {
-    let text = app("  <physicalController xsi:type=\"GrSimController\" id=\"gr\" protocol=\"grsym\" />\n");
+    let text =
+        app("  <physicalController xsi:type=\"GrSimController\" id=\"gr\" protocol=\"grsym\" />\n");
     let e = err(&text);
     assert_eq!(e.errors().len(), 1, "{}", e.render(false));
     let d = &e.errors()[0];
@@ -101,7 +108,9 @@ fn an_unknown_protocol_suggests_the_closest() {
     assert_eq!(&text[d.span.clone()], "grsym");
     assert_eq!(d.line, 2);
     assert_eq!(d.help.as_deref(), Some("did you mean `grsim`?"));
-    let e = err(&app("  <physicalController xsi:type=\"GrSimController\" id=\"gr\" protocol=\"udp\" />\n"));
+    let e = err(&app(
+        "  <physicalController xsi:type=\"GrSimController\" id=\"gr\" protocol=\"udp\" />\n",
+    ));
     assert_eq!(
         e.errors()[0].help.as_deref(),
         Some("`protocol` is one of `grsim`, `simulation`")
@@ -124,7 +133,9 @@ fn bad_addresses_and_ports_are_refused() {
             ("invalid `port`: `70000`", "70000")
         ]
     );
-    let e = err(&app("  <physicalController xsi:type=\"GrSimController\" id=\"gr\" port=\"0\" />\n"));
+    let e = err(&app(
+        "  <physicalController xsi:type=\"GrSimController\" id=\"gr\" port=\"0\" />\n",
+    ));
     assert_eq!(e.errors()[0].message, "invalid `port`: `0`");
 }
 
@@ -144,7 +155,11 @@ fn robot_ids_outside_0_to_15_and_unknown_teams_and_modes() {
     }
     let e = err(&app(&format!(
         "{VISION}{GRSIM}{}",
-        robot("a", &grsim_robot("gr", "bleu", "1", "wheel"), &four_wheels())
+        robot(
+            "a",
+            &grsim_robot("gr", "bleu", "1", "wheel"),
+            &four_wheels()
+        )
     )));
     let got: Vec<(&str, Option<&str>)> = e
         .errors()
@@ -199,7 +214,11 @@ fn the_same_team_and_robot_twice_on_one_controller_is_an_error() {
 
 #[test]
 fn wheels_mode_needs_four_wheels() {
-    let three: String = four_wheels().lines().take(3).map(|l| format!("{l}\n")).collect();
+    let three: String = four_wheels()
+        .lines()
+        .take(3)
+        .map(|l| format!("{l}\n"))
+        .collect();
     let e = err(&app(&format!(
         "{VISION}{GRSIM}{}",
         robot("a", &grsim_robot("gr", "blue", "0", "wheels"), &three)

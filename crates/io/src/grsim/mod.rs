@@ -67,7 +67,10 @@ pub struct GrSimRobot {
 
 /// The robots of `app` that `controller` drives, in file order (the slot order [`spawn`]
 /// expects), each with its entity.
-pub fn robots_of(app: &Application, controller: ControllerHandle) -> Vec<(EntityHandle, GrSimRobot)> {
+pub fn robots_of(
+    app: &Application,
+    controller: ControllerHandle,
+) -> Vec<(EntityHandle, GrSimRobot)> {
     let mut out = Vec::new();
     for (h, e) in app.entities.iter() {
         let Some(r) = e.robot() else { continue };
@@ -239,10 +242,7 @@ fn grsim_packet(yellow: bool, timestamp_s: f64, robots: &[(&Target, &WheelComman
                     }
                     ([0.0; 3], Some([w[0], w[1], w[2], w[3]].map(wire_f32)))
                 }
-                _ => (
-                    [c.body.vx, c.body.vy, c.body.omega].map(wire_f32),
-                    None,
-                ),
+                _ => ([c.body.vx, c.body.vy, c.body.omega].map(wire_f32), None),
             };
             Some(wire::GrSimRobotCommand {
                 id: t.id.into(),

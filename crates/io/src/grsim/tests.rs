@@ -130,9 +130,11 @@ fn wire_structs_match_the_proto_files() {
         // (A submessage comes back with its required fields filled in: compare its key.)
         let one = one_field(*number, ty);
         let back = fields(&reencode(message, &one));
-        let scalar = ["uint32", "int32", "bool", "float", "double", "string"].contains(&ty.as_str());
+        let scalar =
+            ["uint32", "int32", "bool", "float", "double", "string"].contains(&ty.as_str());
         let found = if !scalar {
-            back.iter().any(|f| f[..one.len() - 1] == one[..one.len() - 1])
+            back.iter()
+                .any(|f| f[..one.len() - 1] == one[..one.len() - 1])
         } else {
             back.contains(&one)
         };
@@ -144,7 +146,10 @@ fn wire_structs_match_the_proto_files() {
 fn protocols_doc_names_every_proto_field() {
     let doc = include_str!("../../../../docs/protocols.md");
     for (message, name, number, _) in proto_fields() {
-        assert!(doc.contains(&message), "docs/protocols.md does not mention {message}");
+        assert!(
+            doc.contains(&message),
+            "docs/protocols.md does not mention {message}"
+        );
         assert!(
             doc.contains(&format!("`{name}` = {number}")),
             "docs/protocols.md does not list `{name}` = {number} of {message}"
@@ -166,21 +171,47 @@ fn wheel(gamma_deg: f64, radius_m: f64) -> Wheel {
 #[test]
 fn simulation_wheel_places_follow_the_wheel_angles() {
     // grSim's order (60°, 135°, 225°, 300°) is front left, back left, back right, front right.
-    let w = [wheel(60.0, 0.1), wheel(135.0, 0.2), wheel(225.0, 0.3), wheel(300.0, 0.4)];
+    let w = [
+        wheel(60.0, 0.1),
+        wheel(135.0, 0.2),
+        wheel(225.0, 0.3),
+        wheel(300.0, 0.4),
+    ];
     assert_eq!(places(&w), Ok([(3, 0.4), (2, 0.3), (1, 0.2), (0, 0.1)]));
-    let on_axis = [wheel(0.0, 0.1), wheel(135.0, 0.2), wheel(225.0, 0.3), wheel(300.0, 0.4)];
-    assert!(places(&on_axis).unwrap_err().contains("wheel 1 is on an axis"));
-    let crowded = [wheel(10.0, 0.1), wheel(20.0, 0.2), wheel(225.0, 0.3), wheel(300.0, 0.4)];
-    assert_eq!(places(&crowded).unwrap_err(), "has two wheels in one quadrant");
+    let on_axis = [
+        wheel(0.0, 0.1),
+        wheel(135.0, 0.2),
+        wheel(225.0, 0.3),
+        wheel(300.0, 0.4),
+    ];
+    assert!(places(&on_axis)
+        .unwrap_err()
+        .contains("wheel 1 is on an axis"));
+    let crowded = [
+        wheel(10.0, 0.1),
+        wheel(20.0, 0.2),
+        wheel(225.0, 0.3),
+        wheel(300.0, 0.4),
+    ];
+    assert_eq!(
+        places(&crowded).unwrap_err(),
+        "has two wheels in one quadrant"
+    );
     assert_eq!(places(&w[..3]).unwrap_err(), "has 3 wheels, not 4");
 }
 
 #[test]
 fn simulator_errors_in_words_are_clean_and_bounded() {
-    assert_eq!(describe_error("E1", "no wheels"), "simulator error E1: no wheels");
+    assert_eq!(
+        describe_error("E1", "no wheels"),
+        "simulator error E1: no wheels"
+    );
     assert_eq!(describe_error("", "x"), "simulator error: x");
     assert_eq!(describe_error("E2", ""), "simulator error E2");
-    assert_eq!(describe_error("", ""), "simulator error (no code, no message)");
+    assert_eq!(
+        describe_error("", ""),
+        "simulator error (no code, no message)"
+    );
     assert_eq!(describe_error("a\nb", "c\u{7}"), "simulator error a b: c ");
     let long = describe_error("", &"é".repeat(500));
     assert_eq!(long.chars().count(), MAX_ERROR_CHARS);

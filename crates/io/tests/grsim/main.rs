@@ -103,13 +103,21 @@ fn parse(b: &[u8]) -> Fields {
 
 /// The one value of field `n`.
 fn one(fields: &Fields, n: u64) -> &Value {
-    let all: Vec<&Value> = fields.iter().filter(|(f, _)| *f == n).map(|(_, v)| v).collect();
+    let all: Vec<&Value> = fields
+        .iter()
+        .filter(|(f, _)| *f == n)
+        .map(|(_, v)| v)
+        .collect();
     assert_eq!(all.len(), 1, "field {n} in {fields:?}");
     all[0]
 }
 
 fn all(fields: &Fields, n: u64) -> Vec<&Value> {
-    fields.iter().filter(|(f, _)| *f == n).map(|(_, v)| v).collect()
+    fields
+        .iter()
+        .filter(|(f, _)| *f == n)
+        .map(|(_, v)| v)
+        .collect()
 }
 
 fn numbers(fields: &Fields) -> Vec<u64> {
@@ -246,7 +254,9 @@ fn grsim_robot(fields: &Fields) -> (u64, [f32; 3], bool, Option<[f32; 4]>) {
     assert_eq!(one(fields, 3).float(), 0.0, "kickspeedz");
     assert_eq!(one(fields, 7).varint(), 0, "spinner");
     let wheels = if all(fields, 9).is_empty() {
-        assert!(all(fields, 10).is_empty() && all(fields, 11).is_empty() && all(fields, 12).is_empty());
+        assert!(
+            all(fields, 10).is_empty() && all(fields, 11).is_empty() && all(fields, 12).is_empty()
+        );
         None
     } else {
         Some([9, 10, 11, 12].map(|n| one(fields, n).float()))
@@ -295,12 +305,16 @@ fn grsim_one_datagram_per_team_per_batch_in_velocity_and_wheels_mode() {
     r.slots.put(2, &c3, Duration::ZERO);
     r.slots.put(4, &c15, Duration::ZERO);
     r.slots.wake();
-    let mut got: Vec<(f64, bool, Vec<Fields>)> = (0..2).map(|_| grsim_packet(&recv(&rx).0)).collect();
+    let mut got: Vec<(f64, bool, Vec<Fields>)> =
+        (0..2).map(|_| grsim_packet(&recv(&rx).0)).collect();
     let after = r.clock.now().as_secs_f64();
     got.sort_by_key(|g| g.1); // blue first
     let (t_blue, yellow, blue) = &got[0];
     assert!(!yellow);
-    assert!((before..=after).contains(t_blue), "{before} ≤ {t_blue} ≤ {after}");
+    assert!(
+        (before..=after).contains(t_blue),
+        "{before} ≤ {t_blue} ≤ {after}"
+    );
     let blue: Vec<_> = blue.iter().map(grsim_robot).collect();
     assert_eq!(
         blue,
@@ -319,7 +333,8 @@ fn grsim_one_datagram_per_team_per_batch_in_velocity_and_wheels_mode() {
 
     // A second batch with only one blue robot new: the latest of every robot goes again, one
     // datagram per team.
-    r.slots.put(4, &command((0.0, -2.0, 0.0), &[]), Duration::ZERO);
+    r.slots
+        .put(4, &command((0.0, -2.0, 0.0), &[]), Duration::ZERO);
     r.slots.wake();
     let mut got: Vec<_> = (0..2).map(|_| grsim_packet(&recv(&rx).0)).collect();
     got.sort_by_key(|g| g.1);
@@ -343,13 +358,18 @@ fn closing_sends_the_latest_zeros_once_more() {
         &controller(Some(port), GrSimProtocol::GrSim),
         vec![robot(SimTeam::Yellow, 4, GrSimMode::Wheels)],
     );
-    r.slots.put(0, &command((1.0, 0.0, 0.0), &[-32.0, -26.0, 26.0, 32.0]), Duration::ZERO);
+    r.slots.put(
+        0,
+        &command((1.0, 0.0, 0.0), &[-32.0, -26.0, 26.0, 32.0]),
+        Duration::ZERO,
+    );
     r.slots.wake();
     let (_, yellow, robots) = grsim_packet(&recv(&rx).0);
     assert!(yellow);
     assert_eq!(grsim_robot(&robots[0]).3, Some([-32.0, -26.0, 26.0, 32.0]));
     // The end of a run: zeros put, not woken, then the slots closed.
-    r.slots.put(0, &command((0.0, 0.0, 0.0), &[0.0; 4]), Duration::ZERO);
+    r.slots
+        .put(0, &command((0.0, 0.0, 0.0), &[0.0; 4]), Duration::ZERO);
     r.stop();
     let (_, _, robots) = grsim_packet(&recv(&rx).0);
     assert_eq!(grsim_robot(&robots[0]), (4, [0.0; 3], true, Some([0.0; 4])));
@@ -387,8 +407,13 @@ fn simulation_protocol_local_and_wheel_velocities_and_a_response_error_in_health
             },
         ],
     );
-    r.slots.put(0, &command((0.5, -0.25, 1.5), &[]), Duration::ZERO);
-    r.slots.put(1, &command((9.0, 9.0, 9.0), &[1.0, -2.0, 3.0, -4.0]), Duration::ZERO);
+    r.slots
+        .put(0, &command((0.5, -0.25, 1.5), &[]), Duration::ZERO);
+    r.slots.put(
+        1,
+        &command((9.0, 9.0, 9.0), &[1.0, -2.0, 3.0, -4.0]),
+        Duration::ZERO,
+    );
     r.slots.wake();
     let (bytes, from) = recv(&rx);
     let got = robot_control(&bytes);
@@ -432,15 +457,24 @@ fn simulation_protocol_local_and_wheel_velocities_and_a_response_error_in_health
     // Garbage back is counted as an error too.
     rx.send_to(&[0xff, 0xff], from).unwrap();
     let h = r.health_until("the garbage", |h| {
-        h.last_error.as_deref().is_some_and(|e| e.contains("not a RobotControlResponse"))
+        h.last_error
+            .as_deref()
+            .is_some_and(|e| e.contains("not a RobotControlResponse"))
     });
-    assert!(h.last_error.unwrap().ends_with("(2 since the link came up)"));
+    assert!(h
+        .last_error
+        .unwrap()
+        .ends_with("(2 since the link came up)"));
 }
 
 #[test]
 fn a_simulator_that_is_not_running_is_counted_not_fatal_and_found_when_it_starts() {
     // A port nobody listens on: each datagram draws an ICMP port unreachable.
-    let port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
     let r = start(
         &controller(Some(port), GrSimProtocol::GrSim),
         vec![robot(SimTeam::Blue, 0, GrSimMode::Velocity)],
@@ -452,7 +486,10 @@ fn a_simulator_that_is_not_running_is_counted_not_fatal_and_found_when_it_starts
         r.slots.wake();
         std::thread::sleep(Duration::from_millis(5));
         refused = r.health.try_iter().find(|h| {
-            !h.connected && h.last_error.as_deref().is_some_and(|e| e.contains("refused"))
+            !h.connected
+                && h.last_error
+                    .as_deref()
+                    .is_some_and(|e| e.contains("refused"))
         });
         if refused.is_some() {
             break;
@@ -460,7 +497,10 @@ fn a_simulator_that_is_not_running_is_counted_not_fatal_and_found_when_it_starts
     }
     let h = refused.expect("the refusal reported");
     assert!(
-        h.last_error.as_deref().unwrap().starts_with(&format!("sending to 127.0.0.1:{port}: ")),
+        h.last_error
+            .as_deref()
+            .unwrap()
+            .starts_with(&format!("sending to 127.0.0.1:{port}: ")),
         "{h:?}"
     );
     // The simulator starts: the thread, still alive, reaches it and the link comes up once
@@ -480,7 +520,10 @@ fn a_simulator_that_is_not_running_is_counted_not_fatal_and_found_when_it_starts
     let up = up.expect("the link up again");
     assert_eq!(up.last_error, None);
     assert_eq!(up.connects, h.connects + 1);
-    assert!(up.dropped >= h.dropped && up.sent > h.sent, "{h:?} then {up:?}");
+    assert!(
+        up.dropped >= h.dropped && up.sent > h.sent,
+        "{h:?} then {up:?}"
+    );
     let (_, _, robots) = grsim_packet(&recv(&rx).0);
     assert_eq!(grsim_robot(&robots[0]).1, [0.1, 0.0, 0.0]);
 }
@@ -522,7 +565,9 @@ fn spawn_refuses_what_it_cannot_send() {
         },
     };
     let report = || -> Box<dyn FnMut(Health) -> bool + Send> { Box::new(|_| true) };
-    let e = spawn(&nxt, vec![], slots.clone(), LocalClock::new(), report()).err().unwrap();
+    let e = spawn(&nxt, vec![], slots.clone(), LocalClock::new(), report())
+        .err()
+        .unwrap();
     assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
     assert_eq!(e.to_string(), "`nxt` is not a GrSimController");
 
@@ -551,7 +596,8 @@ fn spawn_refuses_what_it_cannot_send() {
     .err()
     .unwrap();
     assert!(
-        e.to_string().starts_with("`gr`: blue robot 1 wheel 1 is on an axis"),
+        e.to_string()
+            .starts_with("`gr`: blue robot 1 wheel 1 is on an axis"),
         "{e}"
     );
 }
