@@ -601,3 +601,44 @@ fn spawn_refuses_what_it_cannot_send() {
         "{e}"
     );
 }
+
+#[test]
+fn robots_of_lists_a_controllers_robots_in_file_order() {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/grsim.xml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    // The example's robot, plus a yellow one on the same controller and one on another.
+    let text = text.replace(
+        "  <strategy ",
+        "  <physicalController xsi:type=\"GrSimController\" id=\"other\" port=\"20012\" />\n  \
+         <entity xsi:type=\"AbstractRobot\" id=\"y3\" positionId=\"vision\">\n    \
+         <physicalRobot xsi:type=\"GrSimRobot\" physicalControllerId=\"grsim\" team=\"yellow\" robot=\"3\" />\n  </entity>\n  \
+         <entity xsi:type=\"AbstractRobot\" id=\"elsewhere\" positionId=\"vision\">\n    \
+         <physicalRobot xsi:type=\"GrSimRobot\" physicalControllerId=\"other\" team=\"blue\" robot=\"1\" />\n  </entity>\n  <strategy ",
+    );
+    let loaded = easyrobots_config::parse_str(&text, &easyrobots_config::Origin::named("t.xml"))
+        .unwrap_or_else(|e| panic!("{}", e.render(false)));
+    let app = &loaded.app;
+    let got = easyrobots_io::grsim::robots_of(app, app.controllers.find("grsim").unwrap());
+    let ids: Vec<(&str, SimTeam, u8, GrSimMode, usize)> = got
+        .iter()
+        .map(|(h, r)| {
+            (
+                app.entities[*h].id.as_str(),
+                r.team,
+                r.id,
+                r.mode,
+                r.wheels.len(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        ids,
+        [
+            ("blue0", SimTeam::Blue, 0, GrSimMode::Wheels, 4),
+            ("y3", SimTeam::Yellow, 3, GrSimMode::Velocity, 0)
+        ]
+    );
+    // The example's wheels, as declared: gamma 60° first, radius 0.027.
+    assert_eq!(got[0].1.wheels[0].gamma, 1.0471976);
+    assert_eq!(got[0].1.wheels[3].radius_m, 0.027);
+}
