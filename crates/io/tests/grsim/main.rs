@@ -638,7 +638,7 @@ fn robots_of_lists_a_controllers_robots_in_file_order() {
             ("y3", SimTeam::Yellow, 3, GrSimMode::Velocity, 0)
         ]
     );
-    // The example's wheels, as declared: gamma 60° first, radius 0.027.
-    assert_eq!(got[0].1.wheels[0].gamma, 1.0471976);
+    // The example's wheels, as declared: gamma 60° first (written to 7 decimals), radius 0.027.
+    assert!((got[0].1.wheels[0].gamma - std::f64::consts::FRAC_PI_3).abs() < 1e-7);
     assert_eq!(got[0].1.wheels[3].radius_m, 0.027);
 }
