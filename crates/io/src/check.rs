@@ -216,39 +216,6 @@ pub fn doraemon(data: &[u8]) {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The checks are not vacuous: a datagram that decodes is checked to the end, and the
-    /// documented example passes.
-    #[test]
-    fn the_documented_doraemon_example_passes() {
-        let text = "3 1042 0.0333\n-1500 2000 3100\nrobot1 1 1250.5 -300 0 1.25 120 -40\n\
-                    ball found 0 0 21 0\nrobot2 0\n";
-        assert!(doraemon::parse(text.as_bytes()).is_ok());
-        doraemon(text.as_bytes());
-    }
-
-    #[test]
-    #[should_panic(expected = "ball confidence")]
-    fn a_broken_promise_panics() {
-        detection(&ssl::Detection {
-            camera_id: 0,
-            frame_number: 0,
-            t_capture_s: 0.0,
-            t_sent_s: 0.0,
-            balls: vec![ssl::Ball {
-                confidence: 1.5,
-                x_m: 0.0,
-                y_m: 0.0,
-                z_m: None,
-            }],
-            robots: vec![],
-        });
-    }
-}
-
 /// Decodes `data` as a simulator's `RobotControlResponse` and checks every promise of
 /// [`grsim::decode_response`] and [`grsim::describe_error`]; panics when one is broken.
 pub fn grsim_response(data: &[u8]) {
@@ -351,4 +318,37 @@ fn nxt_event(e: &Event, raw: &[u8]) {
     let mut again = Vec::new();
     frame.encode(&mut again);
     assert_eq!(again, raw, "re-encoded {frame:?}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checks are not vacuous: a datagram that decodes is checked to the end, and the
+    /// documented example passes.
+    #[test]
+    fn the_documented_doraemon_example_passes() {
+        let text = "3 1042 0.0333\n-1500 2000 3100\nrobot1 1 1250.5 -300 0 1.25 120 -40\n\
+                    ball found 0 0 21 0\nrobot2 0\n";
+        assert!(doraemon::parse(text.as_bytes()).is_ok());
+        doraemon(text.as_bytes());
+    }
+
+    #[test]
+    #[should_panic(expected = "ball confidence")]
+    fn a_broken_promise_panics() {
+        detection(&ssl::Detection {
+            camera_id: 0,
+            frame_number: 0,
+            t_capture_s: 0.0,
+            t_sent_s: 0.0,
+            balls: vec![ssl::Ball {
+                confidence: 1.5,
+                x_m: 0.0,
+                y_m: 0.0,
+                z_m: None,
+            }],
+            robots: vec![],
+        });
+    }
 }
