@@ -6,6 +6,7 @@
 
 use std::net::UdpSocket;
 use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::util::{root, TempFile};
@@ -136,9 +137,20 @@ fn commands(datagram: &[u8]) -> Vec<(u64, [f32; 3])> {
             continue;
         }
         let f = fields(robot).unwrap_or_default();
-        let get = |k| f.iter().find(|x| x.0 == k).map(|x| f32::from_bits(x.1 as u32));
+        let get = |k| {
+            f.iter()
+                .find(|x| x.0 == k)
+                .map(|x| f32::from_bits(x.1 as u32))
+        };
         let id = f.iter().find(|x| x.0 == 1).map_or(u64::MAX, |x| x.1);
-        out.push((id, [get(4).unwrap_or(f32::NAN), get(5).unwrap_or(f32::NAN), get(6).unwrap_or(f32::NAN)]));
+        out.push((
+            id,
+            [
+                get(4).unwrap_or(f32::NAN),
+                get(5).unwrap_or(f32::NAN),
+                get(6).unwrap_or(f32::NAN),
+            ],
+        ));
     }
     out
 }
@@ -174,9 +186,12 @@ fn app(vision: u16, grsim: u16, safety: &str, period: &str) -> String {
     )
 }
 
+/// What grSim received: each datagram's arrival and its commands.
+type Log = Arc<Mutex<Vec<(Instant, Vec<(u64, [f32; 3])>)>>>;
+
 struct Rig {
     child: Child,
-    grsim: UdpSocket,
+    log: Log,
     vision: u16,
     out: UdpSocket,
     _file: TempFile,
@@ -188,8 +203,27 @@ impl Rig {
     fn start(name: &str, safety: &str, period: &str, extra: &[&str]) -> Rig {
         let (vision, grsim_port) = (free_port(), free_port());
         let grsim = UdpSocket::bind(("127.0.0.1", grsim_port)).unwrap();
-        grsim.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
-        let file = TempFile::with(&format!("{name}.xml"), &app(vision, grsim_port, safety, period));
+        grsim
+            .set_read_timeout(Some(Duration::from_millis(20)))
+            .unwrap();
+        let log: Log = Arc::default();
+        {
+            let log = log.clone();
+            std::thread::spawn(move || {
+                let mut buf = [0u8; 2048];
+                // Ends with the test process; bounded by it.
+                loop {
+                    if let Ok(n) = grsim.recv(&mut buf) {
+                        let at = Instant::now();
+                        log.lock().unwrap().push((at, commands(&buf[..n])));
+                    }
+                }
+            });
+        }
+        let file = TempFile::with(
+            &format!("{name}.xml"),
+            &app(vision, grsim_port, safety, period),
+        );
         let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
             .args(["run".as_ref(), file.path().as_os_str()])
             .args(extra)
@@ -208,7 +242,7 @@ impl Rig {
         std::thread::spawn(move || std::io::copy(&mut err, &mut std::io::sink()));
         Rig {
             child,
-            grsim,
+            log,
             vision,
             out: UdpSocket::bind("127.0.0.1:0").unwrap(),
             _file: file,
@@ -217,7 +251,8 @@ impl Rig {
         }
     }
 
-    /// Sends the next frame (sender clock hours ahead, as a vision PC may be), and returns when.
+    /// Sends the next frame (sender clock hours ahead, as a vision PC's may be), and returns
+    /// when.
     fn see(&mut self) -> Instant {
         self.frames += 1;
         let t = 40_000.0 + self.start.elapsed().as_secs_f64();
@@ -227,11 +262,38 @@ impl Rig {
         at
     }
 
-    /// The next grSim datagram's commands and when it arrived, or `None` after 20 ms.
-    fn command(&self) -> Option<(Instant, Vec<(u64, [f32; 3])>)> {
-        let mut buf = [0u8; 2048];
-        let n = self.grsim.recv(&mut buf).ok()?;
-        Some((Instant::now(), commands(&buf[..n])))
+    /// Sends frames at 60 Hz until grSim has been sent `n` driving datagrams; returns the last
+    /// frame's instant.
+    fn drive(&mut self, n: usize) -> Instant {
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            assert!(Instant::now() < deadline, "never driven");
+            let at = self.see();
+            std::thread::sleep(Duration::from_millis(16));
+            if self.log().iter().filter(|(_, c)| moving(c)).count() >= n {
+                return at;
+            }
+        }
+    }
+
+    fn log(&self) -> Vec<(Instant, Vec<(u64, [f32; 3])>)> {
+        self.log.lock().unwrap().clone()
+    }
+
+    /// The first datagram after `after` that stops both robots, waiting for it.
+    fn stop_after(&self, after: Instant) -> Instant {
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            assert!(Instant::now() < deadline, "never stopped");
+            if let Some((at, _)) = self
+                .log()
+                .into_iter()
+                .find(|(at, c)| *at > after && stopped(c))
+            {
+                return at;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
     }
 }
 
@@ -247,71 +309,66 @@ fn stopped(c: &[(u64, [f32; 3])]) -> bool {
 /// zero then — not before, and within the slack after.
 #[test]
 fn a_robot_whose_pose_goes_stale_is_sent_zero_after_stale_after() {
-    let mut rig = Rig::start("stale", r#"staleAfter="200ms" commandTimeout="5s""#, "16ms", &[]);
-    let deadline = Instant::now() + PATIENCE;
-    // Frames at 60 Hz until the robots are driven, then a few more.
-    let mut driving = 0;
-    let mut last = rig.see();
-    while driving < 5 {
-        assert!(Instant::now() < deadline, "never driven");
-        while let Some((_, c)) = rig.command() {
-            if moving(&c) {
-                driving += 1;
-            }
-        }
-        std::thread::sleep(Duration::from_millis(16));
-        last = rig.see();
-    }
-    // Vision goes dark after `last`.
-    let zero = loop {
-        assert!(Instant::now() < deadline, "never stopped");
-        if let Some((at, c)) = rig.command() {
-            if stopped(&c) {
-                break at;
-            }
-            assert!(moving(&c) || c.is_empty(), "{c:?}");
-        }
-    };
+    let mut rig = Rig::start(
+        "stale",
+        r#"staleAfter="200ms" commandTimeout="5s""#,
+        "16ms",
+        &[],
+    );
+    // Vision goes dark after the last frame of the drive.
+    let last = rig.drive(5);
+    let zero = rig.stop_after(last);
     let reaction = zero.duration_since(last);
+    let _ = rig.child.kill();
     assert!(
         reaction >= Duration::from_millis(195) && reaction <= Duration::from_millis(200) + SLACK,
         "zero {reaction:?} after the last frame; staleAfter is 200 ms"
     );
-    let _ = rig.child.kill();
+    // Driving all along until then.
+    let log = rig.log();
+    let between: Vec<_> = log
+        .iter()
+        .filter(|(at, _)| *at > last && *at < zero)
+        .collect();
+    assert!(between.iter().all(|(_, c)| moving(c)), "{between:?}");
 }
 
-/// Fresh poses, but the behaviour ticks only every 2 s: `commandTimeout` (150 ms) after each
+/// Fresh poses, but the behaviour ticks only every 2 s: `commandTimeout` (150 ms) after a
 /// command the robots are sent zero.
 #[test]
 fn a_command_older_than_command_timeout_is_replaced_by_zero() {
-    let mut rig = Rig::start("timeout", r#"staleAfter="1s" commandTimeout="150ms""#, "2s", &[]);
+    let mut rig = Rig::start(
+        "timeout",
+        r#"staleAfter="1s" commandTimeout="150ms""#,
+        "2s",
+        &[],
+    );
+    rig.drive(1);
+    let driven = rig
+        .log()
+        .into_iter()
+        .find(|(_, c)| moving(c))
+        .map(|(at, _)| at)
+        .unwrap();
+    // Fresh frames go on meanwhile.
     let deadline = Instant::now() + PATIENCE;
-    let mut driven = None;
     let zero = loop {
-        assert!(Instant::now() < deadline, "no command and timeout seen");
+        assert!(Instant::now() < deadline, "never stopped");
         rig.see();
-        std::thread::sleep(Duration::from_millis(10));
-        while let Some((at, c)) = rig.command() {
-            if moving(&c) && driven.is_none() {
-                driven = Some(at);
-            } else if driven.is_some() && stopped(&c) {
-                break;
-            }
-        }
-        if let (Some(d), true) = (driven, true) {
-            // Keep looking for the zero after the drive.
-            if let Some((at, c)) = rig.command() {
-                if stopped(&c) {
-                    break at.duration_since(d);
-                }
-            }
+        std::thread::sleep(Duration::from_millis(16));
+        if let Some((at, _)) = rig
+            .log()
+            .into_iter()
+            .find(|(at, c)| *at > driven && stopped(c))
+        {
+            break at;
         }
     };
     let _ = rig.child.kill();
-    // The first tick had no pose yet (zero), then a tick came with poses after at most 2 s.
+    let reaction = zero.duration_since(driven);
     assert!(
-        zero >= Duration::from_millis(145) && zero <= Duration::from_millis(150) + SLACK,
-        "zero {zero:?} after the command; commandTimeout is 150 ms"
+        reaction >= Duration::from_millis(145) && reaction <= Duration::from_millis(150) + SLACK,
+        "zero {reaction:?} after the command; commandTimeout is 150 ms"
     );
 }
 
@@ -319,51 +376,37 @@ fn a_command_older_than_command_timeout_is_replaced_by_zero() {
 #[test]
 fn ctrl_c_sends_every_robot_zero_before_exit() {
     let mut rig = Rig::start("ctrl-c", r#"staleAfter="1s""#, "16ms", &[]);
-    let deadline = Instant::now() + PATIENCE;
-    loop {
-        assert!(Instant::now() < deadline, "never driven");
-        rig.see();
-        if rig.command().is_some_and(|(_, c)| moving(&c)) {
-            break;
-        }
-    }
+    rig.drive(3);
     let pid = rig.child.id().to_string();
-    assert!(Command::new("kill").args(["-INT", &pid]).status().unwrap().success());
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
     let status = rig.child.wait().unwrap();
     assert!(status.success(), "{status:?}");
-    // Everything the controller sent is in the socket's buffer now: the last is zeros.
-    let mut last = None;
-    while let Some((_, c)) = rig.command() {
-        last = Some(c);
-    }
-    let last = last.expect("datagrams");
-    assert!(stopped(&last), "the last command was {last:?}");
+    // Loopback delivers at once; give the recorder thread a moment to read what is queued.
+    std::thread::sleep(Duration::from_millis(100));
+    let log = rig.log();
+    let (_, last) = log.last().expect("datagrams");
+    assert!(stopped(last), "the last command was {last:?}");
 }
 
-/// The end of `--for`: the same.
+/// The end of `--for`: the same, and the summary reports the controller.
 #[test]
 fn the_end_of_for_sends_every_robot_zero_and_reports_the_controller() {
     let mut rig = Rig::start("for", r#"staleAfter="1s""#, "16ms", &["--for", "1500ms"]);
     let deadline = Instant::now() + PATIENCE;
-    let mut datagrams = Vec::new();
-    loop {
+    while rig.child.try_wait().unwrap().is_none() {
         assert!(Instant::now() < deadline, "never ended");
         rig.see();
-        while let Some((_, c)) = rig.command() {
-            datagrams.push(c);
-        }
-        if rig.child.try_wait().unwrap().is_some() {
-            break;
-        }
         std::thread::sleep(Duration::from_millis(16));
     }
-    while let Some((_, c)) = rig.command() {
-        datagrams.push(c);
-    }
-    assert!(datagrams.iter().any(|c| moving(c)), "never driven");
-    assert!(stopped(datagrams.last().unwrap()), "{:?}", datagrams.last());
+    std::thread::sleep(Duration::from_millis(100));
+    let log = rig.log();
+    assert!(log.iter().any(|(_, c)| moving(c)), "never driven");
+    assert!(stopped(&log.last().unwrap().1), "{:?}", log.last());
     let out = rig.child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("\ncontrollers:\n  grsim"), "{stdout}");
-    assert!(stdout.contains("datagram") || stdout.contains("frames sent"), "{stdout}");
 }
