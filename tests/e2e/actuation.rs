@@ -410,3 +410,159 @@ fn the_end_of_for_sends_every_robot_zero_and_reports_the_controller() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("\ncontrollers:\n  grsim"), "{stdout}");
 }
+
+/// Stop-all through the driver's inbox (the way the API will send it), in process: a driver
+/// on the wall clock whose sink is a router to a real grSim controller thread. Both robots
+/// get their zero in one datagram, within the slack of the request, every behaviour is
+/// inactive after, and fresh poses drive nobody.
+#[test]
+fn stop_all_sends_every_robot_zero_at_once_and_deactivates_every_behaviour() {
+    use easyrobots_config::{parse_str, Origin};
+    use easyrobots_core::model::PhysicalRobot;
+    use easyrobots_core::Pose;
+    use easyrobots_io::actuate::{Route, Router, Slots};
+    use easyrobots_io::{grsim, LocalClock, RealTime};
+    use easyrobots_runtime::driver::{Command as Cmd, Driver, Inbox, Input};
+    use easyrobots_runtime::{BehaviourState, Runtime};
+
+    let grsim_port = free_port();
+    let socket = UdpSocket::bind(("127.0.0.1", grsim_port)).unwrap();
+    socket
+        .set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let log: Log = Arc::default();
+    {
+        let log = log.clone();
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 2048];
+            loop {
+                if let Ok(n) = socket.recv(&mut buf) {
+                    log.lock()
+                        .unwrap()
+                        .push((Instant::now(), commands(&buf[..n])));
+                }
+            }
+        });
+    }
+    // The same two robots, fed by a bare global sensor the test pushes poses to.
+    let xml = app(free_port(), grsim_port, r#"staleAfter="1s""#, "16ms");
+    let (start, end) = (
+        xml.find("<sensor").unwrap(),
+        xml.find("</sensor>").unwrap() + "</sensor>".len(),
+    );
+    let xml = format!(
+        "{}<sensor xsi:type=\"GlobalPositionSensor\" id=\"ssl\" />{}",
+        &xml[..start],
+        &xml[end..]
+    );
+    let loaded = parse_str(&xml, &Origin::named("stop-all.xml"))
+        .unwrap_or_else(|e| panic!("{}", e.render(false)));
+    let runtime = Runtime::new(loaded.app);
+    let app = runtime.app().clone();
+    let controller = app.controllers.find("grsim").unwrap();
+    let robots = grsim::robots_of(&app, controller);
+    let mut routes = vec![None; app.entities.len()];
+    for (index, (e, _)) in robots.iter().enumerate() {
+        assert!(matches!(
+            app.entities[*e].robot().unwrap().physical,
+            Some(PhysicalRobot::GrSim { .. })
+        ));
+        routes[e.index()] = Some(Route {
+            controller: 0,
+            index,
+        });
+    }
+    let slots = Slots::new(robots.len());
+    let clock = LocalClock::new();
+    let thread = grsim::spawn(
+        &app.controllers[controller],
+        robots.into_iter().map(|(_, r)| r).collect(),
+        slots.clone(),
+        clock,
+        Box::new(|_| true),
+    )
+    .unwrap();
+    let (inbox, rx) = Inbox::new();
+    let plant = RealTime::new(
+        clock.instant(Duration::ZERO),
+        inbox.clone(),
+        rx,
+        Router::new(vec![slots], routes),
+    );
+    let mut driver = Driver::new(runtime, plant);
+    driver.runtime_mut().activate("drive").unwrap();
+    let control = std::thread::spawn(move || {
+        driver.run_until(Duration::MAX, |_| {});
+        thread
+    });
+    let push = |id: &str| {
+        let r = inbox.ask(|reply| Cmd::PushPose {
+            sensor: "ssl".into(),
+            entity: id.into(),
+            pose: Pose::new(0.1, 0.0, 0.0),
+            reply: Some(reply),
+        });
+        assert_eq!(r, Some(Ok(())));
+    };
+    let deadline = Instant::now() + PATIENCE;
+    while !log
+        .lock()
+        .unwrap()
+        .iter()
+        .any(|(_, c)| moving(c) && c.len() == 2)
+    {
+        assert!(Instant::now() < deadline, "never driven");
+        push("r0");
+        push("r1");
+        std::thread::sleep(Duration::from_millis(16));
+    }
+    let asked = Instant::now();
+    assert_eq!(
+        inbox.ask(|reply| Cmd::StopAll { reply: Some(reply) }),
+        Some(())
+    );
+    let zero = loop {
+        assert!(Instant::now() < deadline, "never stopped");
+        let found = log
+            .lock()
+            .unwrap()
+            .iter()
+            .find(|(at, c)| *at > asked && c.iter().all(|(_, v)| *v == [0.0; 3]))
+            .cloned();
+        if let Some(z) = found {
+            break z;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    };
+    assert!(
+        stopped(&zero.1),
+        "both robots in the one datagram: {:?}",
+        zero.1
+    );
+    assert!(
+        zero.0.duration_since(asked) <= SLACK,
+        "{:?}",
+        zero.0.duration_since(asked)
+    );
+    let status = inbox.ask(|reply| Cmd::Status { reply }).unwrap();
+    assert!(status
+        .behaviours
+        .iter()
+        .all(|b| b.state == BehaviourState::Inactive));
+    // Fresh poses drive nobody any more.
+    for _ in 0..10 {
+        push("r0");
+        push("r1");
+        std::thread::sleep(Duration::from_millis(16));
+    }
+    let later: Vec<_> = log
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|(at, _)| *at > zero.0)
+        .cloned()
+        .collect();
+    assert!(later.iter().all(|(_, c)| !moving(c)), "{later:?}");
+    inbox.send(Input::Shutdown);
+    drop(control.join().unwrap());
+}
