@@ -155,18 +155,19 @@ fn receivers(
                 headless: d.stats.headless,
                 clock_resets: d.stats.clock_resets,
             };
-            let counted = to_driver.send(Input::Source {
+            // Measurements first: the control thread wakes for them, and finds the counters
+            // already queued behind them when it drains the inbox, instead of waking twice.
+            if !d.measurements.is_empty() {
+                to_driver.send(Input::Measurements {
+                    generation,
+                    measurements: d.measurements,
+                    arrived: d.arrived,
+                });
+            }
+            to_driver.send(Input::Source {
                 generation,
                 sensor: d.sensor,
                 counts,
-            });
-            if d.measurements.is_empty() {
-                return counted;
-            }
-            to_driver.send(Input::Measurements {
-                generation,
-                measurements: d.measurements,
-                arrived: d.arrived,
             })
         });
         let r = net::spawn(h, source, clock, deliver).map_err(|e| {
