@@ -158,6 +158,11 @@ fn commands(datagram: &[u8]) -> Vec<(u64, [f32; 3])> {
 /// Two robots driven at +x by one field, vision from 127.0.0.1:`vision`, commands to grSim at
 /// 127.0.0.1:`grsim` in velocity mode.
 fn app(vision: u16, grsim: u16, safety: &str, period: &str) -> String {
+    app_with(vision, grsim, safety, period, "")
+}
+
+/// [`app`] with more declarations (`extra`) before the sensor.
+fn app_with(vision: u16, grsim: u16, safety: &str, period: &str, extra: &str) -> String {
     let robot = |n: u32| {
         format!(
             r#"  <entity xsi:type="AbstractRobot" id="r{n}" positionId="ssl">
@@ -170,7 +175,7 @@ fn app(vision: u16, grsim: u16, safety: &str, period: &str) -> String {
     format!(
         r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" {safety}>
   <physicalController xsi:type="GrSimController" id="grsim" address="127.0.0.1" port="{grsim}" />
-  <sensor xsi:type="SslVisionClient" id="ssl" address="127.0.0.1" port="{vision}">
+{extra}  <sensor xsi:type="SslVisionClient" id="ssl" address="127.0.0.1" port="{vision}">
     <track entity="r0" team="blue" robot="0" />
     <track entity="r1" team="blue" robot="1" />
   </sensor>
@@ -201,6 +206,10 @@ struct Rig {
 
 impl Rig {
     fn start(name: &str, safety: &str, period: &str, extra: &[&str]) -> Rig {
+        Rig::start_with(name, safety, period, extra, "")
+    }
+
+    fn start_with(name: &str, safety: &str, period: &str, extra: &[&str], xml: &str) -> Rig {
         let (vision, grsim_port) = (free_port(), free_port());
         let grsim = UdpSocket::bind(("127.0.0.1", grsim_port)).unwrap();
         grsim
@@ -222,7 +231,7 @@ impl Rig {
         }
         let file = TempFile::with(
             &format!("{name}.xml"),
-            &app(vision, grsim_port, safety, period),
+            &app_with(vision, grsim_port, safety, period, xml),
         );
         let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
             .args(["run".as_ref(), file.path().as_os_str()])
@@ -565,4 +574,61 @@ fn stop_all_sends_every_robot_zero_at_once_and_deactivates_every_behaviour() {
     assert!(later.iter().all(|(_, c)| !moving(c)), "{later:?}");
     inbox.send(Input::Shutdown);
     drop(control.join().unwrap());
+}
+
+/// A controller whose link is stuck — an NXT communication server that accepts the connection
+/// and then never answers nor reads — holds only its own thread: the grSim controller's
+/// datagrams keep the behaviour's 16 ms pace, never a gap beyond the slack, and the summary
+/// says the NXT controller is not connected and why.
+#[test]
+fn a_stuck_controller_delays_neither_the_ticks_nor_another_controller() {
+    let stuck = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = stuck.local_addr().unwrap().port();
+    // Accept and hold every connection, silent.
+    std::thread::spawn(move || {
+        let mut held = Vec::new();
+        for c in stuck.incoming().flatten() {
+            held.push(c);
+        }
+    });
+    let xml = format!(
+        r#"  <physicalController xsi:type="NXTController" id="nxt" ipServer="127.0.0.1" portServer="{port}" period="20ms" />
+  <entity xsi:type="AbstractRobot" id="brick" positionId="ssl">
+    <physicalRobot xsi:type="NXTRobot" physicalAddress="00:16:53:01:4E:3B" physicalControllerId="nxt" />
+  </entity>
+"#
+    );
+    let mut rig = Rig::start_with(
+        "stuck",
+        r#"staleAfter="1s""#,
+        "16ms",
+        &["--for", "2s"],
+        &xml,
+    );
+    let deadline = Instant::now() + PATIENCE;
+    while rig.child.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "never ended");
+        rig.see();
+        std::thread::sleep(Duration::from_millis(16));
+    }
+    let log = rig.log();
+    let driving: Vec<Instant> = log
+        .iter()
+        .filter(|(_, c)| moving(c))
+        .map(|(at, _)| *at)
+        .collect();
+    assert!(driving.len() > 20, "{} driving datagrams", driving.len());
+    let worst = driving.windows(2).map(|w| w[1] - w[0]).max().unwrap();
+    assert!(
+        worst <= Duration::from_millis(16) + SLACK,
+        "a gap of {worst:?} between grSim datagrams"
+    );
+    let out = rig.child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let nxt = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("nxt "))
+        .unwrap_or_else(|| panic!("no nxt line in {stdout}"));
+    assert!(nxt.contains("not connected"), "{nxt}");
+    assert!(nxt.contains("last error"), "{nxt}");
 }
