@@ -191,8 +191,10 @@ fn app_with(vision: u16, grsim: u16, safety: &str, period: &str, extra: &str) ->
     )
 }
 
+/// One grSim datagram's commands: robot id → (veltangent, velnormal, velangular).
+type Commands = Vec<(u64, [f32; 3])>;
 /// What grSim received: each datagram's arrival and its commands.
-type Log = Arc<Mutex<Vec<(Instant, Vec<(u64, [f32; 3])>)>>>;
+type Log = Arc<Mutex<Vec<(Instant, Commands)>>>;
 
 struct Rig {
     child: Child,
@@ -285,7 +287,7 @@ impl Rig {
         }
     }
 
-    fn log(&self) -> Vec<(Instant, Vec<(u64, [f32; 3])>)> {
+    fn log(&self) -> Vec<(Instant, Commands)> {
         self.log.lock().unwrap().clone()
     }
 
