@@ -111,7 +111,17 @@ pub trait BehaviourLogic: Send {
     fn finished(&self) -> bool {
         false
     }
+
+    /// A way to stop a `tick` that hangs, callable from another thread (a child process's
+    /// kill), for logic that runs off the control thread; `None` when a tick cannot hang.
+    fn interrupter(&self) -> Option<Interrupter> {
+        None
+    }
 }
+
+/// Stops a hung [`BehaviourLogic::tick`] from another thread; after it, that tick returns (an
+/// error) and the logic is not ticked again.
+pub type Interrupter = std::sync::Arc<dyn Fn() + Send + Sync>;
 
 /// A built-in behaviour kind that has no implementation in this build.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
