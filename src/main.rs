@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+mod bridge;
 mod run;
 
 use clap::{Parser, Subcommand};
@@ -110,6 +111,10 @@ enum Command {
         #[arg(long, value_name = "FILE.jsonl")]
         trace: Option<PathBuf>,
     },
+    /// The NXT communication server: NXTController clients connect over TCP; each brick is
+    /// driven over its serial device (SETOUTPUTSTATE), and stopped when its frames stop, its
+    /// client leaves or the bridge exits.
+    NxtBridge(bridge::Args),
 }
 
 /// Exit status: the application or run failed.
@@ -242,6 +247,7 @@ fn main() -> ExitCode {
             false,
             run::run(&file, &activate, duration, trace.as_deref()),
         ),
+        Command::NxtBridge(args) => (false, bridge::run(args)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

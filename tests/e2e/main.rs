@@ -3,6 +3,7 @@
 //! checked against ground truth and numbers worked out by hand.
 
 mod accuracy;
+mod bridge;
 mod chase;
 mod cli;
 mod conflict;

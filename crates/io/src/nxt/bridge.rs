@@ -10,7 +10,7 @@
 
 use super::motor::{stop_packets, BridgeRobot};
 use super::proto::{self, Decoder, Event, Frame, ProtoError};
-use super::serial;
+use super::{serial, words};
 use easyrobots_core::model::MacAddress;
 use std::collections::HashSet;
 use std::fs::File;
@@ -304,7 +304,7 @@ fn serve(
             {
                 continue
             }
-            Err(e) => return Ok(format!("disconnected: {e}")),
+            Err(e) => return Ok(format!("disconnected: {}", words(&e))),
         };
         decoder.push(&buf[..n]);
         loop {
@@ -412,14 +412,14 @@ fn device(shared: &Shared, index: usize) {
                             running = false;
                         }
                         Err(e) => {
-                            log(format!("{name}: writing to the device: {e}; reopening"));
+                            log(format!("{name}: writing to the device: {}; reopening", words(&e)));
                             next_open = now + backoff;
                             backoff = (backoff * 2).min(REOPEN_MAX);
                         }
                     }
                 }
                 Err(e) => {
-                    let text = e.to_string();
+                    let text = words(&e);
                     if last_open_error.as_deref() != Some(&text) {
                         log(format!("{name}: cannot open the device: {text}; retrying"));
                         last_open_error = Some(text);
@@ -439,7 +439,7 @@ fn device(shared: &Shared, index: usize) {
                     }
                 }
                 Err(e) => {
-                    log(format!("{name}: writing to the device: {e}; reopening"));
+                    log(format!("{name}: writing to the device: {}; reopening", words(&e)));
                     file = None;
                     next_open = Instant::now() + backoff;
                     backoff = (backoff * 2).min(REOPEN_MAX);

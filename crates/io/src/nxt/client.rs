@@ -7,6 +7,7 @@
 //! last period while disconnected, count in `Health::dropped`.
 
 use super::proto::{self, Decoder, Event, Frame, RobotSpeeds};
+use super::words;
 use crate::actuate::{ControllerThread, Health, Latest, Slots};
 use crate::LocalClock;
 use easyrobots_core::model::{Controller, ControllerKind, MacAddress};
@@ -75,20 +76,6 @@ struct Client {
     health: Health,
     reported: Option<Health>,
     reported_at: Option<Instant>,
-}
-
-/// An I/O error in words: "connection refused", not "Connection refused (os error 111)".
-fn words(e: &io::Error) -> String {
-    let text = e.to_string();
-    let text = match text.find(" (os error") {
-        Some(i) => &text[..i],
-        None => &text,
-    };
-    let mut chars = text.chars();
-    match chars.next() {
-        Some(first) => first.to_lowercase().chain(chars).collect(),
-        None => String::new(),
-    }
 }
 
 impl Client {

@@ -13,3 +13,17 @@ pub mod serial;
 pub use bridge::{Bridge, BridgeConfig};
 pub use client::spawn;
 pub use motor::{BridgeRobot, MotorModel};
+
+/// An I/O error in words: "connection refused", not "Connection refused (os error 111)".
+pub(crate) fn words(e: &std::io::Error) -> String {
+    let text = e.to_string();
+    let text = match text.find(" (os error") {
+        Some(i) => &text[..i],
+        None => &text,
+    };
+    let mut chars = text.chars();
+    match chars.next() {
+        Some(first) => first.to_lowercase().chain(chars).collect(),
+        None => String::new(),
+    }
+}
