@@ -317,13 +317,23 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     // The control thread: a new command every 10 ms; when each was put, by number.
     let put_at: Arc<Mutex<Vec<Instant>>> = Arc::new(Mutex::new(vec![Instant::now()]));
     let running = Arc::new(AtomicBool::new(true));
+    let paused = Arc::new(AtomicBool::new(false));
     let count = Arc::new(AtomicU64::new(0));
     let driver = {
-        let (slots, put_at, running, count) =
-            (slots.clone(), put_at.clone(), running.clone(), count.clone());
+        let (slots, put_at, running, paused, count) = (
+            slots.clone(),
+            put_at.clone(),
+            running.clone(),
+            paused.clone(),
+            count.clone(),
+        );
         std::thread::spawn(move || {
             let mut n: u64 = 1;
             while running.load(Ordering::SeqCst) && n < 10_000 {
+                if paused.load(Ordering::SeqCst) {
+                    std::thread::sleep(Duration::from_millis(1));
+                    continue;
+                }
                 let w = [(n % 100) as f64, (n / 100) as f64, 0.0];
                 let command = WheelCommand {
                     body: Twist::new(0.0, 0.0, 0.0),
@@ -355,6 +365,9 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     // Driven: telegrams beyond the 3 stops of the opening.
     pty.wait_for(3 + 3 * 5);
 
+    // The control thread decides nothing more while the bridge is gone: its last command
+    // stays the latest in the slots, the very one a replay would send.
+    paused.store(true, Ordering::SeqCst);
     let mut first = first;
     first.child.kill().unwrap(); // SIGKILL: no chance to stop the brick
     first.child.wait().unwrap();
@@ -371,6 +384,11 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     let took = reconnected.duration_since(listening);
     assert!(took < Duration::from_secs(1), "reconnected after {took:?}");
 
+    // Five periods connected with nothing fresh: the brick gets the stops of the opening only.
+    std::thread::sleep(Duration::from_millis(100));
+    let t = pty.wait_for(before_restart + 3);
+    assert_eq!(t.len(), before_restart + 3, "{:?}", &t[before_restart..]);
+    paused.store(false, Ordering::SeqCst);
     let t = pty.wait_for(before_restart + 3 + 3 * 5);
     running.store(false, Ordering::SeqCst);
     driver.join().unwrap();
