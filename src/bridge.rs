@@ -35,7 +35,8 @@ pub struct Args {
 }
 
 fn parse_robot(s: &str) -> Result<BridgeRobot, String> {
-    s.parse().map_err(|e: easyrobots_io::nxt::motor::SpecError| e.0)
+    s.parse()
+        .map_err(|e: easyrobots_io::nxt::motor::SpecError| e.0)
 }
 
 fn parse_timeout(s: &str) -> Result<Duration, String> {
@@ -56,9 +57,9 @@ fn read_config(path: &Path) -> Result<Vec<BridgeRobot>, Failure> {
         if line.is_empty() {
             continue;
         }
-        let robot = line.parse::<BridgeRobot>().map_err(|e| {
-            Failure::usage(format!("{}:{}: {}", path.display(), n + 1, e.0), None)
-        })?;
+        let robot = line
+            .parse::<BridgeRobot>()
+            .map_err(|e| Failure::usage(format!("{}:{}: {}", path.display(), n + 1, e.0), None))?;
         robots.push(robot);
     }
     Ok(robots)

@@ -96,7 +96,11 @@ impl Pty {
             if g.len() >= n {
                 return g;
             }
-            assert!(Instant::now() < deadline, "{} of {n} telegrams: {g:?}", g.len());
+            assert!(
+                Instant::now() < deadline,
+                "{} of {n} telegrams: {g:?}",
+                g.len()
+            );
             std::thread::sleep(Duration::from_millis(2));
         }
     }
@@ -184,7 +188,10 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("\"00:16:53:01:4E\" is not a Bluetooth address"), "{err}");
+    assert!(
+        err.contains("\"00:16:53:01:4E\" is not a Bluetooth address"),
+        "{err}"
+    );
 
     let out = easyrobots([
         "nxt-bridge",
@@ -195,7 +202,10 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("2 signs for 3 wheels: give one per wheel"), "{err}");
+    assert!(
+        err.contains("2 signs for 3 wheels: give one per wheel"),
+        "{err}"
+    );
 
     let cfg = TempFile::with(
         "bridge-dup.txt",
@@ -227,7 +237,10 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bridge-bad.txt:3: \"nonsense\" is not MAC=DEVICE"), "{err}");
+    assert!(
+        err.contains("bridge-bad.txt:3: \"nonsense\" is not MAC=DEVICE"),
+        "{err}"
+    );
 
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = taken.local_addr().unwrap().to_string();
@@ -392,7 +405,10 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     let t = pty.wait_for(before_restart + 3 + 3 * 5);
     running.store(false, Ordering::SeqCst);
     driver.join().unwrap();
-    let after: Vec<(u8, i8)> = t[before_restart..].iter().map(|&(_, p, w)| (p, w)).collect();
+    let after: Vec<(u8, i8)> = t[before_restart..]
+        .iter()
+        .map(|&(_, p, w)| (p, w))
+        .collect();
     // The new bridge's first bytes stop the brick ...
     assert_eq!(after[..3], [(0, 0), (1, 0), (2, 0)], "{after:?}");
     // ... and then come only commands put after it was started: never one from before.
@@ -400,7 +416,11 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     for c in after[3..].chunks(3) {
         assert_eq!((c[0].0, c[1].0, c[2].0), (0, 1, 2));
         let n = c[0].1 as usize + 100 * c[1].1 as usize;
-        assert!(n >= 1 && n < put_at.len(), "command {n} of {}", put_at.len());
+        assert!(
+            n >= 1 && n < put_at.len(),
+            "command {n} of {}",
+            put_at.len()
+        );
         assert!(
             put_at[n] > restarted,
             "command {n} was put {:?} before the restart (killed {:?} before it)",

@@ -213,39 +213,6 @@ pub fn doraemon(data: &[u8]) {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The checks are not vacuous: a datagram that decodes is checked to the end, and the
-    /// documented example passes.
-    #[test]
-    fn the_documented_doraemon_example_passes() {
-        let text = "3 1042 0.0333\n-1500 2000 3100\nrobot1 1 1250.5 -300 0 1.25 120 -40\n\
-                    ball found 0 0 21 0\nrobot2 0\n";
-        assert!(doraemon::parse(text.as_bytes()).is_ok());
-        doraemon(text.as_bytes());
-    }
-
-    #[test]
-    #[should_panic(expected = "ball confidence")]
-    fn a_broken_promise_panics() {
-        detection(&ssl::Detection {
-            camera_id: 0,
-            frame_number: 0,
-            t_capture_s: 0.0,
-            t_sent_s: 0.0,
-            balls: vec![ssl::Ball {
-                confidence: 1.5,
-                x_m: 0.0,
-                y_m: 0.0,
-                z_m: None,
-            }],
-            robots: vec![],
-        });
-    }
-}
-
 /// Decodes `data` as an NXT bridge stream (hello, then frames) three ways — whole, cut in
 /// two at a point the data picks, and a byte at a time — and checks every promise of
 /// [`proto::Decoder`]: the same events and the same error in all three; every speeds frame
@@ -255,7 +222,11 @@ mod tests {
 pub fn nxt(data: &[u8]) {
     let whole = nxt_events(&[data]);
     let cut = data.first().map_or(0, |&b| usize::from(b)) % (data.len() + 1);
-    assert_eq!(nxt_events(&[&data[..cut], &data[cut..]]), whole, "cut at {cut}");
+    assert_eq!(
+        nxt_events(&[&data[..cut], &data[cut..]]),
+        whole,
+        "cut at {cut}"
+    );
     let bytes: Vec<&[u8]> = data.chunks(1).collect();
     assert_eq!(nxt_events(&bytes), whole, "a byte at a time");
 }
@@ -318,4 +289,37 @@ fn nxt_event(e: &Event, raw: &[u8]) {
     let mut again = Vec::new();
     frame.encode(&mut again);
     assert_eq!(again, raw, "re-encoded {frame:?}");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The checks are not vacuous: a datagram that decodes is checked to the end, and the
+    /// documented example passes.
+    #[test]
+    fn the_documented_doraemon_example_passes() {
+        let text = "3 1042 0.0333\n-1500 2000 3100\nrobot1 1 1250.5 -300 0 1.25 120 -40\n\
+                    ball found 0 0 21 0\nrobot2 0\n";
+        assert!(doraemon::parse(text.as_bytes()).is_ok());
+        doraemon(text.as_bytes());
+    }
+
+    #[test]
+    #[should_panic(expected = "ball confidence")]
+    fn a_broken_promise_panics() {
+        detection(&ssl::Detection {
+            camera_id: 0,
+            frame_number: 0,
+            t_capture_s: 0.0,
+            t_sent_s: 0.0,
+            balls: vec![ssl::Ball {
+                confidence: 1.5,
+                x_m: 0.0,
+                y_m: 0.0,
+                z_m: None,
+            }],
+            robots: vec![],
+        });
+    }
 }

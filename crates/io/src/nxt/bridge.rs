@@ -288,10 +288,7 @@ fn serve(
             return Err("the bridge is shutting down".into());
         }
         if !hello && started.elapsed() > HELLO_TIMEOUT {
-            return Err(format!(
-                "no hello within {} s",
-                HELLO_TIMEOUT.as_secs_f64()
-            ));
+            return Err(format!("no hello within {} s", HELLO_TIMEOUT.as_secs_f64()));
         }
         let n = match stream.read(&mut buf) {
             Ok(0) => return Ok("disconnected".into()),
@@ -299,7 +296,9 @@ fn serve(
             Err(e)
                 if matches!(
                     e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted
+                    io::ErrorKind::WouldBlock
+                        | io::ErrorKind::TimedOut
+                        | io::ErrorKind::Interrupted
                 ) =>
             {
                 continue
@@ -412,7 +411,10 @@ fn device(shared: &Shared, index: usize) {
                             running = false;
                         }
                         Err(e) => {
-                            log(format!("{name}: writing to the device: {}; reopening", words(&e)));
+                            log(format!(
+                                "{name}: writing to the device: {}; reopening",
+                                words(&e)
+                            ));
                             next_open = now + backoff;
                             backoff = (backoff * 2).min(REOPEN_MAX);
                         }
@@ -439,7 +441,10 @@ fn device(shared: &Shared, index: usize) {
                     }
                 }
                 Err(e) => {
-                    log(format!("{name}: writing to the device: {}; reopening", words(&e)));
+                    log(format!(
+                        "{name}: writing to the device: {}; reopening",
+                        words(&e)
+                    ));
                     file = None;
                     next_open = Instant::now() + backoff;
                     backoff = (backoff * 2).min(REOPEN_MAX);

@@ -167,11 +167,9 @@ impl FromStr for BridgeRobot {
                         .collect();
                     match ports {
                         Some(p) if !p.is_empty() && p.len() <= 3 => motor.ports = p,
-                        _ => {
-                            return err(format!(
-                                "ports={value:?}: one to three of the letters A, B, C, one per wheel"
-                            ))
-                        }
+                        _ => return err(format!(
+                            "ports={value:?}: one to three of the letters A, B, C, one per wheel"
+                        )),
                     }
                 }
                 "signs" => {

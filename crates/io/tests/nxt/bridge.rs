@@ -114,7 +114,10 @@ fn a_robot_whose_frames_stop_is_stopped_within_the_documented_bound() {
 #[test]
 fn a_client_of_another_version_is_refused_with_a_message() {
     let pty = Pty::new();
-    let (b, lines) = bridge(vec![spec("00:16:53:01:4E:3B", &pty, "")], Duration::from_secs(1));
+    let (b, lines) = bridge(
+        vec![spec("00:16:53:01:4E:3B", &pty, "")],
+        Duration::from_secs(1),
+    );
     let mut c = RawClient::connect(&b, 2);
     // Whatever it sends after its hello is not read.
     let _ = c.stream.write_all(&speeds(0, 0, &[(MAC_A, &[5.0])]));
@@ -159,7 +162,10 @@ fn a_client_that_sends_no_hello_is_closed_after_two_seconds() {
 #[test]
 fn a_bad_frame_closes_the_client_with_the_reason_and_stops_its_robot() {
     let pty = Pty::new();
-    let (b, lines) = bridge(vec![spec("00:16:53:01:4E:3B", &pty, "")], Duration::from_secs(5));
+    let (b, lines) = bridge(
+        vec![spec("00:16:53:01:4E:3B", &pty, "")],
+        Duration::from_secs(5),
+    );
     pty.wait_for(3);
     let mut c = RawClient::connect(&b, 1);
     c.send(&speeds(0, 0, &[(MAC_A, &[5.0, 5.0, 5.0])]));
@@ -176,12 +182,19 @@ fn a_bad_frame_closes_the_client_with_the_reason_and_stops_its_robot() {
 #[test]
 fn speeds_for_a_robot_the_bridge_does_not_drive_are_ignored_and_logged_once() {
     let pty = Pty::new();
-    let (b, lines) = bridge(vec![spec("00:16:53:01:4E:3B", &pty, "")], Duration::from_secs(5));
+    let (b, lines) = bridge(
+        vec![spec("00:16:53:01:4E:3B", &pty, "")],
+        Duration::from_secs(5),
+    );
     pty.wait_for(3);
     let mut c = RawClient::connect(&b, 1);
     c.send(&speeds(0, 0, &[(MAC_B, &[5.0])]));
     c.send(&speeds(1, 0, &[(MAC_B, &[5.0])]));
-    c.send(&speeds(2, 0, &[(MAC_B, &[1.0]), (MAC_A, &[0.0, 0.0, 17.8])]));
+    c.send(&speeds(
+        2,
+        0,
+        &[(MAC_B, &[1.0]), (MAC_A, &[0.0, 0.0, 17.8])],
+    ));
     assert_eq!(
         only(&pty.wait_for(6)[3..]),
         vec![raw(0, 0), raw(1, 0), raw(2, 100)]

@@ -44,7 +44,7 @@ fn start(port: u16) -> (ControllerThread, Slots, LocalClock, mpsc::Receiver<Heal
         &controller(port),
         vec![MacAddress(MAC_A), MacAddress(MAC_B)],
         slots.clone(),
-        clock.clone(),
+        clock,
         Box::new(move |h| tx.send(h).is_ok()),
     )
     .unwrap();

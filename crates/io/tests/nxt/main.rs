@@ -51,7 +51,10 @@ fn decode_packets(bytes: &[u8], at: Instant, out: &mut Vec<(Instant, Telegram)>)
     let mut used = 0;
     while bytes.len() - used >= 2 {
         let len = usize::from(bytes[used]) | usize::from(bytes[used + 1]) << 8;
-        assert_eq!(len, 12, "a SETOUTPUTSTATE telegram is 12 bytes: {bytes:02x?}");
+        assert_eq!(
+            len, 12,
+            "a SETOUTPUTSTATE telegram is 12 bytes: {bytes:02x?}"
+        );
         if bytes.len() - used < 2 + len {
             break;
         }
@@ -85,6 +88,12 @@ pub struct Pty {
     reader: Option<JoinHandle<()>>,
     /// Held open so the master never reads "no slave" (EIO) while the bridge reopens.
     _slave: OwnedFd,
+}
+
+impl Default for Pty {
+    fn default() -> Self {
+        Pty::new()
+    }
 }
 
 impl Pty {

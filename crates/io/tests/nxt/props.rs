@@ -114,13 +114,14 @@ proptest! {
 
 #[test]
 fn the_seeds_keep_the_promises() {
-    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/seeds/nxt")).unwrap() {
+    for entry in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/fuzz/seeds/nxt")).unwrap()
+    {
         let bytes = std::fs::read(entry.unwrap().path()).unwrap();
         check::nxt(&bytes);
         let mut d = Decoder::new();
         d.push(&bytes);
         let mut n = 0;
-        while let Some(_) = d.next_event().expect("a seed is a valid stream") {
+        while d.next_event().expect("a seed is a valid stream").is_some() {
             n += 1;
         }
         assert!(n >= 2, "a hello and a frame at least");

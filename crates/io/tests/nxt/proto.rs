@@ -9,7 +9,11 @@ fn stream() -> Vec<u8> {
     let mut s = hello(1);
     s.extend(speeds(0, 1_000, &[(MAC_A, &[1.5, -2.0, 0.25])]));
     s.extend(speeds(1, 51_000, &[]));
-    s.extend(speeds(2, 101_000, &[(MAC_B, &[3.0]), (MAC_A, &[0.0, 0.0, -7.5])]));
+    s.extend(speeds(
+        2,
+        101_000,
+        &[(MAC_B, &[3.0]), (MAC_A, &[0.0, 0.0, -7.5])],
+    ));
     // An error frame: length 6, kind 2, "bye!!".
     s.extend([6, 0, 2, b'b', b'y', b'e', b'!', b'!']);
     s
@@ -103,7 +107,10 @@ fn a_stranger_is_refused_at_its_first_bytes() {
     assert_eq!(d.next_event(), Ok(None));
     d.push(b"Y\x01\x00\x00\x00");
     let e = d.next_event().unwrap_err();
-    assert_eq!(e.to_string(), "not an NXT bridge peer (it began with 45 52 4e 59)");
+    assert_eq!(
+        e.to_string(),
+        "not an NXT bridge peer (it began with 45 52 4e 59)"
+    );
 }
 
 fn after_hello(frame: &[u8]) -> Result<Option<Event>, ProtoError> {
@@ -128,7 +135,11 @@ fn each_kind_of_bad_frame_is_an_error_that_says_what_is_wrong() {
     let mut many = speeds(0, 0, &[]);
     many[15] = 17;
     let cases: Vec<(Vec<u8>, ProtoError, &str)> = vec![
-        (vec![0, 0], ProtoError::Length(0), "a frame of 0 bytes (1 to 1024 allowed)"),
+        (
+            vec![0, 0],
+            ProtoError::Length(0),
+            "a frame of 0 bytes (1 to 1024 allowed)",
+        ),
         (
             vec![0x01, 0x04],
             ProtoError::Length(1025),
@@ -161,7 +172,11 @@ fn each_kind_of_bad_frame_is_an_error_that_says_what_is_wrong() {
             ProtoError::Wheels { mac, wheels: 5 },
             "5 wheel speeds for 00:16:53:01:4E:3B (at most 4)",
         ),
-        (vec![3, 0, 2, 0xff, 0xfe], ProtoError::Utf8, "an error frame whose message is not UTF-8"),
+        (
+            vec![3, 0, 2, 0xff, 0xfe],
+            ProtoError::Utf8,
+            "an error frame whose message is not UTF-8",
+        ),
     ];
     for (bytes, error, text) in cases {
         let got = after_hello(&bytes).unwrap_err();
@@ -169,7 +184,11 @@ fn each_kind_of_bad_frame_is_an_error_that_says_what_is_wrong() {
         assert_eq!(got.to_string(), text);
     }
     match after_hello(&nan).unwrap_err() {
-        ProtoError::NotFinite { mac: m, wheel, value } => {
+        ProtoError::NotFinite {
+            mac: m,
+            wheel,
+            value,
+        } => {
             assert_eq!((m, wheel), (mac, 2));
             assert!(value.is_nan());
         }
