@@ -167,9 +167,11 @@ impl FromStr for BridgeRobot {
                         .collect();
                     match ports {
                         Some(p) if !p.is_empty() && p.len() <= 3 => motor.ports = p,
-                        _ => return err(format!(
+                        _ => {
+                            return err(format!(
                             "ports={value:?}: one to three of the letters A, B, C, one per wheel"
-                        )),
+                        ))
+                        }
                     }
                 }
                 "signs" => {
