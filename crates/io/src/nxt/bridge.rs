@@ -358,7 +358,7 @@ fn device(shared: &Shared, index: usize) {
         let mut s = cell.lock();
         // Due: the watchdog (while running) and a reopen (while closed).
         let mut wait = POLL * 2;
-        if running {
+        if running && file.is_some() {
             if let Some(c) = &s.latest {
                 wait = wait.min((c.at + shared.timeout).saturating_duration_since(now));
             }
@@ -446,6 +446,8 @@ fn device(shared: &Shared, index: usize) {
                         words(&e)
                     ));
                     file = None;
+                    // Nothing more can be done for the brick until the reopen, which stops it.
+                    running = false;
                     next_open = Instant::now() + backoff;
                     backoff = (backoff * 2).min(REOPEN_MAX);
                 }

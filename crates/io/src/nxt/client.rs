@@ -38,7 +38,17 @@ pub fn spawn(
     clock: LocalClock,
     report: Box<dyn FnMut(Health) -> bool + Send>,
 ) -> io::Result<ControllerThread> {
-    let ControllerKind::Nxt { host, port, period } = &controller.kind;
+    // More kinds of controller are coming (GrSimController): refuse them, do not break.
+    #[allow(unreachable_patterns)]
+    let (host, port, period) = match &controller.kind {
+        ControllerKind::Nxt { host, port, period } => (host, port, period),
+        _ => {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("controller {:?} is not an NXTController", controller.id),
+            ))
+        }
+    };
     let client = Client {
         host: host.clone(),
         port: *port,

@@ -225,3 +225,114 @@ impl FromStr for BridgeRobot {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_robot_with_every_option_parses_to_what_it_says() {
+        let r: BridgeRobot =
+            "00:16:53:01:4e:3b=/dev/rfcomm2, ports=cb signs=-+ fullSpeed=12.5,deadBand=7"
+                .parse()
+                .unwrap();
+        assert_eq!(r.mac, MacAddress([0, 0x16, 0x53, 1, 0x4e, 0x3b]));
+        assert_eq!(r.device, PathBuf::from("/dev/rfcomm2"));
+        assert_eq!(
+            r.motor,
+            MotorModel {
+                ports: vec![2, 1],
+                signs: vec![-1, 1],
+                full_speed_rad_s: 12.5,
+                dead_band: 7,
+            }
+        );
+        let d: BridgeRobot = "00-16-53-01-4E-3B=/dev/rfcomm0".parse().unwrap();
+        assert_eq!(d.motor, MotorModel::default());
+        assert!((DEFAULT_FULL_SPEED_RAD_S - 17.802).abs() < 1e-3);
+    }
+
+    #[test]
+    fn each_bad_part_of_a_robot_is_named_with_what_to_write() {
+        let mac = "00:16:53:01:4E:3B";
+        let cases = [
+            ("", "an empty robot: expected MAC=DEVICE"),
+            (
+                "/dev/rfcomm0",
+                "\"/dev/rfcomm0\" is not MAC=DEVICE (e.g. 00:16:53:01:4E:3B=/dev/rfcomm0)",
+            ),
+            (
+                "00:16=/dev/x",
+                "\"00:16\" is not a Bluetooth address (six hex pairs, e.g. 00:16:53:01:4E:3B)",
+            ),
+            (
+                "00:16:53:01:4E:3B=",
+                "no device for 00:16:53:01:4E:3B (e.g. 00:16:53:01:4E:3B=/dev/rfcomm0)",
+            ),
+        ];
+        for (spec, message) in cases {
+            assert_eq!(
+                spec.parse::<BridgeRobot>().unwrap_err().0,
+                message,
+                "{spec:?}"
+            );
+        }
+        let options = [
+            (
+                "ports",
+                "ports=\"ABD\": one to three of the letters A, B, C, one per wheel",
+            ),
+            (
+                "ports=ABCA",
+                "ports=\"ABCA\": one to three of the letters A, B, C, one per wheel",
+            ),
+            ("signs=+x", "signs=\"+x\": one + or - per wheel"),
+            ("signs=+-", "2 signs for 3 wheels: give one per wheel"),
+            (
+                "fullSpeed=0",
+                "fullSpeed=\"0\": the wheel speed at full power, rad/s, > 0",
+            ),
+            (
+                "fullSpeed=inf",
+                "fullSpeed=\"inf\": the wheel speed at full power, rad/s, > 0",
+            ),
+            ("deadBand=101", "deadBand=\"101\": a power from 0 to 100"),
+            (
+                "deadband=5",
+                "unknown option \"deadband\": did you mean `deadBand`?",
+            ),
+            ("speed", "\"speed\" is not KEY=VALUE"),
+        ];
+        for (opt, message) in options {
+            let opt = if opt == "ports" { "ports=ABD" } else { opt };
+            let spec = format!("{mac}=/dev/rfcomm0,{opt}");
+            assert_eq!(
+                spec.parse::<BridgeRobot>().unwrap_err().0,
+                message,
+                "{spec}"
+            );
+        }
+    }
+
+    #[test]
+    fn powers_follow_the_documented_formula() {
+        let m = MotorModel {
+            ports: vec![0, 1],
+            signs: vec![1, -1],
+            full_speed_rad_s: 8.0,
+            dead_band: 10,
+        };
+        // 4 / 8 × 100 = 50; −1 / 8 × 100 = −12.5 → −13 (half away from zero); 0.7 → 8.75 → 9,
+        // inside the dead band → 0; 80 → 1000 → 100; NaN → 0.
+        assert_eq!(m.power(0, 4.0), 50);
+        assert_eq!(m.power(0, -1.0), -13);
+        assert_eq!(m.power(1, -1.0), 13);
+        assert_eq!(m.power(0, 0.7), 0);
+        assert_eq!(m.power(1, 80.0), -100);
+        assert_eq!(m.power(0, f64::NAN), 0);
+        assert_eq!(
+            set_output_state(2, -13),
+            [12, 0, 0x80, 0x04, 2, 0xf3, 0x03, 0, 0, 0x20, 0, 0, 0, 0]
+        );
+    }
+}

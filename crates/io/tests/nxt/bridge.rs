@@ -309,3 +309,38 @@ fn a_device_that_vanishes_is_reopened_and_the_others_keep_being_served() {
     drop(b);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn one_client_more_than_the_limit_is_refused_with_a_message() {
+    let (b, lines) = bridge(vec![], Duration::from_secs(1));
+    let clients: Vec<RawClient> = (0..easyrobots_io::nxt::bridge::MAX_CLIENTS)
+        .map(|_| RawClient::connect(&b, 1))
+        .collect();
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() < clients.len() as u64 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let mut s = TcpStream::connect(b.local_addr()).unwrap();
+    s.set_read_timeout(Some(PATIENCE)).unwrap();
+    let mut out = Vec::new();
+    s.read_to_end(&mut out).unwrap();
+    assert_eq!(out[..8].to_vec(), hello(1));
+    assert_eq!(
+        error_text(&out[8..]),
+        "the bridge already serves 16 clients"
+    );
+    wait_log(&lines, "refused, 16 already");
+    // They leave: there is room again, and the next one is served.
+    drop(clients);
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() > 0 {
+        assert!(Instant::now() < deadline);
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let _c = RawClient::connect(&b, 1);
+    while b.clients() != 1 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

@@ -288,3 +288,32 @@ fn speeds_put_in_the_slots_reach_the_brick_through_the_bridge() {
     let t = pty.wait_until("driven", |t| t.len() >= 6);
     assert_eq!(only(&t[3..6]), vec![raw(0, 10), raw(1, -20), raw(2, 100)]);
 }
+
+#[test]
+fn a_server_that_sends_no_hello_or_not_ours_is_reported_and_retried() {
+    let l = TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = l.local_addr().unwrap().port();
+    let (_t, _slots, _clock, rx) = start(port);
+    // Silent: the hello times out after 500 ms.
+    let (_silent, _) = l.accept().unwrap();
+    let h = wait_health(&rx, "timed out", |h| h.last_error.is_some());
+    assert_eq!(
+        h.last_error.unwrap(),
+        format!("127.0.0.1:{port} sent no hello within 500 ms")
+    );
+    // Something else: refused at its first byte.
+    let (mut web, _) = l.accept().unwrap();
+    web.write_all(b"HTTP/1.1 400 Bad Request\r\n\r\n").unwrap();
+    let h = wait_health(&rx, "refused", |h| {
+        h.last_error
+            .as_deref()
+            .is_some_and(|e| e.contains("not an NXT"))
+    });
+    assert_eq!(
+        h.last_error.unwrap(),
+        format!("127.0.0.1:{port}: not an NXT bridge peer (it began with 48)")
+    );
+    // And it keeps trying.
+    let _third = accept(&l, 1);
+    wait_health(&rx, "connected", |h| h.connected);
+}
