@@ -12,7 +12,7 @@
 //! events whatever the reads' sizes, bounds kept, bounded memory, and every accepted frame
 //! re-encodes to the very bytes it came from.
 
-use crate::nxt::proto::{self, Decoder, Event, Frame, ProtoError};
+use crate::nxt::proto::{self, Decoder, Event, Frame};
 use crate::{doraemon, ssl};
 
 /// Decodes `data` as an SSL-Vision datagram and checks every promise of [`ssl::decode`],
@@ -232,8 +232,8 @@ pub fn nxt(data: &[u8]) {
 }
 
 /// The events the decoder yields for `chunks` pushed one after another, with their bytes,
-/// then the error that ended them, if one did.
-fn nxt_events(chunks: &[&[u8]]) -> (Vec<(Event, Vec<u8>)>, Option<ProtoError>) {
+/// then the error that ended them, if one did, in words (a NaN in it is not equal to itself).
+fn nxt_events(chunks: &[&[u8]]) -> (Vec<(Event, Vec<u8>)>, Option<String>) {
     let mut d = Decoder::new();
     let mut events = Vec::new();
     let mut stream: Vec<u8> = Vec::new();
@@ -259,7 +259,7 @@ fn nxt_events(chunks: &[&[u8]]) -> (Vec<(Event, Vec<u8>)>, Option<ProtoError>) {
                     assert!(d.pending() < limit, "{} bytes held", d.pending());
                     break;
                 }
-                Err(e) => return (events, Some(e)),
+                Err(e) => return (events, Some(e.to_string())),
             }
         }
     }

@@ -13,14 +13,21 @@ use proptest::prelude::*;
 
 type Robots = Vec<([u8; 6], Vec<f32>)>;
 
-fn robots() -> impl Strategy<Value = Robots> {
+fn robots_of(speed: impl Strategy<Value = f32> + Clone) -> impl Strategy<Value = Robots> {
     proptest::collection::vec(
-        (
-            any::<[u8; 6]>(),
-            proptest::collection::vec(-1e6f32..1e6, 0..=4),
-        ),
+        (any::<[u8; 6]>(), proptest::collection::vec(speed, 0..=4)),
         0..=16,
     )
+}
+
+/// Valid robots: finite speeds.
+fn robots() -> impl Strategy<Value = Robots> {
+    robots_of(-1e6f32..1e6)
+}
+
+/// Any f32 now and then, NaN and infinities included: what a broken client writes.
+fn any_robots() -> impl Strategy<Value = Robots> {
+    robots_of(prop_oneof![4 => -1e6f32..1e6, 1 => any::<f32>()])
 }
 
 fn stream(frames: &[(u32, u64, Robots)]) -> Vec<u8> {
@@ -84,7 +91,7 @@ proptest! {
 
     #[test]
     fn damaged_streams_keep_the_promises(
-        frames in proptest::collection::vec((any::<u32>(), any::<u64>(), robots()), 1..4),
+        frames in proptest::collection::vec((any::<u32>(), any::<u64>(), any_robots()), 1..4),
         damage in damage(),
     ) {
         check::nxt(&apply(stream(&frames), &damage));
@@ -126,4 +133,44 @@ fn the_seeds_keep_the_promises() {
         }
         assert!(n >= 2, "a hello and a frame at least");
     }
+}
+
+/// Found by `cargo fuzz run nxt` (its input is `nan.bin`): a NaN speed is refused the same
+/// way however the bytes are cut, and the check compares errors in words (a NaN is not equal
+/// to itself, so comparing the error values failed).
+#[test]
+fn regression_a_nan_speed_is_the_same_error_at_every_cut() {
+    let mut s = hello(1);
+    s.extend(speeds(
+        0,
+        1000,
+        &[([0, 0x16, 0x53, 1, 0x4e, 0x3b], &[f32::NAN, 1.0])],
+    ));
+    for cut in 0..=s.len() {
+        let mut d = Decoder::new();
+        let mut error = None;
+        for part in [&s[..cut], &s[cut..]] {
+            d.push(part);
+            loop {
+                match d.next_event() {
+                    Ok(Some(_)) => {}
+                    Ok(None) => break,
+                    Err(e) => {
+                        error = Some(e.to_string());
+                        break;
+                    }
+                }
+            }
+            if error.is_some() {
+                break;
+            }
+        }
+        assert_eq!(
+            error.as_deref(),
+            Some("wheel 1 of 00:16:53:01:4E:3B has speed NaN"),
+            "cut at {cut}"
+        );
+    }
+    check::nxt(&s);
+    check::nxt(include_bytes!("nan.bin"));
 }
