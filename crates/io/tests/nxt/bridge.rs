@@ -1,6 +1,7 @@
 //! The bridge: frames in over TCP, LEGO telegrams out on pseudo-terminals.
 
 use super::*;
+use std::os::fd::AsFd;
 use std::time::{Duration, Instant};
 
 fn spec(mac: &str, pty: &Pty, opts: &str) -> BridgeRobot {
@@ -343,4 +344,49 @@ fn one_client_more_than_the_limit_is_refused_with_a_message() {
         assert!(Instant::now() < deadline, "{} clients", b.clients());
         std::thread::sleep(Duration::from_millis(2));
     }
+}
+
+#[test]
+fn a_device_that_stops_taking_bytes_is_given_up_and_the_others_keep_being_served() {
+    // A pseudo-terminal nobody reads: once its buffers are full, writes would block forever.
+    let stuck = nix::pty::openpty(None, None).unwrap();
+    let stuck_path = nix::unistd::ttyname(stuck.slave.as_fd()).unwrap();
+    let other = Pty::new();
+    let (b, lines) = bridge(
+        vec![
+            robot(&format!("00:16:53:01:4E:3B={}", stuck_path.display())),
+            spec("00:16:53:0A:0B:0C", &other, ""),
+        ],
+        Duration::from_secs(5),
+    );
+    let stop_sending = Arc::new(AtomicBool::new(false));
+    let sender = {
+        let mut c = RawClient::connect(&b, 1);
+        let stop_sending = stop_sending.clone();
+        std::thread::spawn(move || {
+            let mut seq = 0u32;
+            while !stop_sending.load(Ordering::SeqCst) {
+                let w = (seq % 50) as f32 / 10.0;
+                c.send(&speeds(seq, 0, &[(MAC_A, &[w, w, w]), (MAC_B, &[w])]));
+                seq += 1;
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        })
+    };
+    let given_up = wait_log(&lines, "the device took nothing for 200 ms; reopening");
+    assert_eq!(
+        given_up,
+        format!(
+            "robot 00:16:53:01:4E:3B ({}): writing to the device: the device took nothing \
+             for 200 ms; reopening",
+            stuck_path.display()
+        )
+    );
+    // The other brick is still driven while the first one's thread waits and retries.
+    let n = other.telegrams().len();
+    other.wait_for(n + 30);
+    stop_sending.store(true, Ordering::SeqCst);
+    sender.join().unwrap();
+    drop(b);
+    drop(stuck);
 }
