@@ -16,7 +16,7 @@ use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 /// The first wait before reconnecting; it doubles on each failure up to [`BACKOFF_MAX`] and
-/// starts again after a success.
+/// starts again once a frame has gone out on a connection.
 pub const BACKOFF_FIRST: Duration = Duration::from_millis(50);
 /// The longest wait between two attempts: half a second, so a restarted bridge is found within
 /// a second of coming back, at two failed connects a second against a dead one.
@@ -114,7 +114,6 @@ impl Client {
                         self.health.connected = true;
                         self.health.connects += 1;
                         self.health.last_error = None;
-                        backoff = BACKOFF_FIRST;
                         conn = Some(c);
                     }
                     Err(e) => {
@@ -130,12 +129,18 @@ impl Client {
                 let mut unsent = 0;
                 if let Some(c) = conn.as_mut() {
                     match self.send(c, &latest, &seen) {
-                        Ok(dropped) => unsent = dropped,
+                        Ok(dropped) => {
+                            unsent = dropped;
+                            // Reset only once a frame went out: a bridge that accepts and
+                            // then refuses (full, another version) is retried ever slower.
+                            backoff = BACKOFF_FIRST;
+                        }
                         Err(e) => {
                             self.health.last_error = Some(e);
                             self.health.connected = false;
                             conn = None;
                             next_attempt = Instant::now() + backoff;
+                            backoff = (backoff * 2).min(BACKOFF_MAX);
                             changed = true;
                         }
                     }
