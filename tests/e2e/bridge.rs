@@ -242,6 +242,19 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
         "{err}"
     );
 
+    let out = easyrobots([
+        "nxt-bridge",
+        "--listen",
+        "127.0.0.1:0",
+        "--robot",
+        &format!("{MAC}=/dev/rfcomm0"),
+        "--timeout",
+        "0",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("the timeout must be more than 0"), "{err}");
+
     let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = taken.local_addr().unwrap().to_string();
     let out = easyrobots([

@@ -11,12 +11,16 @@ use std::sync::mpsc;
 const PERIOD: Duration = Duration::from_millis(20);
 
 fn controller(port: u16) -> Controller {
+    controller_every(port, PERIOD)
+}
+
+fn controller_every(port: u16, period: Duration) -> Controller {
     Controller {
         id: "nxt".into(),
         kind: ControllerKind::Nxt {
             host: "127.0.0.1".into(),
             port,
-            period: PERIOD,
+            period,
         },
     }
 }
@@ -37,11 +41,18 @@ fn put(slots: &Slots, clock: &LocalClock, i: usize, w: &[f64]) {
 
 /// A client on `port` driving MAC_A and MAC_B; its health reports on the receiver.
 fn start(port: u16) -> (ControllerThread, Slots, LocalClock, mpsc::Receiver<Health>) {
+    start_every(port, PERIOD)
+}
+
+fn start_every(
+    port: u16,
+    period: Duration,
+) -> (ControllerThread, Slots, LocalClock, mpsc::Receiver<Health>) {
     let slots = Slots::new(2);
     let clock = LocalClock::new();
     let (tx, rx) = mpsc::channel();
     let t = easyrobots_io::nxt::spawn(
-        &controller(port),
+        &controller_every(port, period),
         vec![MacAddress(MAC_A), MacAddress(MAC_B)],
         slots.clone(),
         clock,
@@ -235,23 +246,33 @@ fn an_error_frame_from_the_server_is_reported() {
 
 #[test]
 fn closing_sends_the_latest_once_more_and_ends() {
+    // A period of a minute: after the first frame (at the connection), only the close can
+    // send anything within the test.
     let l = TcpListener::bind("127.0.0.1:0").unwrap();
-    let (t, slots, clock, rx) = start(l.local_addr().unwrap().port());
+    let (t, slots, clock, rx) =
+        start_every(l.local_addr().unwrap().port(), Duration::from_secs(60));
     let mut s = accept(&l, 1);
     wait_health(&rx, "connected", |h| h.connected);
-    put(&slots, &clock, 0, &[4.0]);
-    next_with_robots(&mut s);
+    let (seq, _, robots) = read_frame(&mut s).unwrap();
+    assert_eq!((seq, robots), (0, vec![]));
     put(&slots, &clock, 0, &[0.0, 0.0, 0.0]);
     put(&slots, &clock, 1, &[0.0]);
+    let closing = Instant::now();
     drop(t); // closes the slots and joins the thread
-    let mut last = None;
-    while let Some(f) = read_frame(&mut s) {
-        last = Some(f);
-    }
+    assert!(
+        closing.elapsed() < Duration::from_secs(30),
+        "the close did not wake it"
+    );
+    let (seq, _, robots) = read_frame(&mut s).expect("the last frame");
+    assert_eq!(seq, 1);
     assert_eq!(
-        last.unwrap().2,
+        robots,
         vec![(MAC_A, vec![0.0, 0.0, 0.0]), (MAC_B, vec![0.0])]
     );
+    // Then the end of the stream.
+    let mut rest = Vec::new();
+    s.read_to_end(&mut rest).unwrap();
+    assert!(rest.is_empty());
 }
 
 #[test]
@@ -267,8 +288,17 @@ fn the_thread_ends_when_the_driver_is_gone() {
     )
     .unwrap();
     let mut s = accept(&l, 1);
-    // Its first report (connected) is refused: it closes the connection.
-    while read_frame(&mut s).is_some() {}
+    // Its first report (connected) is refused: it closes the connection (an end of stream,
+    // not the read timeout, which would be an error here).
+    let mut buf = [0u8; 256];
+    for _ in 0..10_000 {
+        match s.read(&mut buf) {
+            Ok(0) => return,
+            Ok(_) => {}
+            Err(e) => panic!("no end of stream: {e}"),
+        }
+    }
+    panic!("still sending");
 }
 
 #[test]
