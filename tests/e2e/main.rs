@@ -4,6 +4,7 @@
 
 mod accuracy;
 mod actuation;
+mod bridge;
 mod chase;
 mod cli;
 mod conflict;

@@ -10,7 +10,7 @@
 
 use super::motor::{stop_packets, BridgeRobot};
 use super::proto::{self, Decoder, Event, Frame, ProtoError};
-use super::serial;
+use super::{serial, words};
 use easyrobots_core::model::MacAddress;
 use std::collections::HashSet;
 use std::fs::File;
@@ -303,7 +303,7 @@ fn serve(
             {
                 continue
             }
-            Err(e) => return Ok(format!("disconnected: {e}")),
+            Err(e) => return Ok(format!("disconnected: {}", words(&e))),
         };
         decoder.push(&buf[..n]);
         loop {
@@ -358,7 +358,7 @@ fn device(shared: &Shared, index: usize) {
         let mut s = cell.lock();
         // Due: the watchdog (while running) and a reopen (while closed).
         let mut wait = POLL * 2;
-        if running {
+        if running && file.is_some() {
             if let Some(c) = &s.latest {
                 wait = wait.min((c.at + shared.timeout).saturating_duration_since(now));
             }
@@ -411,14 +411,17 @@ fn device(shared: &Shared, index: usize) {
                             running = false;
                         }
                         Err(e) => {
-                            log(format!("{name}: writing to the device: {e}; reopening"));
+                            log(format!(
+                                "{name}: writing to the device: {}; reopening",
+                                words(&e)
+                            ));
                             next_open = now + backoff;
                             backoff = (backoff * 2).min(REOPEN_MAX);
                         }
                     }
                 }
                 Err(e) => {
-                    let text = e.to_string();
+                    let text = words(&e);
                     if last_open_error.as_deref() != Some(&text) {
                         log(format!("{name}: cannot open the device: {text}; retrying"));
                         last_open_error = Some(text);
@@ -438,8 +441,13 @@ fn device(shared: &Shared, index: usize) {
                     }
                 }
                 Err(e) => {
-                    log(format!("{name}: writing to the device: {e}; reopening"));
+                    log(format!(
+                        "{name}: writing to the device: {}; reopening",
+                        words(&e)
+                    ));
                     file = None;
+                    // Nothing more can be done for the brick until the reopen, which stops it.
+                    running = false;
                     next_open = Instant::now() + backoff;
                     backoff = (backoff * 2).min(REOPEN_MAX);
                 }

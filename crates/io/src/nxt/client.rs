@@ -7,6 +7,7 @@
 //! last period while disconnected, count in `Health::dropped`.
 
 use super::proto::{self, Decoder, Event, Frame, RobotSpeeds};
+use super::words;
 use crate::actuate::{ControllerThread, Health, Latest, Slots};
 use crate::LocalClock;
 use easyrobots_core::model::{Controller, ControllerKind, MacAddress};
@@ -15,7 +16,7 @@ use std::net::{SocketAddr, TcpStream, ToSocketAddrs};
 use std::time::{Duration, Instant};
 
 /// The first wait before reconnecting; it doubles on each failure up to [`BACKOFF_MAX`] and
-/// starts again after a success.
+/// starts again once a frame has gone out on a connection.
 pub const BACKOFF_FIRST: Duration = Duration::from_millis(50);
 /// The longest wait between two attempts: half a second, so a restarted bridge is found within
 /// a second of coming back, at two failed connects a second against a dead one.
@@ -37,11 +38,16 @@ pub fn spawn(
     clock: LocalClock,
     report: Box<dyn FnMut(Health) -> bool + Send>,
 ) -> io::Result<ControllerThread> {
-    let ControllerKind::Nxt { host, port, period } = &controller.kind else {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("`{}` is not an NXTController", controller.id),
-        ));
+    // More kinds of controller are coming (GrSimController): refuse them, do not break.
+    #[allow(unreachable_patterns)]
+    let (host, port, period) = match &controller.kind {
+        ControllerKind::Nxt { host, port, period } => (host, port, period),
+        _ => {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("controller {:?} is not an NXTController", controller.id),
+            ))
+        }
     };
     let client = Client {
         host: host.clone(),
@@ -82,20 +88,6 @@ struct Client {
     reported_at: Option<Instant>,
 }
 
-/// An I/O error in words: "connection refused", not "Connection refused (os error 111)".
-fn words(e: &io::Error) -> String {
-    let text = e.to_string();
-    let text = match text.find(" (os error") {
-        Some(i) => &text[..i],
-        None => &text,
-    };
-    let mut chars = text.chars();
-    match chars.next() {
-        Some(first) => first.to_lowercase().chain(chars).collect(),
-        None => String::new(),
-    }
-}
-
 impl Client {
     fn server(&self) -> String {
         format!("{}:{}", self.host, self.port)
@@ -122,7 +114,6 @@ impl Client {
                         self.health.connected = true;
                         self.health.connects += 1;
                         self.health.last_error = None;
-                        backoff = BACKOFF_FIRST;
                         conn = Some(c);
                     }
                     Err(e) => {
@@ -138,12 +129,18 @@ impl Client {
                 let mut unsent = 0;
                 if let Some(c) = conn.as_mut() {
                     match self.send(c, &latest, &seen) {
-                        Ok(dropped) => unsent = dropped,
+                        Ok(dropped) => {
+                            unsent = dropped;
+                            // Reset only once a frame went out: a bridge that accepts and
+                            // then refuses (full, another version) is retried ever slower.
+                            backoff = BACKOFF_FIRST;
+                        }
                         Err(e) => {
                             self.health.last_error = Some(e);
                             self.health.connected = false;
                             conn = None;
                             next_attempt = Instant::now() + backoff;
+                            backoff = (backoff * 2).min(BACKOFF_MAX);
                             changed = true;
                         }
                     }

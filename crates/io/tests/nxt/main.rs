@@ -90,6 +90,12 @@ pub struct Pty {
     _slave: OwnedFd,
 }
 
+impl Default for Pty {
+    fn default() -> Self {
+        Pty::new()
+    }
+}
+
 impl Pty {
     pub fn new() -> Pty {
         let pty = nix::pty::openpty(None, None).expect("a pseudo-terminal");
