@@ -14,13 +14,13 @@
 //! answers each datagram at once to a second receiver. Both paths share the machine's load.
 //!
 //! Four runs: the behaviour on its 16 ms period and with `tick="onData"`, each at 60 Hz per
-//! camera and at full speed (frames back to back, which measures the loop under load; frames
-//! that arrive while a turn runs are taken in together, so fewer than all are answered one by
-//! one). A plain harness for the percentiles; `cargo bench --bench e2e_latency`.
+//! camera and at full speed: a closed loop in which each frame leaves as soon as both paths
+//! answered the one before (or after 5 ms), so the loop runs as fast as it can answer. A plain
+//! harness for the percentiles; `cargo bench --bench e2e_latency`.
 
 use std::net::UdpSocket;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -267,10 +267,14 @@ fn measure(frames: u32, gap: Option<Duration>, tick: &str) -> Result {
             }
         })
     };
+    // How many frames each path has answered (the newest answered + 1), for the closed loop.
+    let answered_run = Arc::new(AtomicU32::new(0));
+    let answered_relay = Arc::new(AtomicU32::new(0));
     let sent_at: Arc<Mutex<Vec<Instant>>> =
         Arc::new(Mutex::new(Vec::with_capacity(frames as usize)));
     let receive_run = {
         let (done, sent_at) = (done.clone(), sent_at.clone());
+        let answered_run = answered_run.clone();
         std::thread::spawn(move || {
             let mut seen = vec![None; frames as usize];
             let mut buf = [0u8; 4096];
@@ -287,6 +291,7 @@ fn measure(frames: u32, gap: Option<Duration>, tick: &str) -> Result {
                     // Only a datagram of the team that frame showed answers it.
                     if (k % 2 == 1) == yellow && seen[k as usize].is_none() {
                         seen[k as usize] = Some(at);
+                        answered_run.fetch_max(k + 1, Ordering::Relaxed);
                     }
                 }
             }
@@ -295,6 +300,7 @@ fn measure(frames: u32, gap: Option<Duration>, tick: &str) -> Result {
     };
     let receive_relay = {
         let done = done.clone();
+        let answered_relay = answered_relay.clone();
         std::thread::spawn(move || {
             let mut seen = vec![None; frames as usize];
             let mut buf = [0u8; 4096];
@@ -308,6 +314,7 @@ fn measure(frames: u32, gap: Option<Duration>, tick: &str) -> Result {
                     if let Some(d) = p.detection {
                         if let Some(s) = seen.get_mut(d.frame_number as usize) {
                             s.get_or_insert(at);
+                            answered_relay.fetch_max(d.frame_number + 1, Ordering::Relaxed);
                         }
                     }
                 }
@@ -319,12 +326,28 @@ fn measure(frames: u32, gap: Option<Duration>, tick: &str) -> Result {
     let datagrams: Vec<Vec<u8>> = (0..frames).map(frame).collect();
     let start = Instant::now();
     for (k, d) in datagrams.iter().enumerate() {
-        if let Some(gap) = gap {
-            // Paced against the start, so a late wake-up does not slow the whole run.
-            let due = start + gap * k as u32;
-            while Instant::now() < due {
-                std::thread::sleep(due.saturating_duration_since(Instant::now()));
+        match gap {
+            Some(gap) => {
+                // Paced against the start, so a late wake-up does not slow the whole run.
+                let due = start + gap * k as u32;
+                while Instant::now() < due {
+                    std::thread::sleep(due.saturating_duration_since(Instant::now()));
+                }
             }
+            None if k > 0 => {
+                // Full speed, closed loop: the next frame as soon as both paths answered
+                // this one's predecessor (or 5 ms without an answer: a frame taken in with
+                // the one before it is answered by that one's command).
+                let k = k as u32;
+                let wait = Instant::now() + Duration::from_millis(5);
+                while (answered_run.load(Ordering::Relaxed) < k
+                    || answered_relay.load(Ordering::Relaxed) < k)
+                    && Instant::now() < wait
+                {
+                    std::hint::spin_loop();
+                }
+            }
+            None => {}
         }
         let now = Instant::now();
         sent_at.lock().unwrap().push(now);
