@@ -170,6 +170,7 @@ fn behaviour_kind(b: &Behaviour) -> String {
         BehaviourKind::Java { file } => {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
+        BehaviourKind::Native { name } => format!("RustStrategy {:?}", short(name)),
     }
 }
 

@@ -133,7 +133,9 @@ pub struct Unsupported {
     pub kind: &'static str,
 }
 
-/// The running logic of a declared built-in behaviour.
+/// The running logic of a declared built-in behaviour (`Strategy`, `PotentialFieldsStrategy`,
+/// `WaypointsStrategy`). User code (Java, scripts, Rust registered by name) is built by the
+/// runtime's registry, which knows the factories the program registered.
 pub fn build(spec: &Behaviour) -> Result<Box<dyn BehaviourLogic>, Unsupported> {
     Ok(match &spec.kind {
         BehaviourKind::Hold => Box::new(Hold),
@@ -143,6 +145,12 @@ pub fn build(spec: &Behaviour) -> Result<Box<dyn BehaviourLogic>, Unsupported> {
             return Err(Unsupported {
                 id: spec.id.clone(),
                 kind: "JavaStrategy",
+            })
+        }
+        BehaviourKind::Native { .. } => {
+            return Err(Unsupported {
+                id: spec.id.clone(),
+                kind: "RustStrategy",
             })
         }
     })

@@ -807,7 +807,7 @@ impl Behaviour {
                 .iter()
                 .filter_map(Dot::entity)
                 .for_each(&mut push),
-            BehaviourKind::Hold | BehaviourKind::Java { .. } => {}
+            BehaviourKind::Hold | BehaviourKind::Java { .. } | BehaviourKind::Native { .. } => {}
         }
         out
     }
@@ -822,11 +822,31 @@ pub enum BehaviourKind {
     Fields(Vec<Field>),
     /// `WaypointsStrategy`.
     Waypoints(Waypoints),
-    /// `JavaStrategy`: user code compiled at run time (runs in a later release).
+    /// `JavaStrategy`: user code compiled at run time, run in a child JVM.
     Java {
         /// The source file, resolved relative to the application file.
         file: PathBuf,
     },
+    /// `RustStrategy`: a behaviour written in Rust by the user and registered with the runtime
+    /// under `name` (`Registry::register_native`).
+    Native {
+        /// The name it was registered under.
+        name: String,
+    },
+}
+
+impl BehaviourKind {
+    /// The key the runtime's registry builds this kind by: its `xsi:type`, and for a
+    /// `RustStrategy` its registered name (`RustStrategy:name`).
+    pub fn key(&self) -> std::borrow::Cow<'static, str> {
+        match self {
+            BehaviourKind::Hold => "Strategy".into(),
+            BehaviourKind::Fields(_) => "PotentialFieldsStrategy".into(),
+            BehaviourKind::Waypoints(_) => "WaypointsStrategy".into(),
+            BehaviourKind::Java { .. } => "JavaStrategy".into(),
+            BehaviourKind::Native { name } => format!("RustStrategy:{name}").into(),
+        }
+    }
 }
 
 /// A point that is either fixed or wherever an entity currently is.

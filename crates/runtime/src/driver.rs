@@ -102,6 +102,14 @@ pub enum Command {
         /// Its result.
         reply: Option<Reply<Result<(), RuntimeError>>>,
     },
+    /// [`Runtime::reload`]: rebuild an active behaviour's logic (its file changed), keeping
+    /// its schedule and robots; on an error the old logic runs on. `Ok(false)`: not active.
+    Reload {
+        /// The behaviour's id.
+        id: String,
+        /// Its result.
+        reply: Option<Reply<Result<bool, RuntimeError>>>,
+    },
     /// A snapshot of sensors and behaviours, for status lines and the API.
     Status {
         /// Where the snapshot goes.
@@ -461,6 +469,10 @@ impl<P: Plant> Driver<P> {
                 reply,
             } => {
                 let r = self.runtime.push_pose(&sensor, &entity, pose, now);
+                answer(reply, r);
+            }
+            Command::Reload { id, reply } => {
+                let r = self.runtime.reload(&id);
                 answer(reply, r);
             }
             Command::Status { reply } => {

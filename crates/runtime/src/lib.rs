@@ -24,13 +24,14 @@
 
 pub mod driver;
 pub mod events;
+pub mod registry;
 mod sensing;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 use std::time::Duration;
 
-use easyrobots_core::behaviour::{self, BehaviourLogic, Commands, Observation, Snapshot, Tick};
+use easyrobots_core::behaviour::{BehaviourLogic, Commands, Observation, Snapshot, Tick};
 use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
     Application, BehaviourHandle, ControllerHandle, EntityHandle, Measurement, SensorHandle,
@@ -190,6 +191,8 @@ pub struct Runtime {
     reported: Vec<Option<(u64, Duration)>>,
     /// Per entity: the `tick="onData"` behaviours that read it.
     on_data: Vec<Vec<BehaviourHandle>>,
+    registry: Arc<registry::Registry>,
+    timing: registry::Timing,
 }
 
 impl std::fmt::Debug for Runtime {
@@ -235,6 +238,8 @@ impl Runtime {
         }
         Runtime {
             on_data,
+            registry: Arc::new(registry::Registry::builtin()),
+            timing: registry::Timing::SIMULATED,
             sensing: Sensing::new(&app),
             runners,
             robots,
@@ -261,7 +266,10 @@ impl Runtime {
         self.stop_all(sink);
         let bus = std::mem::take(&mut self.bus);
         let now = self.now;
+        let (registry, timing) = (self.registry.clone(), self.timing);
         *self = Runtime::new(app);
+        self.registry = registry;
+        self.timing = timing;
         self.bus = bus;
         self.now = now;
         self.sensing.start_at(now);
@@ -347,9 +355,42 @@ impl Runtime {
                 });
             }
         }
-        let logic = behaviour::build(spec).map_err(|e| RuntimeError::Unsupported(e.to_string()))?;
+        let logic = self
+            .registry
+            .build(spec, &self.app, self.timing)
+            .map_err(RuntimeError::Unsupported)?;
         self.install(h, logic);
         Ok(())
+    }
+
+    /// Rebuilds an active behaviour's logic through the registry (its file was edited) and
+    /// swaps it in, keeping its schedule and its robots. When the new logic cannot be built
+    /// (a compile error), the running one goes on and the error is returned. An inactive
+    /// behaviour is left alone (it will be built afresh when activated).
+    pub fn reload(&mut self, id: &str) -> Result<bool, RuntimeError> {
+        let h = self.behaviour_by_id(id)?;
+        if self.runners[h.index()].logic.is_none() {
+            return Ok(false);
+        }
+        let spec = &self.app.behaviours[h];
+        let logic = self
+            .registry
+            .build(spec, &self.app, self.timing)
+            .map_err(RuntimeError::Unsupported)?;
+        self.runners[h.index()].logic = Some(logic);
+        Ok(true)
+    }
+
+    /// The kinds this runtime builds behaviours with, and where user code runs
+    /// ([`registry::Timing`]): [`registry::Timing::SIMULATED`] unless the driver says otherwise.
+    pub fn set_registry(&mut self, registry: Arc<registry::Registry>, timing: registry::Timing) {
+        self.registry = registry;
+        self.timing = timing;
+    }
+
+    /// The kinds this runtime can build.
+    pub fn registry(&self) -> &Arc<registry::Registry> {
+        &self.registry
     }
 
     /// Starts a behaviour with logic of the caller's own (a Rust user's behaviour) in the slot

@@ -817,7 +817,7 @@ fn a_behaviour_this_build_cannot_run_is_refused_and_takes_no_robot() {
     let err = rt.activate("mine").unwrap_err();
     assert_eq!(
         err.to_string(),
-        "behaviour \"mine\" is a JavaStrategy, which this build cannot run yet"
+        "behaviour \"mine\" is a JavaStrategy, which this program cannot run"
     );
     assert_eq!(rt.active().count(), 0);
     // r1 is still free.

@@ -35,6 +35,9 @@ pub(crate) enum BehaviourDeclKind {
     Java {
         file: PathBuf,
     },
+    Native {
+        name: String,
+    },
 }
 
 /// A field before linking.
@@ -403,6 +406,33 @@ pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
 }
 
+/// `RustStrategy`: `name`, the name a Rust behaviour was registered under (one token of
+/// letters, digits, `_`, `-`, `.`, `:`). Whether a behaviour is registered under it is known
+/// only to the program that runs the file, so an unknown name is refused at activation.
+pub(super) fn native(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let kind = r.text(cx, "name").and_then(|v| {
+        let name = v.value.trim();
+        let ok = !name.is_empty()
+            && name
+                .chars()
+                .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.' | ':'));
+        if ok {
+            Some(name.to_owned())
+        } else {
+            cx.error(
+                v.span.clone(),
+                format!("invalid `name`: `{name}`"),
+                "not a registered behaviour's name",
+            )
+            .help = Some(
+                "a Rust behaviour's name is one word: letters, digits, `_`, `-`, `.` or `:`".into(),
+            );
+            None
+        }
+    });
+    common(r, cx, kind.map(|name| BehaviourDeclKind::Native { name }))
+}
+
 impl Linker<'_, '_> {
     pub(super) fn dot(&mut self, d: DotDecl, role: &str) -> Option<Dot> {
         match d {
@@ -427,6 +457,7 @@ impl Linker<'_, '_> {
         let kind = match b.kind {
             BehaviourDeclKind::Hold => Some(BehaviourKind::Hold),
             BehaviourDeclKind::Java { file } => Some(BehaviourKind::Java { file }),
+            BehaviourDeclKind::Native { name } => Some(BehaviourKind::Native { name }),
             BehaviourDeclKind::Fields(fields) => {
                 let mut out = Vec::new();
                 let mut all = true;

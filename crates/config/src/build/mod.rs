@@ -181,6 +181,12 @@ pub(crate) static KINDS: &[Kind] = &[
         Some(Class::Behaviour),
         behaviour::java,
     ),
+    kind(
+        "strategy",
+        Some("RustStrategy"),
+        Some(Class::Behaviour),
+        behaviour::native,
+    ),
     kind("simulation", None, None, simulation::simulation),
 ];
 
