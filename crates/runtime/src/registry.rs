@@ -55,7 +55,8 @@ impl Registry {
     /// The built-in kinds: `Strategy`, `PotentialFieldsStrategy`, `WaypointsStrategy`.
     pub fn builtin() -> Registry {
         let mut r = Registry::default();
-        let built_in: Factory = Arc::new(|spec, _| behaviour::build(spec).map_err(|e| e.to_string()));
+        let built_in: Factory =
+            Arc::new(|spec, _| behaviour::build(spec).map_err(|e| e.to_string()));
         for key in ["Strategy", "PotentialFieldsStrategy", "WaypointsStrategy"] {
             r.register(key, Placement::Inline, built_in.clone());
         }
@@ -195,7 +196,12 @@ pub struct Offloaded {
 
 impl Offloaded {
     /// Starts `logic` on a worker thread named after the behaviour.
-    pub fn new(id: &str, mut logic: Box<dyn BehaviourLogic>, period: Duration, timing: Timing) -> Self {
+    pub fn new(
+        id: &str,
+        mut logic: Box<dyn BehaviourLogic>,
+        period: Duration,
+        timing: Timing,
+    ) -> Self {
         let (to_worker, requests) = mpsc::channel::<Request>();
         let (replies, from_worker) = mpsc::channel::<Reply>();
         let interrupter = logic.interrupter();
@@ -293,9 +299,7 @@ impl BehaviourLogic for Offloaded {
         // A result that came in since the last tick (a late one).
         match self.from_worker.try_recv() {
             Ok(reply) => self.took(reply)?,
-            Err(TryRecvError::Disconnected) if self.in_flight.is_some() => {
-                return Err(self.ended())
-            }
+            Err(TryRecvError::Disconnected) if self.in_flight.is_some() => return Err(self.ended()),
             Err(_) => {}
         }
         match self.timing {
