@@ -16,9 +16,11 @@ use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
+use easyrobots_runtime::registry::{Registry, Timing};
 use easyrobots_runtime::RuntimeError;
 use easyrobots_sim::Session;
 use serde_json::Value;
+use std::sync::Arc;
 
 /// Control teams of mobile robots from one application file.
 #[derive(Parser)]
@@ -423,6 +425,11 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
     }
 }
 
+/// The behaviour kinds this program runs: the built-in ones and the user-code kinds.
+fn registry() -> Registry {
+    Registry::builtin()
+}
+
 /// Refuses `--activate` ids the application does not have, before anything runs.
 fn check_ids(app: &Application, activate: &[String]) -> Result<(), Failure> {
     for id in activate {
@@ -480,6 +487,10 @@ fn sim(
     }
     let loaded = load(file)?;
     let mut session = Session::new(loaded.app, seed);
+    // User code waits for each of its results (up to 1 s of wall clock), so runs replay.
+    session
+        .runtime_mut()
+        .set_registry(Arc::new(registry()), Timing::SIMULATED);
     let app = session.runtime().app().clone();
     check_ids(&app, activate)?;
     // `--vision-out`: the socket is opened before anything runs; a bad one is a usage error.

@@ -24,6 +24,7 @@ use easyrobots_io::actuate::{ControllerThread, Route, Router, Slots};
 use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, SourceCounts};
+use easyrobots_runtime::registry::Timing;
 use easyrobots_runtime::{BehaviourState, Runtime};
 
 use crate::{create_parent, load, start_behaviours, Failure};
@@ -223,6 +224,62 @@ fn status_thread(inbox: Inbox, done: Arc<AtomicBool>) -> std::thread::JoinHandle
     })
 }
 
+/// How often the watcher looks at the behaviours' source files.
+const WATCH_EVERY: Duration = Duration::from_millis(250);
+
+/// Hot reload: polls the source file of every behaviour that has one (Java, scripts) and, when
+/// one changes, asks the driver to rebuild that behaviour ([`Command::Reload`]), saying on
+/// stderr what came of it. Polling a few files' modification times costs nothing and needs no
+/// platform watcher.
+fn watcher(
+    app: &Application,
+    inbox: Inbox,
+    done: Arc<AtomicBool>,
+) -> Option<std::thread::JoinHandle<()>> {
+    let files: Vec<(String, std::path::PathBuf)> = app
+        .behaviours
+        .iter()
+        .filter_map(|(_, b)| Some((b.id.clone(), b.kind.source_file()?.to_path_buf())))
+        .collect();
+    if files.is_empty() {
+        return None;
+    }
+    let stamp = |p: &Path| {
+        std::fs::metadata(p)
+            .ok()
+            .map(|m| (m.modified().ok(), m.len()))
+    };
+    Some(std::thread::spawn(move || {
+        let mut seen: Vec<_> = files.iter().map(|(_, p)| stamp(p)).collect();
+        while !done.load(Ordering::Relaxed) {
+            std::thread::sleep(WATCH_EVERY);
+            for ((id, path), last) in files.iter().zip(seen.iter_mut()) {
+                let now = stamp(path);
+                if now == *last || now.is_none() {
+                    continue;
+                }
+                *last = now;
+                let answer = inbox.ask(|reply| Command::Reload {
+                    id: id.clone(),
+                    reply: Some(reply),
+                });
+                match answer {
+                    None => return,
+                    Some(Ok(true)) => {
+                        eprintln!("reloaded {:?} from {}", report::short(id), path.display())
+                    }
+                    Some(Ok(false)) => {}
+                    Some(Err(e)) => eprintln!(
+                        "{} changed but cannot be used; the running version goes on:\n  {}",
+                        path.display(),
+                        report::runtime_error(&e)
+                    ),
+                }
+            }
+        }
+    }))
+}
+
 /// The terminal's width from `COLUMNS`, or 100.
 fn terminal_width() -> usize {
     std::env::var("COLUMNS")
@@ -254,7 +311,9 @@ pub fn run(
     }
     let clock = LocalClock::new();
     let (inbox, rx) = Inbox::new();
-    let runtime = Runtime::new(loaded.app);
+    let mut runtime = Runtime::new(loaded.app);
+    // User code never holds a tick: each tick uses its last completed result.
+    runtime.set_registry(Arc::new(crate::registry()), Timing::REAL_TIME);
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
     let receivers = receivers(&runtime, clock, &inbox)?;
@@ -281,6 +340,7 @@ pub fn run(
     let status_thread = std::io::stderr()
         .is_terminal()
         .then(|| status_thread(inbox.clone(), done.clone()));
+    let watching = watcher(&app, inbox.clone(), done.clone());
     let end = duration.unwrap_or(Duration::MAX);
     // The trace is flushed after every line: a real run's trace can be followed as it grows.
     let mut frame = |runtime: &Runtime, io_error: &mut Option<std::io::Error>| {
@@ -321,6 +381,9 @@ pub fn run(
     drop(receivers);
     drop(driver);
     if let Some(t) = status_thread {
+        let _ = t.join();
+    }
+    if let Some(t) = watching {
         let _ = t.join();
     }
     if let Some(mut out) = trace_out {

@@ -836,6 +836,15 @@ pub enum BehaviourKind {
 }
 
 impl BehaviourKind {
+    /// The user's source file of a kind that has one (`JavaStrategy`): the file `run` watches
+    /// for hot reload.
+    pub fn source_file(&self) -> Option<&std::path::Path> {
+        match self {
+            BehaviourKind::Java { file } => Some(file),
+            _ => None,
+        }
+    }
+
     /// The key the runtime's registry builds this kind by: its `xsi:type`, and for a
     /// `RustStrategy` its registered name (`RustStrategy:name`).
     pub fn key(&self) -> std::borrow::Cow<'static, str> {
