@@ -60,15 +60,26 @@ fn first_application(text: &str) -> (String, String) {
 /// A scratch copy of what the README's commands read: `examples/` and the first application.
 struct Checkout(PathBuf);
 
+/// Copies a directory's files and subdirectories (the examples: applications, their Java and
+/// script files, the Rust example crate).
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("a scratch directory");
+    for entry in std::fs::read_dir(from).expect("a directory") {
+        let path = entry.expect("an entry").path();
+        let target = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_dir(&path, &target);
+        } else {
+            std::fs::copy(&path, &target).expect("copy an example");
+        }
+    }
+}
+
 impl Checkout {
     fn new() -> Checkout {
         let dir = temp_path("readme");
         std::fs::create_dir_all(dir.join("examples")).expect("a scratch directory");
-        for entry in std::fs::read_dir(root().join("examples")).expect("examples/") {
-            let path = entry.expect("an entry").path();
-            std::fs::copy(&path, dir.join("examples").join(path.file_name().unwrap()))
-                .expect("copy an example");
-        }
+        copy_dir(&root().join("examples"), &dir.join("examples"));
         let (name, xml) = first_application(&readme());
         std::fs::write(dir.join(name), xml).expect("write the first application");
         Checkout(dir)
