@@ -640,3 +640,40 @@ fn the_jvm_dies_with_its_parent_process() {
     });
     assert!(gone, "JVM {pid} outlived its parent");
 }
+
+#[test]
+fn the_example_drives_at_the_ball_and_turns_to_face_it() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/java/striker.xml");
+    let app = easyrobots_config::load(&path)
+        .unwrap_or_else(|e| panic!("{}", e.render(false)))
+        .app;
+    let spec = &app.behaviours[app.behaviours.find("strike").unwrap()];
+    let mut logic = java::build(spec, &app).unwrap_or_else(|e| panic!("{e}"));
+    let (striker, ball) = (handle(&app, "striker"), handle(&app, "ball"));
+    let mut w = Snapshot::new(Duration::ZERO, app.entities.len());
+    let mut twist_at = |pose: Pose, b: (f64, f64)| {
+        w.set(striker, Some(Observation { pose, ..at(0.0, 0.0) }));
+        w.set(ball, Some(at(b.0, b.1)));
+        let mut out = Commands::new();
+        let t = Tick {
+            world: &w,
+            period: spec.period,
+            controlled: &spec.controlled,
+        };
+        logic.tick(&t, &mut out).unwrap();
+        assert_eq!(out.len(), 1);
+        out[0].1
+    };
+    let close = |a: Twist, b: Twist| {
+        (a.vx - b.vx).abs() < 1e-12 && (a.vy - b.vy).abs() < 1e-12 && (a.omega - b.omega).abs() < 1e-12
+    };
+    // 5 m away along (3, 4): top speed 1.2 m/s, turning 2 × atan2(4, 3) = 2 × 0.9273 rad/s.
+    let v = twist_at(Pose::new(-3.0, -2.0, 0.0), (0.0, 2.0));
+    assert!(close(v, Twist::new(0.72, 0.96, 2.0 * 0.927_295_218_001_612_2)), "{v:?}");
+    // 0.5 m away, straight up, facing −X: 1.5 × 0.5 = 0.75 m/s, turning −π/2 × 2.
+    let v = twist_at(Pose::new(0.0, 1.5, std::f64::consts::PI), (0.0, 2.0));
+    assert!(close(v, Twist::new(0.0, 0.75, -std::f64::consts::PI)), "{v:?}");
+    // Within 0.15 m: stopped.
+    let v = twist_at(Pose::new(0.0, 1.9, 0.0), (0.0, 2.0));
+    assert_eq!(v, Twist::ZERO);
+}
