@@ -42,7 +42,9 @@ fn application(dir: &std::path::Path, robots: usize) -> Application {
         .map(|i| format!("<controlledRobot>robot{i}</controlledRobot>"))
         .collect();
     let entities: String = (1..=robots)
-        .map(|i| format!(r#"<entity xsi:type="AbstractRobot" id="robot{i}" positionId="vision" />"#))
+        .map(|i| {
+            format!(r#"<entity xsi:type="AbstractRobot" id="robot{i}" positionId="vision" />"#)
+        })
         .collect();
     let xml = format!(
         r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
@@ -133,7 +135,8 @@ fn main() {
     if !args.is_empty() && !args.iter().any(|a| "java".contains(a.as_str())) {
         return;
     }
-    let dir: PathBuf = std::env::temp_dir().join(format!("easyrobots-java-bench-{}", std::process::id()));
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("easyrobots-java-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for robots in [1, 12] {
         run(&dir, robots, warm_up, iterations);

@@ -166,10 +166,18 @@ fn the_seed_form_drives_a_robot_to_the_ball() {
     let r1 = handle(&app, "r1");
 
     // 3-4-5: 0.5 m/s along (3, 4)/5.
-    let out = tick(&mut *logic, &app, &world(&app, &[("r1", 0.0, 0.0), ("idBall", 3.0, 4.0)]));
+    let out = tick(
+        &mut *logic,
+        &app,
+        &world(&app, &[("r1", 0.0, 0.0), ("idBall", 3.0, 4.0)]),
+    );
     assert_eq!(out, Ok(vec![(r1, Twist::new(0.3, 0.4, 0.0))]));
     // 0.05 m away: stopped.
-    let out = tick(&mut *logic, &app, &world(&app, &[("r1", 1.0, 1.0), ("idBall", 1.05, 1.0)]));
+    let out = tick(
+        &mut *logic,
+        &app,
+        &world(&app, &[("r1", 1.0, 1.0), ("idBall", 1.05, 1.0)]),
+    );
     assert_eq!(out, Ok(vec![(r1, Twist::ZERO)]));
 
     // Driven by its own commands, 0.1 s a tick, from 2.02 m away: 0.05 m a step, so it is
@@ -178,8 +186,12 @@ fn the_seed_form_drives_a_robot_to_the_ball() {
     let ball = (0.0, 0.0);
     let mut stopped_at = None;
     for step in 0..60 {
-        let out = tick(&mut *logic, &app, &world(&app, &[("r1", x, y), ("idBall", ball.0, ball.1)]))
-            .unwrap();
+        let out = tick(
+            &mut *logic,
+            &app,
+            &world(&app, &[("r1", x, y), ("idBall", ball.0, ball.1)]),
+        )
+        .unwrap();
         let [(h, v)] = out[..] else { panic!("{out:?}") };
         assert_eq!(h, r1);
         let d = f64::hypot(x - ball.0, y - ball.1);
@@ -213,11 +225,17 @@ fn robots_hold_still_until_every_entity_is_seen() {
     let out = tick(
         &mut logic,
         &app,
-        &world(&app, &[("r1", 0.0, 0.0), ("r2", 4.0, 3.0), ("idBall", 0.0, 3.0)]),
+        &world(
+            &app,
+            &[("r1", 0.0, 0.0), ("r2", 4.0, 3.0), ("idBall", 0.0, 3.0)],
+        ),
     );
     assert_eq!(
         out,
-        Ok(vec![(r1, Twist::new(0.0, 0.5, 0.0)), (r2, Twist::new(-0.5, 0.0, 0.0))])
+        Ok(vec![
+            (r1, Twist::new(0.0, 0.5, 0.0)),
+            (r2, Twist::new(-0.5, 0.0, 0.0))
+        ])
     );
     assert_eq!(logic.status(), None);
 }
@@ -251,7 +269,10 @@ public class Echo extends com.easyRobots.engine.strategy.AbstractStrategy {
     let out = tick(&mut logic, &app, &w).unwrap();
     assert_eq!(
         out,
-        vec![(handle(&app, "r1"), Twist::new(0.1, 1e-300 * 3.0, -123.456e7))]
+        vec![(
+            handle(&app, "r1"),
+            Twist::new(0.1, 1e-300 * 3.0, -123.456e7)
+        )]
     );
 }
 
@@ -286,12 +307,22 @@ fn the_compile_cache_is_reused_until_the_file_changes() {
 #[test]
 fn a_class_in_a_package_is_found() {
     let dir = scratch("package");
-    let java = format!("// mine\npackage my.team;\n{}", CHASE.replace("public class Chase", "public class Packaged"));
+    let java = format!(
+        "// mine\npackage my.team;\n{}",
+        CHASE.replace("public class Chase", "public class Packaged")
+    );
     let app = application(&dir, "Packaged", &java, 1);
     let mut logic = started(&dir, &app);
     assert_eq!(logic.class(), "my.team.Packaged");
-    let out = tick(&mut logic, &app, &world(&app, &[("r1", 0.0, 0.0), ("idBall", 0.0, -3.0)]));
-    assert_eq!(out, Ok(vec![(handle(&app, "r1"), Twist::new(0.0, -0.5, 0.0))]));
+    let out = tick(
+        &mut logic,
+        &app,
+        &world(&app, &[("r1", 0.0, 0.0), ("idBall", 0.0, -3.0)]),
+    );
+    assert_eq!(
+        out,
+        Ok(vec![(handle(&app, "r1"), Twist::new(0.0, -0.5, 0.0))])
+    );
 }
 
 #[test]
@@ -305,14 +336,25 @@ fn a_compile_error_gives_javacs_message_with_file_and_line() {
                 \x20 }\n}\n";
     std::fs::write(&file, java).unwrap();
     let e = compile_with(&Jdk::find().unwrap(), &file, &dir.join("cache")).unwrap_err();
-    let JavaError::Compile { errors, .. } = &e else { panic!("{e}") };
+    let JavaError::Compile { errors, .. } = &e else {
+        panic!("{e}")
+    };
     assert_eq!(errors.len(), 1, "{e}");
     assert_eq!(errors[0].file, file);
     assert_eq!(errors[0].line, 3);
     assert_eq!(errors[0].message, "';' expected");
     let shown = e.to_string();
-    assert!(shown.starts_with(&format!("javac cannot compile the JavaStrategy's file {}:", file.display())), "{shown}");
-    assert!(shown.contains(&format!("{}:3: error: ';' expected", file.display())), "{shown}");
+    assert!(
+        shown.starts_with(&format!(
+            "javac cannot compile the JavaStrategy's file {}:",
+            file.display()
+        )),
+        "{shown}"
+    );
+    assert!(
+        shown.contains(&format!("{}:3: error: ';' expected", file.display())),
+        "{shown}"
+    );
     assert!(shown.contains("int x = 1"), "javac shows the line: {shown}");
     // Nothing is cached for a file that did not compile.
     assert_eq!(std::fs::read_dir(dir.join("cache")).unwrap().count(), 0);
@@ -341,9 +383,17 @@ fn a_class_that_does_not_implement_the_seed_contract_is_refused() {
         let e = compile_with(&Jdk::find().unwrap(), &f, &dir.join("cache")).unwrap_err();
         assert!(matches!(e, JavaError::BadName { .. }), "{e}");
     }
-    let e = compile_with(&Jdk::find().unwrap(), &dir.join("Missing.java"), &dir.join("cache"))
-        .unwrap_err();
-    assert!(e.to_string().starts_with("cannot read the JavaStrategy's file"), "{e}");
+    let e = compile_with(
+        &Jdk::find().unwrap(),
+        &dir.join("Missing.java"),
+        &dir.join("cache"),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("cannot read the JavaStrategy's file"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -357,7 +407,10 @@ fn a_constructor_that_throws_or_hangs_fails_the_start() {
     let file = dir.join("Chase.java");
     let jdk = Jdk::find().unwrap();
     let compiled = compile_with(&jdk, &file, &dir.join("cache")).unwrap();
-    let e = start(&compiled, behaviour(&app), &app).err().unwrap().to_string();
+    let e = start(&compiled, behaviour(&app), &app)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
         e.starts_with(
             "behaviour \"s\": the JVM could not start class Chase: \
@@ -394,11 +447,19 @@ fn first_tick_with(name: &str, body: &str) -> (Result<Commands, String>, u32) {
     let app = application(&dir, "Odd", &java, 1);
     let mut logic = started(&dir, &app);
     let pid = logic.pid();
-    let out = tick(&mut logic, &app, &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]));
+    let out = tick(
+        &mut logic,
+        &app,
+        &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]),
+    );
     // A failed logic stays failed, and its JVM is gone already.
     if out.is_err() {
         assert!(!alive(pid), "{name}: the JVM is still running");
-        let again = tick(&mut logic, &app, &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]));
+        let again = tick(
+            &mut logic,
+            &app,
+            &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]),
+        );
         assert_eq!(again, out, "{name}");
     }
     (out, pid)
@@ -428,9 +489,11 @@ fn system_exit_in_get_speeds_fails_the_tick_with_the_status_and_output() {
     );
     assert_eq!(
         out,
-        Err("behaviour \"s\" (Odd): the JVM exited during getSpeeds (tick 1) (exit status: 3); \
+        Err(
+            "behaviour \"s\" (Odd): the JVM exited during getSpeeds (tick 1) (exit status: 3); \
              its last output:\n  giving up"
-            .into())
+                .into()
+        )
     );
 }
 
@@ -475,9 +538,11 @@ fn a_child_that_writes_garbage_fails_the_tick() {
     );
     assert_eq!(
         out,
-        Err("behaviour \"s\" (Odd): the JVM wrote a line that is not the protocol's (it is not a \
+        Err(
+            "behaviour \"s\" (Odd): the JVM wrote a line that is not the protocol's (it is not a \
              reply (`S` or `E`)): `hello there`"
-            .into())
+                .into()
+        )
     );
 }
 
@@ -526,11 +591,17 @@ fn a_hung_get_speeds_is_stopped_by_the_interrupter() {
     let (r, mut logic) = ticking.join().unwrap();
     assert_eq!(
         r,
-        Err("behaviour \"s\" (Chase): the JVM was stopped during getSpeeds (tick 1): its \
+        Err(
+            "behaviour \"s\" (Chase): the JVM was stopped during getSpeeds (tick 1): its \
              getSpeeds did not return in time"
-            .into())
+                .into()
+        )
     );
-    let again = tick(&mut logic, &app, &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]));
+    let again = tick(
+        &mut logic,
+        &app,
+        &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]),
+    );
     assert_eq!(again.unwrap_err(), r.unwrap_err());
 }
 
@@ -564,7 +635,9 @@ fn child_process_helper() {
     match what.as_str() {
         "no-jdk" => {
             let app = application(&dir, "Chase", CHASE, 1);
-            let e = java::build(behaviour(&app), &app).err().expect("no JDK here");
+            let e = java::build(behaviour(&app), &app)
+                .err()
+                .expect("no JDK here");
             println!("error: {e}");
         }
         "abort" => {
@@ -593,9 +666,14 @@ fn child_process_helper() {
 
 fn helper(what: &str, dir: &Path, path_var: Option<&str>) -> std::process::Output {
     let mut cmd = Command::new(std::env::current_exe().unwrap());
-    cmd.args(["--exact", "child_process_helper", "--nocapture", "--test-threads=1"])
-        .env("EASYROBOTS_JAVA_TEST_CHILD", what)
-        .env("EASYROBOTS_JAVA_TEST_DIR", dir);
+    cmd.args([
+        "--exact",
+        "child_process_helper",
+        "--nocapture",
+        "--test-threads=1",
+    ])
+    .env("EASYROBOTS_JAVA_TEST_CHILD", what)
+    .env("EASYROBOTS_JAVA_TEST_DIR", dir);
     if let Some(p) = path_var {
         cmd.env("PATH", p).env_remove("JAVA_HOME");
     }
@@ -652,7 +730,13 @@ fn the_example_drives_at_the_ball_and_turns_to_face_it() {
     let (striker, ball) = (handle(&app, "striker"), handle(&app, "ball"));
     let mut w = Snapshot::new(Duration::ZERO, app.entities.len());
     let mut twist_at = |pose: Pose, b: (f64, f64)| {
-        w.set(striker, Some(Observation { pose, ..at(0.0, 0.0) }));
+        w.set(
+            striker,
+            Some(Observation {
+                pose,
+                ..at(0.0, 0.0)
+            }),
+        );
         w.set(ball, Some(at(b.0, b.1)));
         let mut out = Commands::new();
         let t = Tick {
@@ -665,14 +749,22 @@ fn the_example_drives_at_the_ball_and_turns_to_face_it() {
         out[0].1
     };
     let close = |a: Twist, b: Twist| {
-        (a.vx - b.vx).abs() < 1e-12 && (a.vy - b.vy).abs() < 1e-12 && (a.omega - b.omega).abs() < 1e-12
+        (a.vx - b.vx).abs() < 1e-12
+            && (a.vy - b.vy).abs() < 1e-12
+            && (a.omega - b.omega).abs() < 1e-12
     };
     // 5 m away along (3, 4): top speed 1.2 m/s, turning 2 × atan2(4, 3) = 2 × 0.9273 rad/s.
     let v = twist_at(Pose::new(-3.0, -2.0, 0.0), (0.0, 2.0));
-    assert!(close(v, Twist::new(0.72, 0.96, 2.0 * 0.927_295_218_001_612_2)), "{v:?}");
+    assert!(
+        close(v, Twist::new(0.72, 0.96, 2.0 * 0.927_295_218_001_612_2)),
+        "{v:?}"
+    );
     // 0.5 m away, straight up, facing −X: 1.5 × 0.5 = 0.75 m/s, turning −π/2 × 2.
     let v = twist_at(Pose::new(0.0, 1.5, std::f64::consts::PI), (0.0, 2.0));
-    assert!(close(v, Twist::new(0.0, 0.75, -std::f64::consts::PI)), "{v:?}");
+    assert!(
+        close(v, Twist::new(0.0, 0.75, -std::f64::consts::PI)),
+        "{v:?}"
+    );
     // Within 0.15 m: stopped.
     let v = twist_at(Pose::new(0.0, 1.9, 0.0), (0.0, 2.0));
     assert_eq!(v, Twist::ZERO);

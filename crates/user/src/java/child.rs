@@ -46,7 +46,8 @@ pub fn spawn(mut cmd: Command) -> io::Result<Child> {
     // (prctl, getppid); it allocates nothing and takes no lock.
     unsafe {
         cmd.pre_exec(move || {
-            prctl::set_pdeathsig(Signal::SIGKILL).map_err(|e| io::Error::from_raw_os_error(e as i32))?;
+            prctl::set_pdeathsig(Signal::SIGKILL)
+                .map_err(|e| io::Error::from_raw_os_error(e as i32))?;
             // The parent may have died between fork and prctl: then nobody would kill us.
             if getppid() != parent {
                 return Err(io::Error::from_raw_os_error(Errno::ESRCH as i32));
@@ -100,7 +101,11 @@ impl<R: Read + AsFd> Lines<R> {
 
     /// Reads the next line into `line` (cleared first, without its newline). Waits until
     /// `deadline` if one is given, else as long as it takes.
-    pub fn read_line(&mut self, line: &mut String, deadline: Option<Instant>) -> Result<(), ReadError> {
+    pub fn read_line(
+        &mut self,
+        line: &mut String,
+        deadline: Option<Instant>,
+    ) -> Result<(), ReadError> {
         line.clear();
         // Bounded: each turn reads at least one byte, and the buffer is capped at MAX_LINE.
         loop {

@@ -80,16 +80,20 @@ pub fn start_within(
 
     let mut cmd = Command::new(&compiled.jdk.java);
     // One GC thread and no JIT tiers beyond what a small per-tick method needs to start fast.
-    cmd.args(["-XX:+UseSerialGC", "-Xshare:auto", "-Djava.awt.headless=true"])
-        .arg("-cp")
-        .arg(&compiled.classes)
-        .arg(compile::HOST_CLASS)
-        .arg(&compiled.class)
-        .arg(controlled.len().to_string())
-        .args(entities.iter().map(|e| &e.wire))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    cmd.args([
+        "-XX:+UseSerialGC",
+        "-Xshare:auto",
+        "-Djava.awt.headless=true",
+    ])
+    .arg("-cp")
+    .arg(&compiled.classes)
+    .arg(compile::HOST_CLASS)
+    .arg(&compiled.class)
+    .arg(controlled.len().to_string())
+    .args(entities.iter().map(|e| &e.wire))
+    .stdin(Stdio::piped())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
     let spawn_error = |source| JavaError::Io {
         what: format!(
             "behaviour {:?}: cannot start the JVM {}",
@@ -100,14 +104,15 @@ pub fn start_within(
     };
     let mut child = child::spawn(cmd).map_err(spawn_error)?;
     let pid = child.id();
-    let (stdin, stdout, stderr) = match (child.stdin.take(), child.stdout.take(), child.stderr.take()) {
-        (Some(i), Some(o), Some(e)) => (i, o, e),
-        _ => {
-            let _ = child.kill();
-            let _ = child.wait();
-            return Err(spawn_error(std::io::Error::other("no pipes to the JVM")));
-        }
-    };
+    let (stdin, stdout, stderr) =
+        match (child.stdin.take(), child.stdout.take(), child.stderr.take()) {
+            (Some(i), Some(o), Some(e)) => (i, o, e),
+            _ => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(spawn_error(std::io::Error::other("no pipes to the JVM")));
+            }
+        };
     let shared = Arc::new(Shared {
         child: Mutex::new(Some(child)),
         status: Mutex::new(None),
@@ -317,7 +322,9 @@ impl BehaviourLogic for JavaStrategy {
             return Err(BehaviourError::Failed(m.clone()));
         }
         if self.shared.interrupted.load(Ordering::SeqCst) {
-            return Err(self.fail("the JVM was stopped: its getSpeeds did not return in time".into()));
+            return Err(
+                self.fail("the JVM was stopped: its getSpeeds did not return in time".into())
+            );
         }
         // getSpeeds is called only when every entity it reads is known: the seed's code
         // (positions.get(id)[0]) assumes so. Until then the robots stand still.
@@ -350,9 +357,8 @@ impl BehaviourLogic for JavaStrategy {
         }
         let mut reply = std::mem::take(&mut self.reply);
         let read = self.lines.read_line(&mut reply, None);
-        let parsed = read.map(|()| {
-            protocol::reply(&reply, self.seq, &self.controlled_wire, &mut self.speeds)
-        });
+        let parsed = read
+            .map(|()| protocol::reply(&reply, self.seq, &self.controlled_wire, &mut self.speeds));
         let result = match parsed {
             Err(e) => {
                 let m = self.died(&e, &when);

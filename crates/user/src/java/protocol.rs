@@ -166,11 +166,15 @@ pub fn reply(
         .and_then(|s| s.parse().ok())
         .ok_or_else(|| garbage("the number of speeds is missing"))?;
     for _ in 0..n {
-        let id = t.next().ok_or_else(|| garbage("it has fewer speeds than it says"))?;
+        let id = t
+            .next()
+            .ok_or_else(|| garbage("it has fewer speeds than it says"))?;
         let mut v = [0.0f64; 3];
         let mut text: [&str; 3] = [""; 3];
         for (x, s) in v.iter_mut().zip(&mut text) {
-            *s = t.next().ok_or_else(|| garbage("a speed has fewer than 3 numbers"))?;
+            *s = t
+                .next()
+                .ok_or_else(|| garbage("a speed has fewer than 3 numbers"))?;
             *x = s.parse().map_err(|_| garbage("a speed is not a number"))?;
         }
         let Some(slot) = controlled.iter().position(|c| c == id) else {
@@ -223,7 +227,15 @@ mod tests {
     #[test]
     fn numbers_use_the_spelling_java_reads_back() {
         let mut s = String::new();
-        for x in [0.1, -0.0, 1e-300, 1e21, f64::NAN, f64::INFINITY, -f64::INFINITY] {
+        for x in [
+            0.1,
+            -0.0,
+            1e-300,
+            1e21,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ] {
             number(x, &mut s);
             s.push(' ');
         }
@@ -237,7 +249,11 @@ mod tests {
     fn a_tick_line_lists_each_entity_once() {
         let mut s = String::from("left over");
         let e = [
-            ("r%201", Pose::new(1.0, 2.0, 0.5), Twist::new(0.25, 0.0, -1.0)),
+            (
+                "r%201",
+                Pose::new(1.0, 2.0, 0.5),
+                Twist::new(0.25, 0.0, -1.0),
+            ),
             ("ball", Pose::new(-3.0, 0.0, 0.0), Twist::ZERO),
         ];
         tick_line(7, e.into_iter(), &mut s);
@@ -264,7 +280,9 @@ mod tests {
         let mut r = |line| reply(line, 5, &ids, &mut v);
         assert_eq!(
             r("E 5 java.lang.ArithmeticException:%20/%20by%20zero"),
-            Err(ReplyError::Threw("java.lang.ArithmeticException: / by zero".into()))
+            Err(ReplyError::Threw(
+                "java.lang.ArithmeticException: / by zero".into()
+            ))
         );
         assert_eq!(
             r("S 5 1 z 0.0 0.0 0.0"),
@@ -287,7 +305,10 @@ mod tests {
             "it is not the reply to this tick (wrong sequence number)"
         );
         assert_eq!(why("S 5"), "the number of speeds is missing");
-        assert_eq!(why("S 5 2 a 0.0 0.0 0.0"), "it has fewer speeds than it says");
+        assert_eq!(
+            why("S 5 2 a 0.0 0.0 0.0"),
+            "it has fewer speeds than it says"
+        );
         assert_eq!(why("S 5 1 a 0.0 0.0"), "a speed has fewer than 3 numbers");
         assert_eq!(why("S 5 1 a 0.0 x 0.0"), "a speed is not a number");
         assert_eq!(why("S 5 0 a"), "it has more speeds than it says");
