@@ -328,14 +328,10 @@ impl BehaviourLogic for JavaStrategy {
         }
         // getSpeeds is called only when every entity it reads is known: the seed's code
         // (positions.get(id)[0]) assumes so. Until then the robots stand still.
-        let missing: Vec<&str> = self
-            .entities
-            .iter()
-            .filter(|e| tick.world.get(e.handle).is_none())
-            .map(|e| e.id.as_str())
-            .collect();
-        if !missing.is_empty() {
-            self.waiting = Some(text::list(missing.iter().map(|m| format!("`{m}`")), 4));
+        let unseen = |e: &&Ent| tick.world.get(e.handle).is_none();
+        if self.entities.iter().any(|e| unseen(&e)) {
+            let missing = self.entities.iter().filter(unseen);
+            self.waiting = Some(text::list(missing.map(|e| format!("`{}`", e.id)), 4));
             out.extend(tick.controlled.iter().map(|&r| (r, Twist::ZERO)));
             return Ok(());
         }
@@ -350,9 +346,10 @@ impl BehaviourLogic for JavaStrategy {
             }),
             &mut self.line,
         );
-        let when = format!("during getSpeeds (tick {})", self.seq);
+        // Formatted only on a failure: nothing is allocated on the way of a good tick.
+        let when = |seq| format!("during getSpeeds (tick {seq})");
         if self.stdin.write_all(self.line.as_bytes()).is_err() {
-            let m = self.died(&ReadError::Closed, &when);
+            let m = self.died(&ReadError::Closed, &when(self.seq));
             return Err(self.fail(m));
         }
         let mut reply = std::mem::take(&mut self.reply);
@@ -361,7 +358,7 @@ impl BehaviourLogic for JavaStrategy {
             .map(|()| protocol::reply(&reply, self.seq, &self.controlled_wire, &mut self.speeds));
         let result = match parsed {
             Err(e) => {
-                let m = self.died(&e, &when);
+                let m = self.died(&e, &when(self.seq));
                 Err(self.fail(m))
             }
             Ok(Err(e)) => {
