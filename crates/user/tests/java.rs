@@ -769,3 +769,70 @@ fn the_example_drives_at_the_ball_and_turns_to_face_it() {
     let v = twist_at(Pose::new(0.0, 1.9, 0.0), (0.0, 2.0));
     assert_eq!(v, Twist::ZERO);
 }
+
+#[test]
+fn a_line_too_long_or_not_utf8_fails_the_tick() {
+    let raw = "    java.io.FileOutputStream raw = new java.io.FileOutputStream(java.io.FileDescriptor.out);\n\
+               \x20   try {{ {write} }} catch (java.io.IOException e) {{ throw new RuntimeException(e); }}\n\
+               \x20   return new HashMap<>();";
+    // 2 MiB without a newline, then one.
+    let long = raw.replace(
+        "{write}",
+        "byte[] b = new byte[2 << 20]; java.util.Arrays.fill(b, (byte) 'x'); raw.write(b); raw.write('\\n');",
+    );
+    let (out, _) = first_tick_with("long", &long.replace("{{", "{").replace("}}", "}"));
+    assert_eq!(
+        out,
+        Err(
+            "behaviour \"s\" (Odd): the JVM wrote a line longer than 1048576 bytes during \
+             getSpeeds (tick 1)"
+                .into()
+        )
+    );
+    let bad = raw.replace(
+        "{write}",
+        "raw.write(new byte[] {(byte) 0xff, (byte) '\\n'});",
+    );
+    let (out, _) = first_tick_with("utf8", &bad.replace("{{", "{").replace("}}", "}"));
+    assert_eq!(
+        out,
+        Err(
+            "behaviour \"s\" (Odd): the JVM wrote a line that is not UTF-8 during getSpeeds \
+             (tick 1)"
+                .into()
+        )
+    );
+}
+
+#[test]
+fn a_missing_java_launcher_or_an_unwritable_cache_is_an_error() {
+    let dir = scratch("io");
+    let app = application(&dir, "Chase", CHASE, 1);
+    let jdk = Jdk::find().unwrap();
+    let file = dir.join("Chase.java");
+    let mut compiled = compile_with(&jdk, &file, &dir.join("cache")).unwrap();
+    compiled.jdk.java = dir.join("no-such-java");
+    let e = start(&compiled, behaviour(&app), &app)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.starts_with(&format!(
+            "behaviour \"s\": cannot start the JVM {}: ",
+            dir.join("no-such-java").display()
+        )),
+        "{e}"
+    );
+
+    // A cache "directory" under a plain file.
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, "").unwrap();
+    let e = compile_with(&jdk, &file, &blocker.join("cache")).unwrap_err();
+    assert!(
+        e.to_string().starts_with(&format!(
+            "cannot create the cache directory {}: ",
+            blocker.join("cache").display()
+        )),
+        "{e}"
+    );
+}

@@ -94,6 +94,9 @@ public final class EasyRobotsHost {
             out.write(reply.append('\n').toString());
             out.flush();
         }
+        // Stdin closed: the runtime is done with us. Threads the user started must not keep
+        // the JVM alive.
+        System.exit(0);
     }
 
     /** The reply to a tick: `S seq n (id vx vy omega)*`, or an `E` line for a bad result. */
