@@ -12,8 +12,8 @@ use std::time::Instant;
 
 use nix::errno::Errno;
 use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
-use nix::sys::prctl;
-use nix::sys::signal::Signal;
+#[cfg(target_os = "linux")]
+use nix::sys::{prctl, signal::Signal};
 use nix::unistd::{getppid, Pid};
 
 use super::protocol::MAX_LINE;
@@ -46,6 +46,8 @@ pub fn spawn(mut cmd: Command) -> io::Result<Child> {
     // (prctl, getppid); it allocates nothing and takes no lock.
     unsafe {
         cmd.pre_exec(move || {
+            // Linux only; elsewhere the child still exits when its stdin closes.
+            #[cfg(target_os = "linux")]
             prctl::set_pdeathsig(Signal::SIGKILL)
                 .map_err(|e| io::Error::from_raw_os_error(e as i32))?;
             // The parent may have died between fork and prctl: then nobody would kill us.
