@@ -79,7 +79,7 @@ pub fn start_within(
     }
 
     let mut cmd = Command::new(&compiled.jdk.java);
-    // One GC thread and no JIT tiers beyond what a small per-tick method needs to start fast.
+    // The serial collector: one GC thread and the quickest start; a behaviour allocates little.
     cmd.args([
         "-XX:+UseSerialGC",
         "-Xshare:auto",
