@@ -170,6 +170,9 @@ fn behaviour_kind(b: &Behaviour) -> String {
         BehaviourKind::Java { file } => {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
+        BehaviourKind::Script { file, .. } => {
+            format!("ScriptStrategy, {}", short(&file.display().to_string()))
+        }
     }
 }
 

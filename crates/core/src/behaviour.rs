@@ -145,6 +145,12 @@ pub fn build(spec: &Behaviour) -> Result<Box<dyn BehaviourLogic>, Unsupported> {
                 kind: "JavaStrategy",
             })
         }
+        BehaviourKind::Script { .. } => {
+            return Err(Unsupported {
+                id: spec.id.clone(),
+                kind: "ScriptStrategy",
+            })
+        }
     })
 }
 

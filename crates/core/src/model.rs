@@ -807,7 +807,7 @@ impl Behaviour {
                 .iter()
                 .filter_map(Dot::entity)
                 .for_each(&mut push),
-            BehaviourKind::Hold | BehaviourKind::Java { .. } => {}
+            BehaviourKind::Hold | BehaviourKind::Java { .. } | BehaviourKind::Script { .. } => {}
         }
         out
     }
@@ -826,6 +826,15 @@ pub enum BehaviourKind {
     Java {
         /// The source file, resolved relative to the application file.
         file: PathBuf,
+    },
+    /// `ScriptStrategy`: a sandboxed script (crates/user), with its per-tick limits.
+    Script {
+        /// The script, resolved relative to the application file.
+        file: PathBuf,
+        /// `budget`: the most operations one tick may run; `None` for the engine's default.
+        budget: Option<u64>,
+        /// `memory`: the script's memory cap in bytes; `None` for the engine's default.
+        memory_bytes: Option<u64>,
     },
 }
 

@@ -6,3 +6,5 @@
 //!   that speaks a line protocol (docs/protocols.md).
 //! - `script`: `ScriptStrategy`, an embedded, sandboxed scripting language.
 #![deny(missing_docs)]
+
+pub mod script;

@@ -35,6 +35,11 @@ pub(crate) enum BehaviourDeclKind {
     Java {
         file: PathBuf,
     },
+    Script {
+        file: PathBuf,
+        budget: Option<u64>,
+        memory_bytes: Option<u64>,
+    },
 }
 
 /// A field before linking.
@@ -377,7 +382,68 @@ pub(super) fn waypoints(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
 }
 
 pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
-    let kind = r.text(cx, "filePath").and_then(|v| {
+    let kind = source_file(r, cx);
+    common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
+}
+
+/// Most operations a `ScriptStrategy`'s `budget` may allow per tick.
+const MAX_BUDGET: u64 = 1_000_000_000;
+/// Most megabytes a `ScriptStrategy`'s `memory` may allow.
+const MAX_MEMORY_MB: u64 = 4096;
+
+pub(super) fn script(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
+    let file = source_file(r, cx);
+    let budget = whole(
+        r,
+        cx,
+        "budget",
+        MAX_BUDGET,
+        "operations per tick, such as `1000000`",
+    );
+    let memory = whole(r, cx, "memory", MAX_MEMORY_MB, "megabytes, such as `16`");
+    let kind = (|| {
+        Some(BehaviourDeclKind::Script {
+            file: file?,
+            budget: budget?,
+            memory_bytes: memory?.map(|mb| mb << 20),
+        })
+    })();
+    common(r, cx, kind)
+}
+
+/// An optional whole number in 1..=`max`: `Some(None)` when absent, `None` when invalid.
+fn whole(
+    r: &mut Reader,
+    cx: &mut Cx,
+    name: &'static str,
+    max: u64,
+    example: &str,
+) -> Option<Option<u64>> {
+    let Some(v) = r.text_opt(name) else {
+        return Some(None);
+    };
+    match v.value.trim().parse::<u64>() {
+        Ok(n) if (1..=max).contains(&n) => Some(Some(n)),
+        parsed => {
+            let label = match parsed {
+                Ok(0) => "must be at least 1".to_owned(),
+                Ok(_) => format!("must be at most {max}"),
+                Err(_) => "not a whole number".to_owned(),
+            };
+            cx.error(
+                v.span.clone(),
+                format!("invalid `{name}`: `{}`", v.value.trim()),
+                label,
+            )
+            .help = Some(format!("`{name}` is a whole number of {example}"));
+            None
+        }
+    }
+}
+
+/// `filePath`, resolved against the application file's directory when it is known.
+fn source_file(r: &mut Reader, cx: &mut Cx) -> Option<PathBuf> {
+    r.text(cx, "filePath").and_then(|v| {
         let given = PathBuf::from(v.value.trim());
         let Some(base) = cx.base_dir else {
             return Some(given);
@@ -399,8 +465,7 @@ pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
             );
             None
         }
-    });
-    common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
+    })
 }
 
 impl Linker<'_, '_> {
@@ -427,6 +492,15 @@ impl Linker<'_, '_> {
         let kind = match b.kind {
             BehaviourDeclKind::Hold => Some(BehaviourKind::Hold),
             BehaviourDeclKind::Java { file } => Some(BehaviourKind::Java { file }),
+            BehaviourDeclKind::Script {
+                file,
+                budget,
+                memory_bytes,
+            } => Some(BehaviourKind::Script {
+                file,
+                budget,
+                memory_bytes,
+            }),
             BehaviourDeclKind::Fields(fields) => {
                 let mut out = Vec::new();
                 let mut all = true;

@@ -181,6 +181,12 @@ pub(crate) static KINDS: &[Kind] = &[
         Some(Class::Behaviour),
         behaviour::java,
     ),
+    kind(
+        "strategy",
+        Some("ScriptStrategy"),
+        Some(Class::Behaviour),
+        behaviour::script,
+    ),
     kind("simulation", None, None, simulation::simulation),
 ];
 

@@ -7,6 +7,7 @@ mod kalman;
 mod proptests;
 mod render;
 mod rules;
+mod script;
 mod seed;
 mod simulation;
 mod tick;
