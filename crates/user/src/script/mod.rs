@@ -93,14 +93,14 @@ pub enum ScriptError {
     },
 }
 
-/// A sandbox stop, raised from the instruction hook.
+/// A sandbox stop, raised from the instruction hook. What stopped it is read from the
+/// script's flags, not from this value: a script's error handler can replace the error.
 #[derive(Debug, thiserror::Error)]
-enum Halt {
-    #[error("budget")]
-    Budget { line: Option<usize> },
-    #[error("interrupted")]
-    Interrupted,
-}
+#[error("stopped by the sandbox")]
+struct Halt;
+
+/// Entities a script names, each with its id, in declared order.
+pub type Ids = Vec<(EntityHandle, String)>;
 
 /// The per-tick limits of one script.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,7 +140,7 @@ pub fn build(spec: &Behaviour, app: &Application) -> Result<Box<dyn BehaviourLog
         budget: budget.unwrap_or(DEFAULT_BUDGET),
         memory_bytes: memory_bytes.unwrap_or(DEFAULT_MEMORY_BYTES),
     };
-    let ids = |hs: &[EntityHandle]| -> Vec<(EntityHandle, String)> {
+    let ids = |hs: &[EntityHandle]| -> Ids {
         hs.iter()
             .map(|&h| (h, app.entities.get(h).id.clone()))
             .collect()
@@ -163,11 +163,12 @@ pub struct Script {
     chunk: String,
     /// Where `speeds` is defined, for errors about what it returned.
     speeds_line: Option<usize>,
-    controlled: Vec<(EntityHandle, String)>,
-    referenced: Vec<(EntityHandle, String)>,
+    controlled: Ids,
+    referenced: Ids,
     limits: Limits,
     ops: Arc<AtomicU64>,
     halted: Arc<AtomicBool>,
+    halt_line: Arc<AtomicU64>,
     interrupted: Arc<AtomicBool>,
     printed: Arc<Mutex<Option<String>>>,
     waiting: Option<String>,
@@ -185,8 +186,8 @@ impl Script {
     pub fn new(
         file: &Path,
         source: &[u8],
-        controlled: Vec<(EntityHandle, String)>,
-        referenced: Vec<(EntityHandle, String)>,
+        controlled: Ids,
+        referenced: Ids,
         limits: Limits,
     ) -> Result<Script, ScriptError> {
         let file = file.to_path_buf();
@@ -247,35 +248,28 @@ impl Script {
         // The memory cap counts from here: the helpers are ours, not the script's.
         lua.set_memory_limit(usize::try_from(limits.memory_bytes).unwrap_or(usize::MAX))
             .map_err(engine)?;
-        let (o, hl, i, budget) = (
+        let halt_line = Arc::new(AtomicU64::new(0));
+        let (o, hl, i, at) = (
             ops.clone(),
             halted.clone(),
             interrupted.clone(),
-            limits.budget,
+            halt_line.clone(),
         );
-        let own = format!("{chunk}");
+        let (own, budget) = (chunk.clone(), limits.budget);
         lua.set_hook(
             HookTriggers::new().every_nth_instruction(STEP),
             move |_, debug| {
-                let halt = if i.load(Ordering::Relaxed) {
-                    Some(Halt::Interrupted)
-                } else if o.fetch_add(u64::from(STEP), Ordering::Relaxed) + u64::from(STEP) > budget
-                {
-                    let src = debug.source();
-                    let ours = src.short_src.as_deref() == Some(own.as_str());
-                    Some(Halt::Budget {
-                        line: debug.current_line().filter(|_| ours),
-                    })
-                } else {
-                    None
-                };
-                match halt {
-                    Some(h) => {
-                        hl.store(true, Ordering::Relaxed);
-                        Err(mlua::Error::external(h))
-                    }
-                    None => Ok(VmState::Continue),
+                let spent = o.fetch_add(u64::from(STEP), Ordering::Relaxed) + u64::from(STEP);
+                if !i.load(Ordering::Relaxed) && spent <= budget {
+                    return Ok(VmState::Continue);
                 }
+                // The first stop's line: where the loop was, in the user's file (0 if not).
+                if !hl.swap(true, Ordering::Relaxed) {
+                    let ours = debug.source().short_src.as_deref() == Some(own.as_str());
+                    let line = debug.current_line().filter(|_| ours).unwrap_or(0);
+                    at.store(line as u64, Ordering::Relaxed);
+                }
+                Err(mlua::Error::external(Halt))
             },
         )
         .map_err(engine)?;
@@ -291,6 +285,7 @@ impl Script {
             limits,
             ops,
             halted,
+            halt_line,
             interrupted,
             printed,
             waiting: None,
@@ -362,18 +357,18 @@ impl Script {
 
     /// The line and the user's words for an error out of the engine.
     fn describe(&self, e: &mlua::Error) -> (Option<usize>, String) {
-        match halt_of(e) {
-            Some(Halt::Budget { line }) => {
-                return (
-                    *line,
-                    format!(
-                        "the script ran past its budget of {} operations in one tick (an endless loop?); raise `budget` if it needs more",
-                        self.limits.budget
-                    ),
-                )
-            }
-            Some(Halt::Interrupted) => return (None, "the script was interrupted".into()),
-            None => {}
+        if self.interrupted.load(Ordering::Relaxed) {
+            return (None, "the script was interrupted".into());
+        }
+        if self.halted.load(Ordering::Relaxed) {
+            let line = self.halt_line.load(Ordering::Relaxed);
+            return (
+                usize::try_from(line).ok().filter(|&l| l > 0),
+                format!(
+                    "the script ran past its budget of {} operations in one tick (an endless loop?); raise `budget` if it needs more",
+                    self.limits.budget
+                ),
+            );
         }
         match root(e) {
             mlua::Error::MemoryError(_) => (
@@ -412,7 +407,7 @@ impl Script {
             )
         };
         let Value::Table(t) = v else {
-            return Err(bad(format!("a {}", v.type_name())));
+            return Err(bad(a(v.type_name())));
         };
         let n = t.raw_len();
         if !(2..=3).contains(&n) {
@@ -477,8 +472,8 @@ impl Script {
             return Err(self.fail(
                 self.speeds_line,
                 format!(
-                    "`speeds` returned a {}, not a table {{[id] = {{vx, vy, omega}}}}",
-                    result.type_name()
+                    "`speeds` returned {}, not a table {{[id] = {{vx, vy, omega}}}}",
+                    a(result.type_name())
                 ),
             ));
         };
@@ -498,8 +493,8 @@ impl Script {
                     }
                 }
                 other => Some(format!(
-                    "`speeds` returned a {} key; keys are robot ids (strings)",
-                    other.type_name()
+                    "`speeds` returned {} key; keys are robot ids (strings)",
+                    a(other.type_name())
                 )),
             };
             if let Some(m) = known {
@@ -547,17 +542,6 @@ impl BehaviourLogic for Script {
     }
 }
 
-/// The sandbox stop behind an error, if it is one.
-fn halt_of(e: &mlua::Error) -> Option<&Halt> {
-    match e {
-        mlua::Error::ExternalError(x) => x.downcast_ref::<Halt>(),
-        mlua::Error::CallbackError { cause, .. } | mlua::Error::WithContext { cause, .. } => {
-            halt_of(cause)
-        }
-        _ => None,
-    }
-}
-
 /// The innermost error, under callback and context wrappers.
 fn root(e: &mlua::Error) -> &mlua::Error {
     match e {
@@ -565,6 +549,15 @@ fn root(e: &mlua::Error) -> &mlua::Error {
             root(cause)
         }
         e => e,
+    }
+}
+
+/// "a number", "an integer".
+fn a(noun: &str) -> String {
+    if noun.starts_with(['a', 'e', 'i', 'o', 'u']) {
+        format!("an {noun}")
+    } else {
+        format!("a {noun}")
     }
 }
 
