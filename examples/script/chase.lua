@@ -6,7 +6,7 @@ local SPEED = 1.2 -- m/s towards the ball
 local SLOW = 0.5  -- m: slow down this close to the ball...
 local STOP = 0.15 -- m: ...and stop this far from its centre
 local RANGE = 0.5 -- m: a cone pushes within this distance
-local PUSH = 2.0  -- m/s of push per metre inside the range
+local PUSH = 4.0  -- m/s of push per metre inside the range
 
 function speeds(positions, speeds)
   local ball = positions[referenced[1]]

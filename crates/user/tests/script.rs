@@ -106,11 +106,11 @@ fn the_example_follows_its_fields_as_computed_by_hand() {
     let mut s = Script::new(&path, &source, c, r, Limits::default()).unwrap();
     let out = tick(&mut s, &full_world()).unwrap();
     // r1: 5 m from the ball along (0.6, 0.8), far past SLOW: 1.2 m/s → (0.72, 0.96).
-    // cone1 0.3 m to its right pushes it along −x by 2·(0.5 − 0.3) = 0.4;
-    // cone2 0.4 m below pushes it along +y by 2·(0.5 − 0.4) = 0.2.
+    // cone1 0.3 m to its right pushes it along −x by 4·(0.5 − 0.3) = 0.8;
+    // cone2 0.4 m below pushes it along +y by 4·(0.5 − 0.4) = 0.4.
     // r2: 4 m below the ball, 3 m from cone1 and √(9 + 0.16) from cone2: (0, 1.2).
     let want = [
-        (h(R1), Twist::new(0.72 - 0.4, 0.96 + 0.2, 0.0)),
+        (h(R1), Twist::new(0.72 - 0.8, 0.96 + 0.4, 0.0)),
         (h(R2), Twist::new(0.0, 1.2, 0.0)),
     ];
     assert_eq!(out.len(), 2, "{out:?}");
@@ -128,6 +128,58 @@ fn the_example_follows_its_fields_as_computed_by_hand() {
     ]);
     let out = tick(&mut s, &near).unwrap();
     assert!(close(out[1].1, Twist::new(0.0, -0.6, 0.0)), "{out:?}");
+}
+
+#[test]
+fn the_example_application_reaches_the_ball_around_the_cones_in_an_ideal_world() {
+    let loaded = easyrobots_config::load(&example("chase.xml")).unwrap();
+    let app = &loaded.app;
+    let spec = app
+        .behaviours
+        .get(app.behaviours.find("chaseBall").unwrap());
+    let mut logic = build(spec, app).unwrap();
+    let sim = app.simulation.as_ref().unwrap();
+    let start = |id: &str| {
+        let e = app.entities.find(id).unwrap();
+        let p = sim.places.iter().find(|p| p.entity == e).unwrap();
+        (e, p.pose.unwrap())
+    };
+    let (robot, mut pose) = start("striker");
+    let fixed = [start("ball"), start("cone1"), start("cone2")];
+    let (dt, mut closest_cone) = (0.016, f64::INFINITY);
+    // 10 s of ticks, the robot moving exactly as commanded.
+    for _ in 0..625 {
+        let mut w = Snapshot::new(Duration::ZERO, app.entities.len());
+        for (e, p) in fixed.iter().chain([&(robot, pose)]) {
+            let o = Observation {
+                pose: *p,
+                twist: Twist::ZERO,
+                measured_at: Duration::ZERO,
+            };
+            w.set(*e, Some(o));
+        }
+        let mut out = Commands::new();
+        let t = Tick {
+            world: &w,
+            period: Duration::from_millis(16),
+            controlled: &spec.controlled,
+        };
+        logic.tick(&t, &mut out).unwrap();
+        let v = out[0].1;
+        pose = Pose::new(pose.x + v.vx * dt, pose.y + v.vy * dt, pose.theta);
+        for (_, c) in &fixed[1..] {
+            closest_cone = closest_cone.min((pose.x - c.x).hypot(pose.y - c.y));
+        }
+    }
+    let ball = fixed[0].1;
+    let gap = (pose.x - ball.x).hypot(pose.y - ball.y);
+    // Stopped 0.15 m from the ball's centre (within a step), never touching a cone: a robot
+    // (0.09 m) and a cone (0.1 m) touch at 0.19 m.
+    assert!((gap - 0.15).abs() < 0.01, "ended {gap} m from the ball");
+    assert!(
+        closest_cone > 0.19,
+        "came within {closest_cone} m of a cone"
+    );
 }
 
 #[test]
