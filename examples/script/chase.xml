@@ -21,7 +21,7 @@
     <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
   </entity>
 
-  <!-- budget: VM instructions per tick (this script needs about a hundred); memory: MB. -->
+  <!-- budget: Lua instructions per tick (this script needs about 500); memory: MB. -->
   <strategy xsi:type="ScriptStrategy" id="chaseBall" filePath="chase.lua" period="16ms"
             budget="100000" memory="4">
     <controlledRobot>striker</controlledRobot>
