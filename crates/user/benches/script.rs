@@ -73,8 +73,9 @@ fn fields() -> PotentialFields {
 fn bench(c: &mut Criterion) {
     for robots in [1, 12] {
         let w = world(robots);
-        let controlled: Vec<EntityHandle> =
-            (0..robots).map(|r| EntityHandle::from_index(3 + r)).collect();
+        let controlled: Vec<EntityHandle> = (0..robots)
+            .map(|r| EntityHandle::from_index(3 + r))
+            .collect();
         let tick = Tick {
             world: &w,
             period: Duration::from_millis(16),
@@ -95,7 +96,9 @@ fn bench(c: &mut Criterion) {
             });
         }
     }
-    c.bench_function("build the example script", |b| b.iter(|| black_box(script(1))));
+    c.bench_function("build the example script", |b| {
+        b.iter(|| black_box(script(1)))
+    });
 }
 
 criterion_group!(benches, bench);

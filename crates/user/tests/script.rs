@@ -296,6 +296,17 @@ fn a_syntax_error_names_the_file_and_line() {
 }
 
 #[test]
+fn a_long_file_name_still_gets_its_line() {
+    let name = format!("/apps/{}.lua", "a_very_long_behaviour_name".repeat(3));
+    let (c, r) = ids();
+    let e = Script::new(Path::new(&name), b"x = = 1\n", c, r, Limits::default()).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!("{name}:1: syntax error: unexpected symbol near '='")
+    );
+}
+
+#[test]
 fn top_level_code_errors_and_a_missing_speeds_are_reported_at_build() {
     let e = script_with("local t = nil\nlocal x = t.field\n", Limits::default()).unwrap_err();
     assert_eq!(
@@ -331,6 +342,13 @@ fn runtime_errors_in_a_tick_name_the_file_and_line() {
     );
     let mut s = script("function speeds()\n  error('no ball in sight')\nend\n");
     assert_eq!(tick_err(&mut s), "/apps/test.lua:2: no ball in sight");
+    // Endless recursion: Lua's stack grows until it fills the memory cap.
+    let mut s =
+        script("local function f() return 1 + f() end\nfunction speeds()\n  return f()\nend\n");
+    assert_eq!(
+        tick_err(&mut s),
+        "/apps/test.lua: the script went over its memory cap of 16 MB (`memory`)"
+    );
 }
 
 #[test]

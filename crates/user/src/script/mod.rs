@@ -191,9 +191,11 @@ impl Script {
         limits: Limits,
     ) -> Result<Script, ScriptError> {
         let file = file.to_path_buf();
+        // Lua shortens chunk names past 59 bytes, and then its "name:line:" would not match.
         let chunk = file
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
+            .filter(|n| n.len() <= 50)
             .unwrap_or_else(|| "script".into());
         let engine = |e: mlua::Error| ScriptError::Load {
             file: file.clone(),
@@ -229,11 +231,11 @@ impl Script {
             .map_err(engine)?;
         globals.set("print", f).map_err(engine)?;
         lua.load(PRELUDE)
-            .set_name("=prelude")
+            .set_name("=(helpers)")
             .exec()
             .map_err(engine)?;
         lua.load(GUARDS)
-            .set_name("=guards")
+            .set_name("=(sandbox)")
             .exec()
             .map_err(engine)?;
         let seq = |items: &[(EntityHandle, String)]| {
