@@ -831,7 +831,7 @@ pub enum BehaviourKind {
     Script {
         /// The script, resolved relative to the application file.
         file: PathBuf,
-        /// `budget`: the most operations one tick may run; `None` for the engine's default.
+        /// `budget`: the most Lua instructions one tick may run; `None` for the engine's default.
         budget: Option<u64>,
         /// `memory`: the script's memory cap in bytes; `None` for the engine's default.
         memory_bytes: Option<u64>,

@@ -435,7 +435,7 @@ fn small(budget: u64) -> Limits {
 
 #[test]
 fn an_endless_loop_runs_out_of_budget() {
-    let budget_msg = "the script ran past its budget of 10000 operations in one tick (an endless loop?); raise `budget` if it needs more";
+    let budget_msg = "the script ran past its budget of 10000 instructions in one tick (an endless loop?); raise `budget` if it needs more";
     let mut s = script_with(
         "function speeds()\n  while true do end\nend\n",
         small(10_000),
@@ -563,7 +563,7 @@ fn build_reads_the_file_and_the_limits_of_the_application() {
     let a = App::new("build", "function speeds()\n  while true do end\nend\n");
     let mut s = build(a.spec(), &a.app).unwrap();
     // budget="20000" from the file.
-    assert!(tick_err(s.as_mut()).contains("budget of 20000 operations"));
+    assert!(tick_err(s.as_mut()).contains("budget of 20000 instructions"));
     std::fs::remove_file(a.file()).unwrap();
     let e = build(a.spec(), &a.app).err().expect("the file is gone");
     assert!(

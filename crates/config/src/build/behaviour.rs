@@ -386,7 +386,7 @@ pub(super) fn java(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
     common(r, cx, kind.map(|file| BehaviourDeclKind::Java { file }))
 }
 
-/// Most operations a `ScriptStrategy`'s `budget` may allow per tick.
+/// Most Lua instructions a `ScriptStrategy`'s `budget` may allow per tick.
 const MAX_BUDGET: u64 = 1_000_000_000;
 /// Most megabytes a `ScriptStrategy`'s `memory` may allow.
 const MAX_MEMORY_MB: u64 = 4096;
@@ -398,7 +398,7 @@ pub(super) fn script(r: &mut Reader, cx: &mut Cx) -> Option<Decl> {
         cx,
         "budget",
         MAX_BUDGET,
-        "operations per tick, such as `1000000`",
+        "Lua instructions per tick, such as `1000000`",
     );
     let memory = whole(r, cx, "memory", MAX_MEMORY_MB, "megabytes, such as `16`");
     let kind = (|| {

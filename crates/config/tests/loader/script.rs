@@ -76,7 +76,7 @@ fn script_strategy_refuses_bad_limits_and_a_missing_file_path() {
             (
                 "invalid `budget`: `0`",
                 "must be at least 1",
-                Some("`budget` is a whole number of operations per tick, such as `1000000`")
+                Some("`budget` is a whole number of Lua instructions per tick, such as `1000000`")
             ),
             (
                 "invalid `memory`: `lots`",

@@ -21,7 +21,7 @@ use easyrobots_core::model::{Application, Behaviour, BehaviourKind, EntityHandle
 use easyrobots_core::text::{did_you_mean, list, plural};
 use mlua::{ChunkMode, Function, HookTriggers, Lua, LuaOptions, StdLib, Table, Value, VmState};
 
-/// Operations (Lua VM instructions) one tick may run when `budget` is not given: a few
+/// Lua VM instructions one tick may run when `budget` is not given: a few
 /// milliseconds of work, far more than a field-following behaviour for 12 robots needs.
 pub const DEFAULT_BUDGET: u64 = 1_000_000;
 
@@ -367,7 +367,7 @@ impl Script {
             return (
                 usize::try_from(line).ok().filter(|&l| l > 0),
                 format!(
-                    "the script ran past its budget of {} operations in one tick (an endless loop?); raise `budget` if it needs more",
+                    "the script ran past its budget of {} instructions in one tick (an endless loop?); raise `budget` if it needs more",
                     self.limits.budget
                 ),
             );
