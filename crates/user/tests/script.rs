@@ -618,3 +618,20 @@ fn hot_reload_a_broken_edit_keeps_the_old_version_and_a_fixed_one_swaps_in() {
         vec![(h(R2), Twist::new(0.0, 2.0, 0.0))]
     );
 }
+
+#[test]
+fn the_guide_shows_the_example_as_it_is() {
+    let guide = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/user-code.md"),
+    )
+    .unwrap();
+    let shown = guide
+        .split("```lua\n")
+        .nth(1)
+        .and_then(|rest| rest.split("```").next())
+        .expect("a Lua block in docs/user-code.md");
+    let file = std::fs::read_to_string(example("chase.lua")).unwrap();
+    // The guide leaves out the file's opening comment.
+    let code = &file[file.find("local SPEED").unwrap()..];
+    assert_eq!(shown, code);
+}
