@@ -16,7 +16,7 @@ use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
-use easyrobots_runtime::registry::{Registry, Timing};
+use easyrobots_runtime::registry::{Placement, Registry, Timing};
 use easyrobots_runtime::RuntimeError;
 use easyrobots_sim::Session;
 use serde_json::Value;
@@ -425,9 +425,23 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
     }
 }
 
-/// The behaviour kinds this program runs: the built-in ones and the user-code kinds.
+/// The behaviour kinds this program runs: the built-in ones, and Java and scripts, which run
+/// off the control thread ([`Placement::Offloaded`]).
 fn registry() -> Registry {
-    Registry::builtin()
+    let mut r = Registry::builtin();
+    r.register(
+        "JavaStrategy",
+        Placement::Offloaded,
+        Arc::new(|spec, app| easyrobots_user::java::build(spec, app).map_err(|e| e.to_string())),
+    );
+    r.register(
+        "ScriptStrategy",
+        Placement::Offloaded,
+        Arc::new(|spec, app| {
+            easyrobots_user::script::build(spec, app).map_err(|e| e.to_string())
+        }),
+    );
+    r
 }
 
 /// Refuses `--activate` ids the application does not have, before anything runs.

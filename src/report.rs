@@ -171,6 +171,9 @@ fn behaviour_kind(b: &Behaviour) -> String {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
         BehaviourKind::Native { name } => format!("RustStrategy {:?}", short(name)),
+        BehaviourKind::Script { file, .. } => {
+            format!("ScriptStrategy, {}", short(&file.display().to_string()))
+        }
     }
 }
 

@@ -23,8 +23,8 @@ use easyrobots_core::text;
 use easyrobots_io::actuate::{ControllerThread, Route, Router, Slots};
 use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
-use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, SourceCounts};
-use easyrobots_runtime::registry::Timing;
+use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
+use easyrobots_runtime::registry::{Registry, Timing};
 use easyrobots_runtime::{BehaviourState, Runtime};
 
 use crate::{create_parent, load, start_behaviours, Failure};
@@ -228,22 +228,25 @@ fn status_thread(inbox: Inbox, done: Arc<AtomicBool>) -> std::thread::JoinHandle
 const WATCH_EVERY: Duration = Duration::from_millis(250);
 
 /// Hot reload: polls the source file of every behaviour that has one (Java, scripts) and, when
-/// one changes, asks the driver to rebuild that behaviour ([`Command::Reload`]), saying on
-/// stderr what came of it. Polling a few files' modification times costs nothing and needs no
-/// platform watcher.
+/// one changes, builds the new version here, off the control thread (compiling Java takes a
+/// second), and hands it to the driver to swap in ([`Command::Reload`]), saying on stderr what
+/// came of it. A version that does not build is reported and the running one goes on. Polling
+/// a few files' modification times costs nothing and needs no platform watcher.
 fn watcher(
-    app: &Application,
+    app: &Arc<Application>,
+    registry: Arc<Registry>,
     inbox: Inbox,
     done: Arc<AtomicBool>,
 ) -> Option<std::thread::JoinHandle<()>> {
-    let files: Vec<(String, std::path::PathBuf)> = app
+    let files: Vec<(easyrobots_core::model::BehaviourHandle, std::path::PathBuf)> = app
         .behaviours
         .iter()
-        .filter_map(|(_, b)| Some((b.id.clone(), b.kind.source_file()?.to_path_buf())))
+        .filter_map(|(h, b)| Some((h, b.kind.source_file()?.to_path_buf())))
         .collect();
     if files.is_empty() {
         return None;
     }
+    let app = app.clone();
     let stamp = |p: &Path| {
         std::fs::metadata(p)
             .ok()
@@ -253,27 +256,34 @@ fn watcher(
         let mut seen: Vec<_> = files.iter().map(|(_, p)| stamp(p)).collect();
         while !done.load(Ordering::Relaxed) {
             std::thread::sleep(WATCH_EVERY);
-            for ((id, path), last) in files.iter().zip(seen.iter_mut()) {
+            for ((h, path), last) in files.iter().zip(seen.iter_mut()) {
                 let now = stamp(path);
                 if now == *last || now.is_none() {
                     continue;
                 }
                 *last = now;
+                let spec = &app.behaviours[*h];
+                let id = report::short(&spec.id).into_owned();
+                let logic = match registry.build(spec, &app, Timing::REAL_TIME) {
+                    Ok(logic) => logic,
+                    Err(e) => {
+                        eprintln!(
+                            "{} changed but cannot be used; the running version goes on:\n  {e}",
+                            path.display()
+                        );
+                        continue;
+                    }
+                };
                 let answer = inbox.ask(|reply| Command::Reload {
-                    id: id.clone(),
+                    id: spec.id.clone(),
+                    logic: Some(Logic(logic)),
                     reply: Some(reply),
                 });
                 match answer {
                     None => return,
-                    Some(Ok(true)) => {
-                        eprintln!("reloaded {:?} from {}", report::short(id), path.display())
-                    }
+                    Some(Ok(true)) => eprintln!("reloaded {id:?} from {}", path.display()),
                     Some(Ok(false)) => {}
-                    Some(Err(e)) => eprintln!(
-                        "{} changed but cannot be used; the running version goes on:\n  {}",
-                        path.display(),
-                        report::runtime_error(&e)
-                    ),
+                    Some(Err(e)) => eprintln!("{id:?}: {}", report::runtime_error(&e)),
                 }
             }
         }
@@ -313,7 +323,8 @@ pub fn run(
     let (inbox, rx) = Inbox::new();
     let mut runtime = Runtime::new(loaded.app);
     // User code never holds a tick: each tick uses its last completed result.
-    runtime.set_registry(Arc::new(crate::registry()), Timing::REAL_TIME);
+    let registry = Arc::new(crate::registry());
+    runtime.set_registry(registry.clone(), Timing::REAL_TIME);
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
     let receivers = receivers(&runtime, clock, &inbox)?;
@@ -340,7 +351,7 @@ pub fn run(
     let status_thread = std::io::stderr()
         .is_terminal()
         .then(|| status_thread(inbox.clone(), done.clone()));
-    let watching = watcher(&app, inbox.clone(), done.clone());
+    let watching = watcher(&app, registry.clone(), inbox.clone(), done.clone());
     let end = duration.unwrap_or(Duration::MAX);
     // The trace is flushed after every line: a real run's trace can be followed as it grows.
     let mut frame = |runtime: &Runtime, io_error: &mut Option<std::io::Error>| {

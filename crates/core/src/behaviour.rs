@@ -153,6 +153,12 @@ pub fn build(spec: &Behaviour) -> Result<Box<dyn BehaviourLogic>, Unsupported> {
                 kind: "RustStrategy",
             })
         }
+        BehaviourKind::Script { .. } => {
+            return Err(Unsupported {
+                id: spec.id.clone(),
+                kind: "ScriptStrategy",
+            })
+        }
     })
 }
 

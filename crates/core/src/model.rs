@@ -807,7 +807,10 @@ impl Behaviour {
                 .iter()
                 .filter_map(Dot::entity)
                 .for_each(&mut push),
-            BehaviourKind::Hold | BehaviourKind::Java { .. } | BehaviourKind::Native { .. } => {}
+            BehaviourKind::Hold
+            | BehaviourKind::Java { .. }
+            | BehaviourKind::Native { .. }
+            | BehaviourKind::Script { .. } => {}
         }
         out
     }
@@ -833,14 +836,23 @@ pub enum BehaviourKind {
         /// The name it was registered under.
         name: String,
     },
+    /// `ScriptStrategy`: a sandboxed script (crates/user), with its per-tick limits.
+    Script {
+        /// The script, resolved relative to the application file.
+        file: PathBuf,
+        /// `budget`: the most Lua instructions one tick may run; `None` for the engine's default.
+        budget: Option<u64>,
+        /// `memory`: the script's memory cap in bytes; `None` for the engine's default.
+        memory_bytes: Option<u64>,
+    },
 }
 
 impl BehaviourKind {
-    /// The user's source file of a kind that has one (`JavaStrategy`): the file `run` watches
+    /// The user's source file of a kind that has one (`JavaStrategy`, `ScriptStrategy`): the file `run` watches
     /// for hot reload.
     pub fn source_file(&self) -> Option<&std::path::Path> {
         match self {
-            BehaviourKind::Java { file } => Some(file),
+            BehaviourKind::Java { file } | BehaviourKind::Script { file, .. } => Some(file),
             _ => None,
         }
     }
@@ -853,6 +865,7 @@ impl BehaviourKind {
             BehaviourKind::Fields(_) => "PotentialFieldsStrategy".into(),
             BehaviourKind::Waypoints(_) => "WaypointsStrategy".into(),
             BehaviourKind::Java { .. } => "JavaStrategy".into(),
+            BehaviourKind::Script { .. } => "ScriptStrategy".into(),
             BehaviourKind::Native { name } => format!("RustStrategy:{name}").into(),
         }
     }

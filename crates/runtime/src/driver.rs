@@ -104,9 +104,13 @@ pub enum Command {
     },
     /// [`Runtime::reload`]: rebuild an active behaviour's logic (its file changed), keeping
     /// its schedule and robots; on an error the old logic runs on. `Ok(false)`: not active.
+    /// With `logic`, that logic (built off the control thread, which compiling Java needs) is
+    /// swapped in instead of building one here.
     Reload {
         /// The behaviour's id.
         id: String,
+        /// The new logic, already built ([`Runtime::replace_logic`]).
+        logic: Option<Logic>,
         /// Its result.
         reply: Option<Reply<Result<bool, RuntimeError>>>,
     },
@@ -115,6 +119,15 @@ pub enum Command {
         /// Where the snapshot goes.
         reply: Reply<Status>,
     },
+}
+
+/// A behaviour's running logic on its way to the control thread ([`Command::Reload`]).
+pub struct Logic(pub Box<dyn easyrobots_core::behaviour::BehaviourLogic>);
+
+impl std::fmt::Debug for Logic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Logic(..)")
+    }
 }
 
 /// The counters of a network position source (a vision receiver): what it received, and what
@@ -471,8 +484,11 @@ impl<P: Plant> Driver<P> {
                 let r = self.runtime.push_pose(&sensor, &entity, pose, now);
                 answer(reply, r);
             }
-            Command::Reload { id, reply } => {
-                let r = self.runtime.reload(&id);
+            Command::Reload { id, logic, reply } => {
+                let r = match logic {
+                    Some(Logic(logic)) => self.runtime.replace_logic(&id, logic),
+                    None => self.runtime.reload(&id),
+                };
                 answer(reply, r);
             }
             Command::Status { reply } => {

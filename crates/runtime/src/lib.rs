@@ -381,6 +381,23 @@ impl Runtime {
         Ok(true)
     }
 
+    /// Swaps `logic` in for an active behaviour's, keeping its schedule and robots (hot reload
+    /// with logic built elsewhere: [`registry::Registry::build`] off the control thread).
+    /// `Ok(false)` when the behaviour is not active: nothing is swapped.
+    pub fn replace_logic(
+        &mut self,
+        id: &str,
+        logic: Box<dyn BehaviourLogic>,
+    ) -> Result<bool, RuntimeError> {
+        let h = self.behaviour_by_id(id)?;
+        let runner = &mut self.runners[h.index()];
+        if runner.logic.is_none() {
+            return Ok(false);
+        }
+        runner.logic = Some(logic);
+        Ok(true)
+    }
+
     /// The kinds this runtime builds behaviours with, and where user code runs
     /// ([`registry::Timing`]): [`registry::Timing::SIMULATED`] unless the driver says otherwise.
     pub fn set_registry(&mut self, registry: Arc<registry::Registry>, timing: registry::Timing) {

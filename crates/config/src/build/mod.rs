@@ -187,6 +187,12 @@ pub(crate) static KINDS: &[Kind] = &[
         Some(Class::Behaviour),
         behaviour::native,
     ),
+    kind(
+        "strategy",
+        Some("ScriptStrategy"),
+        Some(Class::Behaviour),
+        behaviour::script,
+    ),
     kind("simulation", None, None, simulation::simulation),
 ];
 

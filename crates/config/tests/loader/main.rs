@@ -8,6 +8,7 @@ mod native;
 mod proptests;
 mod render;
 mod rules;
+mod script;
 mod seed;
 mod simulation;
 mod tick;
