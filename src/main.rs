@@ -437,9 +437,7 @@ fn registry() -> Registry {
     r.register(
         "ScriptStrategy",
         Placement::Offloaded,
-        Arc::new(|spec, app| {
-            easyrobots_user::script::build(spec, app).map_err(|e| e.to_string())
-        }),
+        Arc::new(|spec, app| easyrobots_user::script::build(spec, app).map_err(|e| e.to_string())),
     );
     r
 }

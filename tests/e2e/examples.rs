@@ -313,3 +313,39 @@ fn grsim_robot_drives_to_its_point_and_stops_there() {
     assert!(moved < 0.01, "still moving: {moved} m in the last second");
     assert_eq!(frames[last].active, ["toPoint"]);
 }
+
+#[test]
+fn java_striker_drives_at_the_ball_and_turns_to_face_it() {
+    // JavaStrategy (examples/java/Striker.java) in a child JVM, in the simulator.
+    let frames = run_example("java/striker.xml", 10);
+    let last = frames.len() - 1;
+    let (s, b) = (at(&frames, "striker", last), at(&frames, "ball", last));
+    let d = d2(s, (b[0], b[1]));
+    assert!(d < 0.2, "ends {d} m from the ball");
+    let facing = (b[1] - s[1]).atan2(b[0] - s[0]);
+    assert!((s[2] - facing).abs() < 0.1, "heading {} vs {facing}", s[2]);
+    assert!(d2(at(&frames, "striker", 0), (b[0], b[1])) > 1.0);
+    assert_eq!(frames[last].active, ["strike"]);
+}
+
+#[test]
+fn script_chase_reaches_the_ball_round_the_cones() {
+    // ScriptStrategy (examples/script/chase.lua): stop 0.15 m from the ball's centre, and
+    // never touch a cone (0.1 m obstacles; the robot's disc is 0.09 m).
+    let frames = run_example("script/chase.xml", 10);
+    let last = frames.len() - 1;
+    let b = at(&frames, "ball", last);
+    let d = d2(at(&frames, "striker", last), (b[0], b[1]));
+    assert!((d - 0.15).abs() < 0.03, "ends {d} m from the ball");
+    for cone in ["cone1", "cone2"] {
+        let closest = frames
+            .iter()
+            .enumerate()
+            .map(|(i, _)| {
+                let c = at(&frames, cone, i);
+                d2(at(&frames, "striker", i), (c[0], c[1]))
+            })
+            .fold(f64::MAX, f64::min);
+        assert!(closest > 0.19, "came within {closest} m of {cone}");
+    }
+}

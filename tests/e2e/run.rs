@@ -204,7 +204,7 @@ impl Run {
         &self,
         port: u16,
         datagram: impl Fn(u64) -> Vec<u8>,
-        done: impl Fn(&[Value]) -> bool,
+        mut done: impl FnMut(&[Value]) -> bool,
     ) {
         let socket = UdpSocket::bind("127.0.0.1:0").expect("a sending socket");
         let deadline = Instant::now() + PATIENCE;
@@ -613,4 +613,80 @@ fn ctrl_c_stops_a_simulation_and_still_prints_its_summary() {
     let lines = read_lines(trace.path());
     let last_t = lines.last().unwrap()["t"].as_f64().unwrap();
     assert!(last_t < 60.0, "ran to the end: {last_t}");
+}
+
+/// Hot reload in `run`: saving the script swaps the new version in while the robot drives; a
+/// broken edit is reported with the script's line and the running version goes on; the fixed
+/// edit takes over. The robot is holonomic, so the commanded (global) twist is the script's.
+#[test]
+fn run_reloads_an_edited_script_and_keeps_the_running_one_on_a_broken_edit() {
+    let port = free_port();
+    let script =
+        |body: &str| format!("-- reload test\nfunction speeds(positions, speeds)\n  {body}\nend\n");
+    let xml = format!(
+        r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" staleAfter="2s" commandTimeout="2s">
+  <sensor xsi:type="SslVisionClient" id="vision" address="127.0.0.1" port="{port}">
+    <track entity="striker" team="blue" robot="3" />
+  </sensor>
+  <entity xsi:type="AbstractRobot" id="striker" positionId="vision" />
+  <strategy xsi:type="ScriptStrategy" id="drive" filePath="run-reload.lua">
+    <controlledRobot>striker</controlledRobot>
+  </strategy>
+</application>
+"#
+    );
+    let lua = crate::util::temp_path("run-reload.xml")
+        .parent()
+        .unwrap()
+        .join("run-reload.lua");
+    std::fs::write(&lua, script("return {striker = {0.25, 0, 0}}")).unwrap();
+    let run = Run::start("run-reload", &xml);
+    // One frame counter over the whole run, so the sender's clock only goes forward.
+    let count = std::cell::Cell::new(0);
+    let datagram = |_| {
+        count.set(count.get() + 1);
+        frame(count.get(), &[], &[], &[robot(3, 0.0, 0.0, 0.0)])
+    };
+    let commanding = |v: [f64; 3]| {
+        move |lines: &[Value]| lines.last().is_some_and(|l| commanded(l, "striker") == v)
+    };
+    run.feed_until(port, datagram, commanding([0.25, 0.0, 0.0]));
+    std::fs::write(&lua, script("return {striker = {0, 0.5, 0}}")).unwrap();
+    run.feed_until(port, datagram, commanding([0.0, 0.5, 0.0]));
+    // Line 3 opens a brace it never closes: Lua finds out at line 4 and says where it opened.
+    // Reported, and the robot goes on at the version before.
+    std::fs::write(&lua, script("return {striker = {0, 0.5, 0}")).unwrap();
+    let mut said = Vec::new();
+    run.feed_until(port, datagram, |_| {
+        said.extend(run.stderr.try_iter());
+        said.iter().any(|l| l.contains("cannot be used"))
+    });
+    said.extend(run.stderr.try_iter());
+    let report = said.join("\n");
+    assert!(
+        report.contains("run-reload.lua:4: syntax error: '}' expected (to close '{' at line 3)"),
+        "{report}"
+    );
+    assert!(
+        run.lines()
+            .last()
+            .is_some_and(|l| commanded(l, "striker") == [0.0, 0.5, 0.0]),
+        "the old version stopped"
+    );
+    std::fs::write(&lua, script("return {striker = {-0.125, 0, 0}}")).unwrap();
+    run.feed_until(port, datagram, commanding([-0.125, 0.0, 0.0]));
+    let (status, stdout, stderr, _) = run.interrupt();
+    let _ = std::fs::remove_file(&lua);
+    assert_eq!(status, Some(0), "{stdout}\n{stderr}");
+    let all = format!("{report}\n{stderr}");
+    assert_eq!(all.matches("reloaded \"drive\"").count(), 2, "{all}");
+    let drive = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("drive "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        drive.contains("active") && drive.contains("0 failures"),
+        "{drive}"
+    );
+    assert!(!stdout.contains("dropped"), "{stdout}");
 }
