@@ -11,6 +11,7 @@ mod conflict;
 mod determinism;
 mod differential;
 mod examples;
+mod java;
 mod plots;
 mod readme;
 mod run;
