@@ -166,3 +166,41 @@ fn ctrl_c_in_run_leaves_no_jvm_behind() {
         std::thread::sleep(Duration::from_millis(20));
     }
 }
+
+/// A JVM that hangs in getSpeeds misses its deadline (1 s of wall clock a tick in `sim`) three
+/// times in a row: that behaviour is stopped and reported, the hung JVM is killed, and the
+/// other behaviour runs on to the end.
+#[test]
+fn a_java_behaviour_that_hangs_is_stopped_after_three_missed_deadlines() {
+    let dir = project(
+        "java-hang",
+        "Hangs",
+        "    if (calls >= 5) { while (true) { } }\n    Map<String, double[]> out = new HashMap<>();\n    out.put(\"j\", new double[] {0.5, 0, 0});\n    return out;",
+        &two_robots(
+            "Hangs",
+            r#"  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />"#,
+        ),
+    );
+    let out = easyrobots([
+        "sim".as_ref(),
+        dir.join("app.xml").as_os_str(),
+        "--for".as_ref(),
+        "2s".as_ref(),
+    ]);
+    let _ = std::fs::remove_dir_all(&dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let java = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("java "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        java.contains("failed: missed its 1 s deadline 3 times in a row"),
+        "{java}"
+    );
+    let fields = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("fields "))
+        .unwrap();
+    assert!(fields.contains("active"), "{fields}");
+}
