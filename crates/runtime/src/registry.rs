@@ -112,14 +112,16 @@ impl Registry {
                     .keys()
                     .filter_map(|k| k.strip_prefix("RustStrategy:"))
                     .collect();
-                let help = if names.is_empty() {
-                    "this program registers no Rust behaviours: run the file with the program that registers it (docs/user-code.md)".to_owned()
-                } else {
-                    text::did_you_mean(name, names.iter().copied(), "Rust behaviour")
-                };
+                if names.is_empty() {
+                    return format!(
+                        "behaviour {:?} names the Rust behaviour {name:?}, but this program registers no Rust behaviours: run the file with the program that registers it (docs/user-code.md)",
+                        spec.id
+                    );
+                }
                 format!(
-                    "behaviour {:?} names the Rust behaviour {name:?}, which is not registered ({help})",
-                    spec.id
+                    "behaviour {:?} names the Rust behaviour {name:?}, which is not registered ({})",
+                    spec.id,
+                    text::did_you_mean(name, names.iter().copied(), "Rust behaviour")
                 )
             }
             None => format!(
