@@ -517,7 +517,7 @@ impl Worker {
                     self.health.dropped += n;
                 }
                 Err(e) => {
-                    let what = format!("sending to {dest}: {e}");
+                    let what = format!("sending to {dest}: {}", explain(&e));
                     self.health.dropped += n;
                     self.fail(what);
                 }
@@ -543,25 +543,23 @@ impl Worker {
                                 for (code, message) in &r.errors {
                                     self.errors += 1;
                                     self.health.last_error = Some(format!(
-                                        "{} ({} since the link came up)",
+                                        "{} ({})",
                                         describe_error(code, message),
-                                        self.errors
+                                        so_far(self.errors)
                                     ));
                                 }
                             }
                             Err(e) => {
                                 self.errors += 1;
-                                self.health.last_error = Some(format!(
-                                    "from {dest}: {e} ({} since the link came up)",
-                                    self.errors
-                                ));
+                                self.health.last_error =
+                                    Some(format!("from {dest}: {e} ({})", so_far(self.errors)));
                             }
                         }
                     }
                     Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
                     Err(e) => {
                         // An ICMP error (port unreachable) shows here as well as on a send.
-                        self.fail(format!("sending to {dest}: {e}"));
+                        self.fail(format!("sending to {dest}: {}", explain(&e)));
                         break;
                     }
                 }
@@ -574,7 +572,7 @@ impl Worker {
         self.errors += 1;
         self.error_at = Some(Instant::now());
         self.health.connected = false;
-        self.health.last_error = Some(format!("{what} ({} since the link came up)", self.errors));
+        self.health.last_error = Some(format!("{what} ({})", so_far(self.errors)));
     }
 
     /// Brings the link up once every destination is open and no send failed for
@@ -589,6 +587,24 @@ impl Worker {
             self.errors = 0;
             self.error_at = None;
         }
+    }
+}
+
+/// "1 error so far", "3 errors so far".
+fn so_far(errors: u64) -> String {
+    format!(
+        "{} so far",
+        easyrobots_core::text::plural(errors as usize, "error")
+    )
+}
+
+/// A socket error in words: what it usually means for a simulator's port.
+fn explain(e: &io::Error) -> String {
+    match e.kind() {
+        io::ErrorKind::ConnectionRefused => {
+            "nothing listens there (connection refused: is the simulator running?)".to_owned()
+        }
+        _ => e.to_string(),
     }
 }
 

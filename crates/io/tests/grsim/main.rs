@@ -451,7 +451,7 @@ fn simulation_protocol_local_and_wheel_velocities_and_a_response_error_in_health
     let h = r.health_until("the simulator's error", |h| h.last_error.is_some());
     assert_eq!(
         h.last_error.as_deref(),
-        Some("simulator error E42: wheel_velocity unsupported (1 since the link came up)")
+        Some("simulator error E42: wheel_velocity unsupported (1 error so far)")
     );
     assert!(h.connected, "a simulator error does not take the link down");
     // Garbage back is counted as an error too.
@@ -461,10 +461,7 @@ fn simulation_protocol_local_and_wheel_velocities_and_a_response_error_in_health
             .as_deref()
             .is_some_and(|e| e.contains("not a RobotControlResponse"))
     });
-    assert!(h
-        .last_error
-        .unwrap()
-        .ends_with("(2 since the link came up)"));
+    assert!(h.last_error.unwrap().ends_with("(2 errors so far)"));
 }
 
 #[test]
