@@ -1060,6 +1060,8 @@ mod tests {
                 status: None,
             }],
             controllers: vec![],
+            entities: vec![],
+            robots: vec![],
         }
     }
 

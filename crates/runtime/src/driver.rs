@@ -200,6 +200,36 @@ pub struct SensorStatus {
     pub age: Option<Duration>,
 }
 
+/// One entity as the API shows it: its believed pose and how old it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EntityStatus {
+    /// Its id.
+    pub id: String,
+    /// Whether it is a robot (then [`Status::robots`] has its commands).
+    pub robot: bool,
+    /// What the runtime believes now; `None` before its first measurement.
+    pub observation: Option<easyrobots_core::behaviour::Observation>,
+    /// Age of that pose (now − measured_at) at the snapshot's instant.
+    pub age: Option<Duration>,
+}
+
+/// One robot's commands as the API shows it ([`crate::RobotState`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotStatus {
+    /// Its id.
+    pub id: String,
+    /// The id of the behaviour that controls it now.
+    pub owner: Option<String>,
+    /// The last commanded twist, global frame.
+    pub twist: easyrobots_core::Twist,
+    /// The last wheel command (body twist, wheel speeds before and after the limits, scale).
+    pub command: Option<easyrobots_core::kinematics::WheelCommand>,
+    /// When it was last commanded.
+    pub commanded_at: Option<Duration>,
+    /// Whether it is held at zero because its position is stale.
+    pub stale: bool,
+}
+
 /// A snapshot of the running application, taken on the control thread.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Status {
@@ -211,6 +241,10 @@ pub struct Status {
     pub behaviours: Vec<BehaviourReport>,
     /// Every physical controller, in declaration order.
     pub controllers: Vec<ControllerStatus>,
+    /// Every entity, in declaration order.
+    pub entities: Vec<EntityStatus>,
+    /// Every robot, in declaration order.
+    pub robots: Vec<RobotStatus>,
 }
 
 /// The sending side of a driver's inbox: clone it for every source of inputs.
@@ -524,11 +558,35 @@ impl<P: Plant> Driver<P> {
                 health: self.controllers.get(h.index()).cloned().flatten(),
             })
             .collect();
+        let mut entities = Vec::with_capacity(app.entities.len());
+        let mut robots = Vec::new();
+        for (h, e) in app.entities.iter() {
+            let observation = self.runtime.observation(h);
+            let robot = self.runtime.robot(h);
+            entities.push(EntityStatus {
+                id: e.id.clone(),
+                robot: robot.is_some(),
+                age: observation.map(|o| now.saturating_sub(o.measured_at)),
+                observation,
+            });
+            if let Some(r) = robot {
+                robots.push(RobotStatus {
+                    id: e.id.clone(),
+                    owner: r.owner.map(|b| app.behaviours[b].id.clone()),
+                    twist: r.twist,
+                    command: r.command.clone(),
+                    commanded_at: r.commanded_at,
+                    stale: r.stale,
+                });
+            }
+        }
         Status {
             now,
             sensors,
             behaviours: self.runtime.behaviours(),
             controllers,
+            entities,
+            robots,
         }
     }
 

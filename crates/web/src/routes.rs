@@ -1,0 +1,501 @@
+//! The routes: each turns a request into a driver [`Command`] and its answer into JSON.
+
+use std::path::{Component, Path as FsPath, PathBuf};
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::{DefaultBodyLimit, Path, Request, State};
+use axum::http::{header, HeaderMap, Method, StatusCode, Uri};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::Router;
+use easyrobots_core::Pose;
+use easyrobots_runtime::driver::{Command, Inbox};
+use easyrobots_runtime::RuntimeError;
+use serde_json::{json, Map, Value};
+
+use crate::fanout::{Hub, Subscription};
+use crate::{ask, json as j};
+
+/// What every handler shares.
+pub(crate) struct Shared {
+    pub(crate) inbox: Inbox,
+    pub(crate) token: Option<String>,
+    pub(crate) apps: Option<PathBuf>,
+    pub(crate) hub: Arc<Hub>,
+}
+
+type S = State<Arc<Shared>>;
+
+/// Every route, as (method, path); the OpenAPI document is checked against it.
+pub const ROUTES: &[(&str, &str)] = &[
+    ("get", "/api/health"),
+    ("get", "/api/state"),
+    ("post", "/api/load"),
+    ("post", "/api/strategies/{id}/activate"),
+    ("post", "/api/strategies/{id}/deactivate"),
+    ("post", "/api/stop"),
+    ("post", "/api/sensors/{id}/pose"),
+    ("get", "/api/events"),
+    ("get", "/api/openapi.json"),
+];
+
+/// The hand-written OpenAPI 3 document (docs/api.md is its prose).
+pub const OPENAPI: &str = include_str!("openapi.json");
+
+pub(crate) fn router(shared: Arc<Shared>) -> Router {
+    Router::new()
+        .route("/api/health", get(health))
+        .route("/api/state", get(state))
+        .route("/api/load", post(load))
+        .route("/api/strategies/{id}/activate", post(activate))
+        .route("/api/strategies/{id}/deactivate", post(deactivate))
+        .route("/api/stop", post(stop))
+        .route("/api/sensors/{id}/pose", post(push_pose))
+        .route("/api/events", get(events))
+        .route("/api/openapi.json", get(openapi))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(DefaultBodyLimit::max(crate::BODY_LIMIT))
+        .layer(middleware::from_fn_with_state(shared.clone(), auth))
+        .with_state(shared)
+}
+
+/// An error response: `{"error": {"kind", "message", "help"}}` with `status`.
+fn error(status: StatusCode, kind: &str, message: &str, help: Option<&str>) -> Response {
+    (status, axum::Json(j::error(kind, message, help))).into_response()
+}
+
+fn ok(v: Value) -> Response {
+    (StatusCode::OK, axum::Json(v)).into_response()
+}
+
+fn unavailable() -> Response {
+    error(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "unavailable",
+        "the control loop did not answer: the run has ended or is busy",
+        None,
+    )
+}
+
+/// A runtime error with the status that fits it.
+fn runtime_error(e: &RuntimeError) -> Response {
+    let message = e.to_string();
+    match e {
+        RuntimeError::Unknown { help, .. } => {
+            error(StatusCode::NOT_FOUND, "not_found", &message, Some(help))
+        }
+        RuntimeError::Conflict { holder, .. } => error(
+            StatusCode::CONFLICT,
+            "conflict",
+            &message,
+            Some(&format!("deactivate {holder:?} first")),
+        ),
+        RuntimeError::OtherApplication { .. } | RuntimeError::NotPushable(_) => {
+            error(StatusCode::CONFLICT, "conflict", &message, None)
+        }
+        RuntimeError::Unsupported(_) => {
+            error(StatusCode::NOT_IMPLEMENTED, "unsupported", &message, None)
+        }
+    }
+}
+
+/// Asks the driver from the blocking pool, so the HTTP thread keeps serving meanwhile.
+async fn ask_blocking<T: Send + 'static>(
+    s: &Shared,
+    command: impl FnOnce(std::sync::mpsc::Sender<T>) -> Command + Send + 'static,
+) -> Option<T> {
+    let inbox = s.inbox.clone();
+    tokio::task::spawn_blocking(move || ask(&inbox, command))
+        .await
+        .ok()
+        .flatten()
+}
+
+/// Equal without an early exit, so the time taken does not tell how much of a guess was right.
+fn same(a: &[u8], b: &[u8]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    std::hint::black_box(a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y))) == 0
+}
+
+/// The bearer token, from `Authorization: Bearer T`, or for the WebSocket (which browsers
+/// cannot give headers) from `?token=T`.
+fn presented<'a>(headers: &'a HeaderMap, uri: &'a Uri) -> Option<&'a str> {
+    if let Some(h) = headers.get(header::AUTHORIZATION) {
+        return h.to_str().ok()?.strip_prefix("Bearer ").map(str::trim);
+    }
+    if uri.path() == "/api/events" {
+        return uri
+            .query()?
+            .split('&')
+            .find_map(|kv| kv.strip_prefix("token="));
+    }
+    None
+}
+
+async fn auth(State(s): S, req: Request, next: Next) -> Response {
+    if let Some(token) = &s.token {
+        let given = presented(req.headers(), req.uri());
+        if !given.is_some_and(|g| same(g.as_bytes(), token.as_bytes())) {
+            let message = if given.is_some() {
+                "the bearer token is wrong"
+            } else {
+                "this API needs a bearer token"
+            };
+            let mut r = error(
+                StatusCode::UNAUTHORIZED,
+                "unauthorized",
+                message,
+                Some("send `Authorization: Bearer TOKEN` with the token printed at start-up or given with --token"),
+            );
+            r.headers_mut()
+                .insert(header::WWW_AUTHENTICATE, "Bearer".parse().expect("static"));
+            return r;
+        }
+    }
+    next.run(req).await
+}
+
+async fn not_found(method: Method, uri: Uri) -> Response {
+    error(
+        StatusCode::NOT_FOUND,
+        "not_found",
+        &format!("there is no route {method} {}", uri.path()),
+        Some("the routes are listed in GET /api/openapi.json"),
+    )
+}
+
+async fn method_not_allowed(method: Method, uri: Uri) -> Response {
+    let path = uri.path();
+    let allowed: Vec<String> = ROUTES
+        .iter()
+        .filter(|(_, p)| matches(p, path))
+        .map(|(m, _)| m.to_uppercase())
+        .collect();
+    error(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method_not_allowed",
+        &format!("{path} does not take {method}"),
+        Some(&format!("use {}", allowed.join(" or "))),
+    )
+}
+
+/// Whether a request path fits a route pattern with `{…}` segments.
+fn matches(pattern: &str, path: &str) -> bool {
+    let (p, q): (Vec<_>, Vec<_>) = (pattern.split('/').collect(), path.split('/').collect());
+    p.len() == q.len()
+        && p.iter()
+            .zip(&q)
+            .all(|(a, b)| a == b || (a.starts_with('{') && !b.is_empty()))
+}
+
+async fn health(State(s): S) -> Response {
+    match ask_blocking(&s, |reply| Command::Status { reply }).await {
+        Some(status) => ok(json!({
+            "status": "ok",
+            "t": status.now.as_secs_f64(),
+            "clients": s.hub.clients(),
+            "lagged": s.hub.lagged.load(Ordering::Relaxed),
+        })),
+        None => unavailable(),
+    }
+}
+
+async fn state(State(s): S) -> Response {
+    match ask_blocking(&s, |reply| Command::Status { reply }).await {
+        Some(status) => ok(j::state(&status)),
+        None => unavailable(),
+    }
+}
+
+async fn activate(State(s): S, Path(id): Path<String>) -> Response {
+    let want = id.clone();
+    let r = ask_blocking(&s, move |reply| Command::Activate {
+        id: want,
+        reply: Some(reply),
+    })
+    .await;
+    match r {
+        Some(Ok(())) => ok(json!({"behaviour": id, "state": "active"})),
+        Some(Err(e)) => runtime_error(&e),
+        None => unavailable(),
+    }
+}
+
+async fn deactivate(State(s): S, Path(id): Path<String>) -> Response {
+    let want = id.clone();
+    let r = ask_blocking(&s, move |reply| Command::Deactivate {
+        id: want,
+        reply: Some(reply),
+    })
+    .await;
+    match r {
+        Some(Ok(())) => ok(json!({"behaviour": id, "state": "inactive"})),
+        Some(Err(e)) => runtime_error(&e),
+        None => unavailable(),
+    }
+}
+
+async fn stop(State(s): S) -> Response {
+    match ask_blocking(&s, |reply| Command::StopAll { reply: Some(reply) }).await {
+        Some(()) => ok(json!({"stopped": true})),
+        None => unavailable(),
+    }
+}
+
+/// A JSON object body, or the response that says what is wrong with it.
+fn object(
+    body: Result<Bytes, BytesRejection>,
+    fields: &[&str],
+) -> Result<Map<String, Value>, Response> {
+    let body = body.map_err(|e| {
+        let status = e.status();
+        if status == StatusCode::PAYLOAD_TOO_LARGE {
+            error(
+                status,
+                "too_large",
+                &format!(
+                    "the request body is larger than {} bytes",
+                    crate::BODY_LIMIT
+                ),
+                None,
+            )
+        } else {
+            error(
+                status,
+                "bad_request",
+                &format!("cannot read the request body: {e}"),
+                None,
+            )
+        }
+    })?;
+    let expected = fields
+        .iter()
+        .map(|f| format!("`{f}`"))
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let v: Value = serde_json::from_slice(&body).map_err(|e| {
+        error(
+            StatusCode::BAD_REQUEST,
+            "bad_json",
+            &format!("the request body is not valid JSON: {e}"),
+            Some(&format!("send an object with {expected}")),
+        )
+    })?;
+    let Value::Object(map) = v else {
+        return Err(error(
+            StatusCode::BAD_REQUEST,
+            "bad_json",
+            &format!("the request body must be a JSON object, not {}", kind(&v)),
+            Some(&format!("send an object with {expected}")),
+        ));
+    };
+    if let Some(extra) = map.keys().find(|k| !fields.contains(&k.as_str())) {
+        return Err(error(
+            StatusCode::BAD_REQUEST,
+            "bad_json",
+            &format!("unknown field `{extra}`"),
+            Some(&format!("the fields are {expected}")),
+        ));
+    }
+    Ok(map)
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+fn bad(message: &str) -> Response {
+    error(StatusCode::BAD_REQUEST, "bad_json", message, None)
+}
+
+fn string_field(map: &Map<String, Value>, name: &str, what: &str) -> Result<String, Response> {
+    match map.get(name) {
+        Some(Value::String(s)) => Ok(s.clone()),
+        Some(v) => Err(bad(&format!(
+            "`{name}` must be a string ({what}), not {}",
+            kind(v)
+        ))),
+        None => Err(bad(&format!("missing field `{name}` ({what})"))),
+    }
+}
+
+async fn push_pose(
+    State(s): S,
+    Path(sensor): Path<String>,
+    body: Result<Bytes, BytesRejection>,
+) -> Response {
+    let map = match object(body, &["entity", "pose"]) {
+        Ok(m) => m,
+        Err(r) => return r,
+    };
+    let entity = match string_field(&map, "entity", "the entity's id") {
+        Ok(e) => e,
+        Err(r) => return r,
+    };
+    let shape = "`pose` must be an array of three numbers [x, y, θ] (metres, radians)";
+    let pose = match map.get("pose") {
+        None => return bad(&format!("missing field `pose`: {shape}")),
+        Some(Value::Array(a)) if a.len() == 3 => {
+            let n: Vec<f64> = a.iter().filter_map(Value::as_f64).collect();
+            if n.len() != 3 {
+                return bad(shape);
+            }
+            Pose {
+                x: n[0],
+                y: n[1],
+                theta: n[2],
+            }
+        }
+        Some(_) => return bad(shape),
+    };
+    let (want_sensor, want_entity) = (sensor.clone(), entity.clone());
+    let r = ask_blocking(&s, move |reply| Command::PushPose {
+        sensor: want_sensor,
+        entity: want_entity,
+        pose,
+        reply: Some(reply),
+    })
+    .await;
+    match r {
+        Some(Ok(())) => {
+            ok(json!({"sensor": sensor, "entity": entity, "pose": [pose.x, pose.y, pose.theta]}))
+        }
+        Some(Err(e)) => runtime_error(&e),
+        None => unavailable(),
+    }
+}
+
+/// `path` lexically normalised (`.` and `..` taken out), for paths that do not exist.
+fn normalise(path: &FsPath) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                out.pop();
+            }
+            Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
+    let map = match object(body, &["path"]) {
+        Ok(m) => m,
+        Err(r) => return r,
+    };
+    let path = match string_field(&map, "path", "the application file to load") {
+        Ok(p) => p,
+        Err(r) => return r,
+    };
+    let forbidden = |why: &str| error(StatusCode::FORBIDDEN, "forbidden", why, None);
+    let Some(apps) = &s.apps else {
+        return forbidden("loading is off: the API was started without an applications directory");
+    };
+    let Ok(apps) = apps.canonicalize() else {
+        return forbidden("the applications directory cannot be read");
+    };
+    let wanted = apps.join(&path);
+    let outside = format!(
+        "{path:?} is outside the applications directory {}; only files under it can be loaded",
+        apps.display()
+    );
+    let resolved = match wanted.canonicalize() {
+        // Symbolic links are followed before the check, so none leads out.
+        Ok(p) => p,
+        Err(e) => {
+            if !normalise(&wanted).starts_with(&apps) {
+                return forbidden(&outside);
+            }
+            return error(
+                StatusCode::NOT_FOUND,
+                "not_found",
+                &format!("cannot read {path:?}: {e}"),
+                None,
+            );
+        }
+    };
+    if !resolved.starts_with(&apps) {
+        return forbidden(&outside);
+    }
+    error(
+        StatusCode::NOT_IMPLEMENTED,
+        "not_implemented",
+        &format!(
+            "{path:?} may be loaded, but replacing the running application is not implemented yet"
+        ),
+        Some("stop the run and start it again with this file"),
+    )
+}
+
+async fn openapi() -> Response {
+    ([(header::CONTENT_TYPE, "application/json")], OPENAPI).into_response()
+}
+
+async fn events(
+    State(s): S,
+    ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
+) -> Response {
+    match ws {
+        Ok(ws) => ws.on_upgrade(move |socket| client(socket, s)),
+        Err(e) => error(
+            e.status(),
+            "bad_request",
+            &format!("GET /api/events is a WebSocket: {e}"),
+            Some("connect with a WebSocket client"),
+        ),
+    }
+}
+
+/// One WebSocket client's writer: its queue out, in order; after a lag, a notice and a fresh
+/// state in place of the backlog.
+async fn client(mut socket: WebSocket, s: Arc<Shared>) {
+    let Subscription { mut rx, missed } = s.hub.subscribe();
+    loop {
+        tokio::select! {
+            m = rx.recv() => {
+                let Some(mut m) = m else { break };
+                let n = missed.swap(0, Ordering::Relaxed);
+                if n > 0 {
+                    // What is still queued is older than the state that follows: dropped too.
+                    let mut dropped = 1;
+                    while rx.try_recv().is_ok() {
+                        dropped += 1;
+                    }
+                    let lag = j::lagged_message(n + dropped);
+                    if socket.send(Message::Text(lag.into())).await.is_err() {
+                        break;
+                    }
+                    m = match ask_blocking(&s, |reply| Command::Status { reply }).await {
+                        Some(status) => j::state_message(&j::state(&status)).into(),
+                        None => s.hub.latest().unwrap_or(m),
+                    };
+                }
+                if socket.send(Message::Text(m.as_ref().into())).await.is_err() {
+                    break;
+                }
+            }
+            incoming = socket.recv() => match incoming {
+                None | Some(Err(_)) | Some(Ok(Message::Close(_))) => break,
+                // Pings are answered by the WebSocket layer; anything else is ignored.
+                Some(Ok(_)) => {}
+            },
+        }
+    }
+}
