@@ -1,0 +1,921 @@
+//! The API over real HTTP on loopback, in front of a real driver on the wall clock
+//! (`easyrobots_io::RealTime`), with a hand-written HTTP/1.1 and WebSocket client.
+
+use std::collections::HashMap;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use easyrobots_config::{parse_str, Origin};
+use easyrobots_core::kinematics::WheelCommand;
+use easyrobots_core::model::EntityHandle;
+use easyrobots_io::realtime::RealTime;
+use easyrobots_runtime::driver::{Driver, Inbox, Input};
+use easyrobots_runtime::{Runtime, WheelSink};
+use easyrobots_web::{serve, Config, Server};
+use serde_json::{json, Value};
+
+/// A chaser and its ball on one plain sensor, a second behaviour on the same robot, and a
+/// bare global sensor. Nothing goes stale or times out during a test: poses come only from
+/// the API.
+const XML: &str = r#"<application name="api" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+             staleAfter="1h" commandTimeout="1h">
+  <sensor id="cam" />
+  <entity xsi:type="Entity" id="ball" positionId="cam" />
+  <entity xsi:type="OmnidirectionalRobot" id="striker" positionId="cam" maxwheelrotation="2.0">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="PotentialFieldsStrategy" id="chaseBall" period="16ms">
+    <controlledRobot>striker</controlledRobot>
+    <referencedEntity>ball</referencedEntity>
+    <field xsi:type="FieldCircle" minWidth="0.0" maxWidth="20" powStart="-1.2" powEnd="-1.2">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <strategy xsi:type="WaypointsStrategy" id="sweep" epsilon="0.05" laps="1" speed="1.0" period="16ms">
+    <controlledRobot>striker</controlledRobot>
+    <waypoint><position>3</position><position>0</position></waypoint>
+  </strategy>
+</application>
+"#;
+
+/// What the driver's sink received last, per robot index.
+type Sent = Arc<Mutex<HashMap<usize, WheelCommand>>>;
+
+struct Recorder(Sent);
+
+impl WheelSink for Recorder {
+    fn send(&mut self, robot: EntityHandle, command: &WheelCommand, _now: Duration) {
+        self.0
+            .lock()
+            .unwrap()
+            .insert(robot.index(), command.clone());
+    }
+}
+
+/// A real-time driver in a thread with the API in front of it.
+struct Run {
+    server: Option<Server>,
+    inbox: Inbox,
+    driver: Option<JoinHandle<()>>,
+    sent: Sent,
+}
+
+impl Run {
+    fn start(xml: &str, configure: impl FnOnce(&mut Config)) -> Run {
+        let app = parse_str(xml, &Origin::named("api.xml"))
+            .expect("loads")
+            .app;
+        let mut runtime = Runtime::new(app);
+        let events = runtime.subscribe_filtered(1024, easyrobots_web::streamed);
+        let (inbox, rx) = Inbox::new();
+        let sent = Sent::default();
+        let plant = RealTime::new(Instant::now(), inbox.clone(), rx, Recorder(sent.clone()));
+        let mut driver = Driver::new(runtime, plant);
+        let thread = std::thread::spawn(move || {
+            driver.run_until(Duration::from_secs(3600), |_| {});
+        });
+        let mut config = Config::new("127.0.0.1:0".parse().unwrap());
+        configure(&mut config);
+        let server = serve(config, inbox.clone(), events).expect("serves");
+        Run {
+            server: Some(server),
+            inbox,
+            driver: Some(thread),
+            sent,
+        }
+    }
+
+    fn addr(&self) -> SocketAddr {
+        self.server.as_ref().unwrap().addr()
+    }
+
+    fn get(&self, path: &str) -> Reply {
+        request(self.addr(), "GET", path, &[], None)
+    }
+
+    fn post(&self, path: &str, body: Option<&str>) -> Reply {
+        request(self.addr(), "POST", path, &[], body.map(str::as_bytes))
+    }
+
+    fn state(&self) -> Value {
+        let r = self.get("/api/state");
+        assert_eq!(r.status, 200, "{}", r.text());
+        r.json()
+    }
+
+    /// Polls the state until `done` holds, for at most 10 s of wall time.
+    fn until(&self, what: &str, done: impl Fn(&Value) -> bool) -> Value {
+        for _ in 0..1000 {
+            let s = self.state();
+            if done(&s) {
+                return s;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        panic!("never: {what}; last state {}", self.state());
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        drop(self.server.take());
+        self.inbox.send(Input::Shutdown);
+        if let Some(t) = self.driver.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+struct Reply {
+    status: u16,
+    headers: Vec<(String, String)>,
+    body: Vec<u8>,
+}
+
+impl Reply {
+    fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.body)
+            .unwrap_or_else(|e| panic!("not JSON ({e}): {}", self.text()))
+    }
+
+    fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(name))
+            .map(|(_, v)| v.as_str())
+    }
+
+    /// The error body's `kind` and `message`, checking the shape on the way.
+    fn error(&self) -> (String, String) {
+        let v = self.json();
+        let e = &v["error"];
+        assert!(e.is_object(), "not an error body: {v}");
+        assert_eq!(self.header("content-type"), Some("application/json"), "{v}");
+        (
+            e["kind"].as_str().unwrap().to_owned(),
+            e["message"].as_str().unwrap().to_owned(),
+        )
+    }
+}
+
+/// One HTTP/1.1 request on a fresh connection (`Connection: close`), read to the end.
+fn request(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &[(&str, &str)],
+    body: Option<&[u8]>,
+) -> Reply {
+    let mut s = TcpStream::connect(addr).expect("connects");
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut head = format!("{method} {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n");
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
+    }
+    if let Some(b) = body {
+        head.push_str(&format!(
+            "Content-Type: application/json\r\nContent-Length: {}\r\n",
+            b.len()
+        ));
+    }
+    head.push_str("\r\n");
+    s.write_all(head.as_bytes()).unwrap();
+    if let Some(b) = body {
+        // A server that refuses a body early may close before taking it all: not our error.
+        let _ = s.write_all(b);
+    }
+    let mut raw = Vec::new();
+    // A reset after a refused body still leaves the answer read so far.
+    let _ = s.read_to_end(&mut raw);
+    parse_reply(&raw)
+}
+
+fn parse_reply(raw: &[u8]) -> Reply {
+    let end = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .unwrap_or_else(|| panic!("no header end in {:?}", String::from_utf8_lossy(raw)));
+    let head = std::str::from_utf8(&raw[..end]).unwrap();
+    let mut lines = head.split("\r\n");
+    let status = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let headers: Vec<(String, String)> = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_owned(), v.trim().to_owned()))
+        .collect();
+    let mut body = raw[end + 4..].to_vec();
+    let chunked = headers
+        .iter()
+        .any(|(k, v)| k.eq_ignore_ascii_case("transfer-encoding") && v.contains("chunked"));
+    if chunked {
+        body = dechunk(&body);
+    }
+    Reply {
+        status,
+        headers,
+        body,
+    }
+}
+
+fn dechunk(mut b: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    for _ in 0..10_000 {
+        let Some(eol) = b.windows(2).position(|w| w == b"\r\n") else {
+            break;
+        };
+        let size =
+            usize::from_str_radix(std::str::from_utf8(&b[..eol]).unwrap().trim(), 16).unwrap();
+        if size == 0 {
+            break;
+        }
+        out.extend_from_slice(&b[eol + 2..eol + 2 + size]);
+        b = &b[eol + 2 + size + 2..];
+    }
+    out
+}
+
+fn entity<'a>(state: &'a Value, id: &str) -> &'a Value {
+    state["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["id"] == id)
+        .unwrap_or_else(|| panic!("no entity {id} in {state}"))
+}
+
+fn robot<'a>(state: &'a Value, id: &str) -> &'a Value {
+    state["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["id"] == id)
+        .unwrap_or_else(|| panic!("no robot {id} in {state}"))
+}
+
+fn behaviour<'a>(state: &'a Value, id: &str) -> &'a Value {
+    state["behaviours"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["id"] == id)
+        .unwrap_or_else(|| panic!("no behaviour {id} in {state}"))
+}
+
+fn push(run: &Run, entity: &str, pose: [f64; 3]) {
+    let body = json!({"entity": entity, "pose": pose}).to_string();
+    let r = run.post("/api/sensors/cam/pose", Some(&body));
+    assert_eq!(r.status, 200, "{}", r.text());
+}
+
+#[test]
+fn health_and_the_state_name_everything_in_declaration_order() {
+    let run = Run::start(XML, |_| {});
+    let h = run.get("/api/health");
+    assert_eq!(h.status, 200);
+    assert_eq!(h.json()["status"], "ok");
+    let s = run.state();
+    let ids = |k: &str| -> Vec<String> {
+        s[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["id"].as_str().unwrap().to_owned())
+            .collect()
+    };
+    assert_eq!(ids("entities"), ["ball", "striker"]);
+    assert_eq!(ids("robots"), ["striker"]);
+    assert_eq!(ids("sensors"), ["cam"]);
+    assert_eq!(ids("behaviours"), ["chaseBall", "sweep"]);
+    assert!(s["controllers"].as_array().unwrap().is_empty());
+    // Nothing measured yet: no pose, no age; nothing commanded.
+    assert_eq!(entity(&s, "ball")["pose"], Value::Null);
+    assert_eq!(entity(&s, "ball")["age"], Value::Null);
+    assert_eq!(robot(&s, "striker")["owner"], Value::Null);
+    assert_eq!(behaviour(&s, "chaseBall")["state"], "inactive");
+}
+
+#[test]
+fn a_pushed_pose_is_in_the_following_state_with_its_age() {
+    let run = Run::start(XML, |_| {});
+    let before = run.state()["t"].as_f64().unwrap();
+    let r = run.post(
+        "/api/sensors/cam/pose",
+        Some(r#"{"entity": "ball", "pose": [1.25, -0.5, 0.3]}"#),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["pose"], json!([1.25, -0.5, 0.3]));
+    let s = run.state();
+    let ball = entity(&s, "ball");
+    assert_eq!(ball["pose"], json!([1.25, -0.5, 0.3]));
+    let measured = ball["measured_at"].as_f64().unwrap();
+    let t = s["t"].as_f64().unwrap();
+    assert!(
+        before <= measured && measured <= t,
+        "{before} {measured} {t}"
+    );
+    let age = ball["age"].as_f64().unwrap();
+    assert!(
+        (age - (t - measured)).abs() < 1e-9,
+        "age {age} at {t} of {measured}"
+    );
+    assert_eq!(entity(&s, "striker")["pose"], Value::Null);
+}
+
+#[test]
+fn activate_deactivate_and_stop_show_in_the_following_state() {
+    let run = Run::start(XML, |_| {});
+    push(&run, "striker", [0.0, 0.0, 0.0]);
+    push(&run, "ball", [2.0, 0.0, 0.0]);
+
+    let r = run.post("/api/strategies/chaseBall/activate", None);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        r.json(),
+        json!({"behaviour": "chaseBall", "state": "active"})
+    );
+    let s = run.until("the striker is commanded", |s| {
+        robot(s, "striker")["commanded_at"].is_number()
+            && behaviour(s, "chaseBall")["ticks"].as_u64() > Some(0)
+    });
+    assert_eq!(behaviour(&s, "chaseBall")["state"], "active");
+    let striker = robot(&s, "striker");
+    assert_eq!(striker["owner"], "chaseBall");
+    // The ball is straight ahead along +x: the field pulls that way only.
+    let twist: Vec<f64> = serde_json::from_value(striker["twist"].clone()).unwrap();
+    assert!(twist[0] > 0.1, "{twist:?}");
+    assert!(twist[1].abs() < 1e-9 && twist[2].abs() < 1e-9, "{twist:?}");
+    // What the state says went to the wheels is what the sink got (the striker is entity 1).
+    let sent = run.sent.lock().unwrap().get(&1).cloned().expect("sent");
+    let limited: Vec<f64> = serde_json::from_value(striker["limited"].clone()).unwrap();
+    // JSON carries the shortest decimal that reads back as the same double; serde_json's
+    // default reader may land one unit in the last place off.
+    assert_eq!(limited.len(), sent.limited.len());
+    for (got, want) in limited.iter().zip(&sent.limited) {
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{limited:?} {sent:?}"
+        );
+    }
+    assert!((striker["scale"].as_f64().unwrap() - sent.scale).abs() < 1e-12);
+    assert_eq!(striker["saturated"], sent.scale < 1.0);
+    // A 3-wheel omni robot has three wheel speeds.
+    assert_eq!(limited.len(), 3);
+
+    let r = run.post("/api/strategies/chaseBall/deactivate", None);
+    assert_eq!(r.status, 200, "{}", r.text());
+    let s = run.state();
+    assert_eq!(behaviour(&s, "chaseBall")["state"], "inactive");
+    assert_eq!(robot(&s, "striker")["owner"], Value::Null);
+    assert_eq!(robot(&s, "striker")["twist"], json!([0.0, 0.0, 0.0]));
+
+    assert_eq!(run.post("/api/strategies/sweep/activate", None).status, 200);
+    let r = run.post("/api/stop", None);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"stopped": true}));
+    let s = run.state();
+    for b in s["behaviours"].as_array().unwrap() {
+        assert_eq!(b["state"], "inactive", "{s}");
+    }
+    assert_eq!(robot(&s, "striker")["twist"], json!([0.0, 0.0, 0.0]));
+    let sent = run.sent.lock().unwrap().get(&1).cloned().expect("sent");
+    assert!(sent.limited.iter().all(|w| *w == 0.0), "{sent:?}");
+}
+
+#[test]
+fn unknown_ids_are_404_with_did_you_mean() {
+    let run = Run::start(XML, |_| {});
+    let r = run.post("/api/strategies/chaseBal/activate", None);
+    assert_eq!(r.status, 404);
+    let (kind, message) = r.error();
+    assert_eq!(kind, "not_found");
+    assert!(
+        message.contains("\"chaseBal\"") && message.contains("chaseBall"),
+        "{message}"
+    );
+    assert!(r.json()["error"]["help"]
+        .as_str()
+        .unwrap()
+        .contains("chaseBall"));
+
+    let r = run.post("/api/strategies/swep/deactivate", None);
+    assert_eq!(r.status, 404);
+    assert!(r.error().1.contains("sweep"), "{}", r.text());
+
+    let body = r#"{"entity": "ball", "pose": [0, 0, 0]}"#;
+    let r = run.post("/api/sensors/cma/pose", Some(body));
+    assert_eq!(r.status, 404);
+    assert!(r.error().1.contains("cam"), "{}", r.text());
+
+    let r = run.post(
+        "/api/sensors/cam/pose",
+        Some(r#"{"entity": "bal", "pose": [0, 0, 0]}"#),
+    );
+    assert_eq!(r.status, 404);
+    assert!(r.error().1.contains("ball"), "{}", r.text());
+
+    let r = run.get("/api/nothing");
+    assert_eq!(r.status, 404);
+    assert_eq!(r.error().1, "there is no route GET /api/nothing");
+}
+
+#[test]
+fn a_second_behaviour_on_the_same_robot_is_409_naming_both() {
+    let run = Run::start(XML, |_| {});
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let r = run.post("/api/strategies/sweep/activate", None);
+    assert_eq!(r.status, 409);
+    let (kind, message) = r.error();
+    assert_eq!(kind, "conflict");
+    assert!(
+        message.contains("sweep") && message.contains("striker") && message.contains("chaseBall"),
+        "{message}"
+    );
+    assert_eq!(behaviour(&run.state(), "sweep")["state"], "inactive");
+}
+
+#[test]
+fn bad_json_is_400_naming_what_is_wrong() {
+    let run = Run::start(XML, |_| {});
+    let cases = [
+        (
+            "{\"entity\": ",
+            "not valid JSON: EOF while parsing a value at line 1 column 11",
+        ),
+        ("[1, 2]", "must be a JSON object, not an array"),
+        (r#"{"pose": [0, 0, 0]}"#, "missing field `entity`"),
+        (
+            r#"{"entity": 7, "pose": [0, 0, 0]}"#,
+            "`entity` must be a string (the entity's id), not a number",
+        ),
+        (r#"{"entity": "ball"}"#, "missing field `pose`"),
+        (
+            r#"{"entity": "ball", "pose": [0, 0]}"#,
+            "`pose` must be an array of three numbers",
+        ),
+        (
+            r#"{"entity": "ball", "pose": [0, "a", 0]}"#,
+            "`pose` must be an array of three numbers",
+        ),
+        (
+            r#"{"entity": "ball", "pose": [0, 0, 0], "speed": 1}"#,
+            "unknown field `speed`",
+        ),
+    ];
+    for (body, wanted) in cases {
+        let r = run.post("/api/sensors/cam/pose", Some(body));
+        assert_eq!(r.status, 400, "{body}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "bad_json");
+        assert!(message.contains(wanted), "{body}: {message}");
+    }
+    // Nothing of it reached the runtime.
+    assert_eq!(entity(&run.state(), "ball")["pose"], Value::Null);
+}
+
+#[test]
+fn a_body_over_the_limit_is_413() {
+    let run = Run::start(XML, |_| {});
+    let pad = "x".repeat(easyrobots_web::BODY_LIMIT + 1);
+    let body = format!(r#"{{"entity": "ball", "pose": [0, 0, 0], "pad": "{pad}"}}"#);
+    let r = run.post("/api/sensors/cam/pose", Some(&body));
+    assert_eq!(r.status, 413, "{}", r.text());
+    let (kind, message) = r.error();
+    assert_eq!(kind, "too_large");
+    assert!(message.contains("65536 bytes"), "{message}");
+    // Just under the limit is read (and refused for its extra field, not its size).
+    let pad = "x".repeat(easyrobots_web::BODY_LIMIT - 100);
+    let body = format!(r#"{{"entity": "ball", "pose": [0, 0, 0], "pad": "{pad}"}}"#);
+    let r = run.post("/api/sensors/cam/pose", Some(&body));
+    assert_eq!(r.status, 400, "{}", r.text());
+}
+
+#[test]
+fn a_wrong_method_is_405_saying_which_one() {
+    let run = Run::start(XML, |_| {});
+    let r = run.get("/api/stop");
+    assert_eq!(r.status, 405);
+    let (kind, message) = r.error();
+    assert_eq!(kind, "method_not_allowed");
+    assert_eq!(message, "/api/stop does not take GET");
+    assert_eq!(r.json()["error"]["help"], "use POST");
+    let r = run.post("/api/state", None);
+    assert_eq!(r.status, 405);
+    assert_eq!(r.json()["error"]["help"], "use GET");
+    // Nothing was stopped or changed by it.
+    assert_eq!(run.post("/api/strategies/sweep/activate", None).status, 200);
+    assert_eq!(run.get("/api/strategies/sweep/deactivate").status, 405);
+    assert_eq!(behaviour(&run.state(), "sweep")["state"], "active");
+}
+
+#[test]
+fn with_a_token_every_request_needs_it() {
+    let run = Run::start(XML, |c| c.token = Some("s3cret-token".into()));
+    let addr = run.addr();
+    for (method, path) in [
+        ("GET", "/api/health"),
+        ("GET", "/api/state"),
+        ("POST", "/api/stop"),
+        ("GET", "/api/openapi.json"),
+    ] {
+        let r = request(addr, method, path, &[], None);
+        assert_eq!(r.status, 401, "{path}");
+        assert_eq!(
+            r.error(),
+            (
+                "unauthorized".into(),
+                "this API needs a bearer token".into()
+            )
+        );
+        assert_eq!(r.header("www-authenticate"), Some("Bearer"));
+        let r = request(
+            addr,
+            method,
+            path,
+            &[("Authorization", "Bearer s3cret-tokeN")],
+            None,
+        );
+        assert_eq!(r.status, 401, "{path}");
+        assert_eq!(r.error().1, "the bearer token is wrong");
+        let r = request(
+            addr,
+            method,
+            path,
+            &[("Authorization", "Bearer s3cret-token")],
+            None,
+        );
+        assert_eq!(r.status, 200, "{path}: {}", r.text());
+    }
+    // An unauthorised activation did nothing.
+    let r = request(addr, "POST", "/api/strategies/sweep/activate", &[], None);
+    assert_eq!(r.status, 401);
+    let r = request(
+        addr,
+        "GET",
+        "/api/state",
+        &[("Authorization", "Bearer s3cret-token")],
+        None,
+    );
+    assert_eq!(behaviour(&r.json(), "sweep")["state"], "inactive");
+    // The WebSocket takes it as a query parameter too (browsers cannot set headers on it).
+    assert_eq!(Ws::handshake(addr, "/api/events").0, 401);
+    assert_eq!(Ws::handshake(addr, "/api/events?token=wrong").0, 401);
+    assert_eq!(Ws::handshake(addr, "/api/events?token=s3cret-token").0, 101);
+}
+
+#[test]
+fn any_address_but_loopback_gets_a_generated_token() {
+    let run = Run::start(XML, |c| c.listen = "0.0.0.0:0".parse().unwrap());
+    let token = run
+        .server
+        .as_ref()
+        .unwrap()
+        .token()
+        .expect("generated")
+        .to_owned();
+    assert_eq!(token.len(), 32);
+    assert!(token.chars().all(|c| c.is_ascii_hexdigit()), "{token}");
+    let addr = SocketAddr::from(([127, 0, 0, 1], run.addr().port()));
+    assert_eq!(request(addr, "GET", "/api/health", &[], None).status, 401);
+    let bearer = format!("Bearer {token}");
+    let r = request(
+        addr,
+        "GET",
+        "/api/health",
+        &[("Authorization", &bearer)],
+        None,
+    );
+    assert_eq!(r.status, 200);
+    // Two servers do not share a token.
+    let other = Run::start(XML, |c| c.listen = "0.0.0.0:0".parse().unwrap());
+    assert_ne!(other.server.as_ref().unwrap().token(), Some(token.as_str()));
+}
+
+#[test]
+fn an_empty_token_is_refused_at_start() {
+    let app = parse_str(XML, &Origin::named("api.xml")).unwrap().app;
+    let mut runtime = Runtime::new(app);
+    let events = runtime.subscribe(4);
+    let (inbox, _rx) = Inbox::new();
+    let mut config = Config::new("127.0.0.1:0".parse().unwrap());
+    config.token = Some(String::new());
+    let e = serve(config, inbox, events).unwrap_err();
+    assert!(e.to_string().contains("token is empty"), "{e}");
+}
+
+/// A directory of its own under the system's temporary one, removed at the end.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let p = std::env::temp_dir().join(format!("easyrobots-web-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn load_only_takes_files_under_the_applications_directory() {
+    let root = TempDir::new("load");
+    let apps = root.0.join("apps");
+    std::fs::create_dir_all(apps.join("sub")).unwrap();
+    std::fs::write(apps.join("sub/other.xml"), XML).unwrap();
+    std::fs::write(root.0.join("outside.xml"), XML).unwrap();
+    std::os::unix::fs::symlink(root.0.join("outside.xml"), apps.join("link.xml")).unwrap();
+    let run = Run::start(XML, |c| c.apps = Some(apps.clone()));
+    let load = |path: &str| run.post("/api/load", Some(&json!({"path": path}).to_string()));
+
+    let outside = root.0.join("outside.xml").display().to_string();
+    for path in [
+        "../outside.xml",
+        "sub/../../outside.xml",
+        outside.as_str(),
+        "link.xml",
+        "/etc/passwd",
+        "../missing.xml",
+    ] {
+        let r = load(path);
+        assert_eq!(r.status, 403, "{path}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "forbidden");
+        assert!(
+            message.contains("outside the applications directory"),
+            "{message}"
+        );
+    }
+    let r = load("sub/missing.xml");
+    assert_eq!(r.status, 404, "{}", r.text());
+    // Inside: allowed, and then honestly not done.
+    let r = load("sub/other.xml");
+    assert_eq!(r.status, 501, "{}", r.text());
+    assert_eq!(r.error().0, "not_implemented");
+    let r = run.post("/api/load", Some(r#"{"file": "sub/other.xml"}"#));
+    assert_eq!(r.status, 400);
+    assert_eq!(r.error().1, "unknown field `file`");
+
+    // Without an applications directory nothing loads.
+    let closed = Run::start(XML, |_| {});
+    let r = closed.post("/api/load", Some(r#"{"path": "sub/other.xml"}"#));
+    assert_eq!(r.status, 403);
+    assert!(r.error().1.contains("loading is off"), "{}", r.text());
+}
+
+#[test]
+fn the_openapi_document_lists_every_route_and_every_route_answers() {
+    let run = Run::start(XML, |_| {});
+    let r = run.get("/api/openapi.json");
+    assert_eq!(r.status, 200);
+    let doc = r.json();
+    assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
+    let paths = doc["paths"].as_object().unwrap();
+    let mut documented = Vec::new();
+    for (path, ops) in paths {
+        for method in ops.as_object().unwrap().keys() {
+            documented.push((method.clone(), path.clone()));
+        }
+    }
+    let mut served: Vec<(String, String)> = easyrobots_web::ROUTES
+        .iter()
+        .map(|(m, p)| (m.to_string(), p.to_string()))
+        .collect();
+    documented.sort();
+    served.sort();
+    assert_eq!(documented, served);
+    // ROUTES is what the router serves: none of them is an unknown route.
+    for (method, path) in easyrobots_web::ROUTES {
+        let path = path.replace("{id}", "x");
+        let body = (*method == "post").then_some("{}".as_bytes());
+        let r = request(run.addr(), &method.to_uppercase(), &path, &[], body);
+        assert_ne!(r.status, 405, "{method} {path}");
+        if r.status == 404 {
+            assert!(
+                !r.error().1.starts_with("there is no route"),
+                "{method} {path}"
+            );
+        }
+    }
+    // Every error status a route answers is documented with the error schema.
+    let activate = &paths["/api/strategies/{id}/activate"]["post"]["responses"];
+    for code in ["404", "409"] {
+        assert_eq!(activate[code]["$ref"], "#/components/responses/Error");
+    }
+}
+
+/// A WebSocket client by hand (RFC 6455): handshake, then unmasked server frames.
+struct Ws {
+    reader: BufReader<TcpStream>,
+}
+
+impl Ws {
+    /// The handshake's status and, on 101, the client.
+    fn handshake(addr: SocketAddr, path: &str) -> (u16, Option<Ws>) {
+        Ws::handshake_with(addr, path, None)
+    }
+
+    fn handshake_with(
+        addr: SocketAddr,
+        path: &str,
+        recv_buffer: Option<usize>,
+    ) -> (u16, Option<Ws>) {
+        let socket =
+            socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
+        if let Some(n) = recv_buffer {
+            socket.set_recv_buffer_size(n).unwrap();
+        }
+        socket.connect(&addr.into()).unwrap();
+        let mut s: TcpStream = socket.into();
+        s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        // The key and accept value are RFC 6455's own example (§1.3).
+        write!(
+            s,
+            "GET {path} HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+        )
+        .unwrap();
+        let mut reader = BufReader::new(s);
+        let mut status_line = String::new();
+        reader.read_line(&mut status_line).unwrap();
+        let status: u16 = status_line.split(' ').nth(1).unwrap().parse().unwrap();
+        let mut accept = None;
+        for _ in 0..100 {
+            let mut line = String::new();
+            reader.read_line(&mut line).unwrap();
+            if line == "\r\n" || line.is_empty() {
+                break;
+            }
+            if let Some((k, v)) = line.split_once(':') {
+                if k.eq_ignore_ascii_case("sec-websocket-accept") {
+                    accept = Some(v.trim().to_owned());
+                }
+            }
+        }
+        if status != 101 {
+            return (status, None);
+        }
+        assert_eq!(accept.as_deref(), Some("s3pPLMBiTxaQ9kYGzzhZRbK+xOo="));
+        (status, Some(Ws { reader }))
+    }
+
+    fn connect(addr: SocketAddr) -> Ws {
+        Ws::handshake(addr, "/api/events").1.expect("upgraded")
+    }
+
+    /// The next text message as JSON (pings are skipped; the server sends no fragments).
+    fn next(&mut self) -> Value {
+        for _ in 0..1000 {
+            let mut h = [0u8; 2];
+            self.reader.read_exact(&mut h).unwrap();
+            let opcode = h[0] & 0x0f;
+            assert_eq!(h[1] & 0x80, 0, "server frames are not masked");
+            let len = match h[1] & 0x7f {
+                126 => {
+                    let mut b = [0u8; 2];
+                    self.reader.read_exact(&mut b).unwrap();
+                    u16::from_be_bytes(b) as usize
+                }
+                127 => {
+                    let mut b = [0u8; 8];
+                    self.reader.read_exact(&mut b).unwrap();
+                    u64::from_be_bytes(b) as usize
+                }
+                n => n as usize,
+            };
+            let mut payload = vec![0u8; len];
+            self.reader.read_exact(&mut payload).unwrap();
+            match opcode {
+                1 => {
+                    assert_eq!(h[0] & 0x80, 0x80, "unfragmented");
+                    return serde_json::from_slice(&payload).unwrap();
+                }
+                8 => panic!("closed by the server"),
+                _ => continue,
+            }
+        }
+        panic!("no text message in 1000 frames");
+    }
+
+    /// Reads until a message of `type`, at most `limit` messages.
+    fn until(&mut self, ty: &str, limit: usize, also: impl Fn(&Value) -> bool) -> Value {
+        for _ in 0..limit {
+            let m = self.next();
+            if m["type"] == ty && also(&m) {
+                return m;
+            }
+        }
+        panic!("no {ty} message in {limit}");
+    }
+}
+
+#[test]
+fn the_event_stream_sends_states_and_behaviour_events() {
+    let run = Run::start(XML, |_| {});
+    let mut ws = Ws::connect(run.addr());
+    let first = ws.until("state", 10, |_| true);
+    let t0 = first["state"]["t"].as_f64().unwrap();
+    assert_eq!(first["state"]["entities"][1]["id"], "striker");
+    // States keep coming, each later than the one before.
+    let mut last = t0;
+    for _ in 0..5 {
+        let m = ws.until("state", 100, |_| true);
+        let t = m["state"]["t"].as_f64().unwrap();
+        assert!(t > last, "{t} after {last}");
+        last = t;
+    }
+    assert_eq!(run.post("/api/strategies/sweep/activate", None).status, 200);
+    let e = ws.until("event", 200, |m| m["event"] == "behaviour");
+    assert_eq!(e["behaviour"], "sweep");
+    assert_eq!(e["state"], "active");
+    assert_eq!(e["error"], Value::Null);
+    // And a state after it shows it active.
+    let m = ws.until("state", 100, |m| {
+        behaviour(&m["state"], "sweep")["state"] == "active"
+    });
+    assert!(m["state"]["t"].as_f64().unwrap() >= e["t"].as_f64().unwrap());
+    assert_eq!(run.get("/api/health").json()["clients"], 1);
+    // Not a WebSocket request: a JSON 400.
+    let r = run.get("/api/events");
+    assert_eq!(r.status, 400, "{}", r.text());
+    assert_eq!(r.error().0, "bad_request");
+}
+
+/// Many entities, so that a state message is a few kilobytes and a stalled client's buffers
+/// fill in a second or two.
+fn crowded() -> String {
+    let balls: String = (0..40)
+        .map(|i| format!("  <entity xsi:type=\"Entity\" id=\"ball{i}\" positionId=\"cam\" />\n"))
+        .collect();
+    XML.replace(
+        "  <entity xsi:type=\"Entity\" id=\"ball\"",
+        &format!("{balls}  <entity xsi:type=\"Entity\" id=\"ball\""),
+    )
+}
+
+#[test]
+fn a_client_that_stops_reading_lags_without_slowing_the_control_loop() {
+    let run = Run::start(&crowded(), |c| c.client_queue = 4);
+    for i in 0..40 {
+        push(&run, &format!("ball{i}"), [i as f64 * 0.1, 1.0, 0.0]);
+    }
+    push(&run, "striker", [0.0, 0.0, 0.0]);
+    push(&run, "ball", [2.0, 0.0, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let ticks = |s: &Value| behaviour(s, "chaseBall")["ticks"].as_u64().unwrap();
+
+    let (_, ws) = Ws::handshake_with(run.addr(), "/api/events", Some(4096));
+    let mut ws = ws.expect("upgraded");
+    ws.until("state", 10, |_| true);
+    // Stop reading. The server's buffers and the client's queue fill; the driver goes on.
+    let before = run.state();
+    let mut lagged = false;
+    for _ in 0..3000 {
+        if run.get("/api/health").json()["lagged"].as_u64() > Some(0) {
+            lagged = true;
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(lagged, "the stalled client never lagged");
+    let during = run.state();
+    assert!(during["t"].as_f64() > before["t"].as_f64());
+    assert!(
+        ticks(&during) > ticks(&before),
+        "ticks stopped while the client stalled"
+    );
+
+    // Reading again: old frames, then the notice, then a state taken after the stall.
+    let m = ws.until("lagged", 100_000, |_| true);
+    assert!(m["missed"].as_u64().unwrap() >= 1, "{m}");
+    let fresh = ws.next();
+    assert_eq!(fresh["type"], "state", "{fresh}");
+    assert!(fresh["state"]["t"].as_f64().unwrap() >= during["t"].as_f64().unwrap());
+    assert!(ticks(&fresh["state"]) >= ticks(&during));
+    // And the stream goes on.
+    ws.until("state", 100, |_| true);
+}
