@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 mod bridge;
 mod run;
+mod ui;
 
 use clap::{Parser, Subcommand};
 use easyrobots::{plot, report, trace, vision_out};
@@ -93,6 +94,8 @@ enum Command {
         realtime: Option<bool>,
         #[command(flatten)]
         vision_out: vision_out::Args,
+        #[command(flatten)]
+        ui: ui::Args,
     },
     /// Run the application on the wall clock, fed by the network vision its file declares
     /// (SSL-Vision, Doraemon), until Ctrl-C or the end of `--for`. Every robot is sent zero
@@ -113,6 +116,8 @@ enum Command {
         /// `truth`); a missing parent directory is created.
         #[arg(long, value_name = "FILE.jsonl")]
         trace: Option<PathBuf>,
+        #[command(flatten)]
+        ui: ui::Args,
     },
     /// The NXT communication server: NXTController clients connect over TCP; each brick is
     /// driven over its serial device (SETOUTPUTSTATE), and stopped when its frames stop, its
@@ -228,6 +233,7 @@ fn main() -> ExitCode {
             plot,
             realtime,
             vision_out,
+            ui,
         } => (
             false,
             sim(
@@ -237,8 +243,10 @@ fn main() -> ExitCode {
                 seed,
                 trace.as_deref(),
                 plot.as_deref(),
-                vision_out::realtime(realtime, &vision_out),
+                // Someone watching and steering wants the robots at their real pace.
+                vision_out::realtime(realtime, &vision_out) || (ui.ui && realtime != Some(false)),
                 &vision_out,
+                &ui,
             ),
         ),
         Command::Run {
@@ -246,9 +254,10 @@ fn main() -> ExitCode {
             activate,
             duration,
             trace,
+            ui,
         } => (
             false,
-            run::run(&file, &activate, duration, trace.as_deref()),
+            run::run(&file, &activate, duration, trace.as_deref(), &ui),
         ),
         Command::NxtBridge(args) => (false, bridge::run(args)),
     };
@@ -492,6 +501,7 @@ fn sim(
     plot_path: Option<&Path>,
     realtime: bool,
     vision_args: &vision_out::Args,
+    ui_args: &ui::Args,
 ) -> Result<(), Failure> {
     // Usage errors first: nothing should run for minutes and then refuse the plot's name.
     if let Some(p) = plot_path {
@@ -533,6 +543,8 @@ fn sim(
     if let Some(v) = vision.as_mut() {
         v.step(&session);
     }
+    let inbox = session.inbox();
+    let api = ui::start(ui_args, file, session.runtime_mut(), inbox)?;
     let mut tracks = report::Tracks::new(&app, session.world());
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
@@ -582,6 +594,7 @@ fn sim(
     });
     // Every motor at zero, as on hardware; behaviours keep their states for the summary.
     session.halt();
+    drop(api);
     if ended == easyrobots_runtime::driver::Ended::Shutdown {
         eprintln!(
             "stopped by Ctrl-C at {}",

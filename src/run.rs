@@ -304,6 +304,7 @@ pub fn run(
     activate: &[String],
     duration: Option<Duration>,
     trace_path: Option<&Path>,
+    ui_args: &crate::ui::Args,
 ) -> Result<(), Failure> {
     let loaded = load(file)?;
     crate::check_ids(&loaded.app, activate)?;
@@ -336,6 +337,7 @@ pub fn run(
         })
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
     }
+    let api = crate::ui::start(ui_args, file, &mut runtime, inbox.clone())?;
     let plant = RealTime::new(clock.instant(Duration::ZERO), inbox.clone(), rx, router);
     let mut driver = Driver::new(runtime, plant);
     start_behaviours(&app, activate, |id| driver.runtime_mut().activate(id))?;
@@ -364,6 +366,8 @@ pub fn run(
     let ended = driver.run_until(end, |d| frame(d.runtime(), &mut io_error));
     // The last line shows what the robots were left with: zero, sent by `run_until`.
     frame(driver.runtime(), &mut io_error);
+    // The API first: nothing can ask the driver any more.
+    drop(api);
     // Every robot has been sent zero; now the threads around the driver end. The controllers
     // first: each sends its latest commands, the zeros, once more, reports, and ends. Then the
     // reports are taken in for the summary. Dropping the driver drops its inbox, so a status

@@ -1,0 +1,73 @@
+//! `--ui` on `sim` and `run`: the control API (crates/web) in front of the driver's inbox.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+use easyrobots_runtime::driver::Inbox;
+use easyrobots_runtime::Runtime;
+use easyrobots_web::{Config, Server};
+
+use crate::Failure;
+
+/// The options that serve the API.
+#[derive(Debug, Clone, clap::Args)]
+#[group(id = "api")]
+pub struct Args {
+    /// Serve the control API (GET /api/state, POST /api/strategies/ID/activate, …; see
+    /// docs/api.md) while the run goes on; `sim` then runs in real time.
+    #[arg(long)]
+    pub ui: bool,
+    /// Where the API listens. Any address but loopback needs a token (one is generated and
+    /// printed unless `--token` gives it).
+    #[arg(
+        long,
+        value_name = "ADDR",
+        default_value = "127.0.0.1:8080",
+        requires = "ui"
+    )]
+    pub listen: SocketAddr,
+    /// The bearer token every API request must carry.
+    #[arg(long, value_name = "TOKEN", requires = "ui")]
+    pub token: Option<String>,
+    /// The directory `POST /api/load` may load from (default: the application file's).
+    #[arg(long, value_name = "DIR", requires = "ui")]
+    pub apps: Option<PathBuf>,
+}
+
+/// Starts the API when `--ui` asks, subscribing to `runtime`'s events before the run starts.
+pub fn start(
+    args: &Args,
+    file: &Path,
+    runtime: &mut Runtime,
+    inbox: Inbox,
+) -> Result<Option<Server>, Failure> {
+    if !args.ui {
+        return Ok(None);
+    }
+    let apps = args.apps.clone().or_else(|| {
+        let dir = file.parent()?;
+        Some(if dir.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            dir.to_owned()
+        })
+    });
+    let config = Config {
+        listen: args.listen,
+        token: args.token.clone(),
+        apps,
+        ..Config::new(args.listen)
+    };
+    // Poses and commands are not streamed (the 30 Hz state carries them): not even queued.
+    let events = runtime.subscribe_filtered(4096, easyrobots_web::streamed);
+    let server = easyrobots_web::serve(config, inbox, events)
+        .map_err(|e| Failure::usage(e.to_string(), None))?;
+    match server.token() {
+        Some(t) => eprintln!(
+            "API on http://{} (Authorization: Bearer {t})",
+            server.addr()
+        ),
+        None => eprintln!("API on http://{}", server.addr()),
+    }
+    Ok(Some(server))
+}
