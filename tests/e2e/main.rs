@@ -4,6 +4,7 @@
 
 mod accuracy;
 mod actuation;
+mod api;
 mod bridge;
 mod chase;
 mod cli;

@@ -1,0 +1,96 @@
+//! `sim --ui`: the control API served by the binary steers the run it prints the summary of.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use crate::util::{describe, easyrobots, root};
+
+/// One request on its own connection; the status and the body.
+fn http(addr: &str, method: &str, path: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).expect("connects");
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(s, "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n").unwrap();
+    let mut raw = String::new();
+    s.read_to_string(&mut raw).unwrap();
+    let status = raw.split(' ').nth(1).unwrap().parse().unwrap();
+    let body = raw
+        .split_once("\r\n\r\n")
+        .map(|(_, b)| b.to_owned())
+        .unwrap_or_default();
+    (status, body)
+}
+
+#[test]
+fn sim_ui_serves_the_api_and_a_stop_through_it_shows_in_the_summary() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args([
+            "sim",
+            "examples/chase.xml",
+            "--ui",
+            "--listen",
+            "127.0.0.1:0",
+            "--for",
+            "60s",
+        ])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut addr = None;
+    for _ in 0..100 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            addr = Some(a.to_owned());
+            break;
+        }
+    }
+    let addr = addr.expect("the address is printed");
+    let (status, body) = http(&addr, "GET", "/api/state");
+    assert_eq!(status, 200, "{body}");
+    let state: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(state["behaviours"][0]["id"], "chaseBall");
+    assert_eq!(state["behaviours"][0]["state"], "active");
+    let (status, body) = http(&addr, "POST", "/api/stop");
+    assert_eq!((status, body.as_str()), (200, r#"{"stopped":true}"#));
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).unwrap();
+    let mut stdout = String::new();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}\n{stdout}");
+    let row = stdout
+        .lines()
+        .find(|l| l.trim_start().starts_with("chaseBall"))
+        .unwrap_or_else(|| panic!("no behaviour row in\n{stdout}"));
+    assert!(row.contains("inactive"), "{row}");
+}
+
+#[test]
+fn api_options_without_ui_are_usage_errors() {
+    for args in [
+        ["--listen", "127.0.0.1:9"],
+        ["--token", "t"],
+        ["--apps", "examples"],
+    ] {
+        let out = easyrobots(["sim", "examples/chase.xml", args[0], args[1]]);
+        assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("--ui"),
+            "{}",
+            describe(&out)
+        );
+    }
+}
