@@ -233,3 +233,85 @@ fn id_of<T: Named>(set: &Set<T>, h: Handle<T>) -> Option<&str> {
 pub fn error(kind: &str, message: &str, help: Option<&str>) -> Value {
     json!({"error": {"kind": kind, "message": message, "help": help}})
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use easyrobots_core::model::{BehaviourHandle, EntityHandle, SensorHandle};
+
+    const XML: &str = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+      <sensor id="cam" />
+      <entity xsi:type="Entity" id="ball" positionId="cam" />
+      <entity xsi:type="OmnidirectionalRobot" id="bot" positionId="cam" maxwheelrotation="2.0">
+        <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+        <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+        <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+      </entity>
+      <strategy xsi:type="WaypointsStrategy" id="tour" epsilon="0.05" laps="1" speed="1.0" period="16ms">
+        <controlledRobot>bot</controlledRobot>
+        <waypoint><position>1</position><position>0</position></waypoint>
+      </strategy>
+    </application>"#;
+
+    fn app() -> Application {
+        easyrobots_config::parse_str(XML, &easyrobots_config::Origin::named("t.xml"))
+            .expect("loads")
+            .app
+    }
+
+    fn at(kind: EventKind) -> Event {
+        Event {
+            t: Duration::from_millis(1500),
+            kind,
+        }
+    }
+
+    #[test]
+    fn a_failed_behaviour_carries_its_error_apart_from_its_state() {
+        let app = app();
+        let e = at(EventKind::Behaviour {
+            behaviour: BehaviourHandle::from_index(0),
+            state: BehaviourState::Failed("tick: boom".into()),
+        });
+        assert_eq!(
+            event(&app, &e).unwrap(),
+            json!({"type": "event", "t": 1.5, "event": "behaviour", "behaviour": "tour",
+                   "state": "failed", "error": "tick: boom"})
+        );
+    }
+
+    #[test]
+    fn ids_are_resolved_and_a_handle_the_application_lacks_gives_nothing() {
+        let app = app();
+        let ok = at(EventKind::Stale {
+            robot: EntityHandle::from_index(1),
+            stale: true,
+        });
+        assert_eq!(event(&app, &ok).unwrap()["robot"], "bot");
+        let health = at(EventKind::SensorHealth {
+            sensor: SensorHandle::from_index(0),
+            healthy: false,
+        });
+        assert_eq!(event(&app, &health).unwrap()["sensor"], "cam");
+        let beyond = at(EventKind::Stale {
+            robot: EntityHandle::from_index(7),
+            stale: true,
+        });
+        assert_eq!(event(&app, &beyond), None);
+    }
+
+    #[test]
+    fn poses_and_commands_are_not_streamed() {
+        let pose = EventKind::Pose {
+            entity: EntityHandle::from_index(0),
+            pose: Pose::default(),
+            measured_at: Duration::ZERO,
+        };
+        assert!(!streamed(&pose));
+        assert_eq!(event(&app(), &at(pose)), None);
+        assert!(streamed(&EventKind::Stale {
+            robot: EntityHandle::from_index(1),
+            stale: false
+        }));
+    }
+}

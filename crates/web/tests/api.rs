@@ -919,3 +919,29 @@ fn a_client_that_stops_reading_lags_without_slowing_the_control_loop() {
     // And the stream goes on.
     ws.until("state", 100, |_| true);
 }
+
+#[test]
+fn a_driver_that_has_ended_gives_503_not_a_hang() {
+    let app = parse_str(XML, &Origin::named("api.xml")).unwrap().app;
+    let mut runtime = Runtime::new(app);
+    let events = runtime.subscribe(4);
+    let (inbox, rx) = Inbox::new();
+    drop(rx);
+    drop(runtime);
+    let server = serve(Config::new("127.0.0.1:0".parse().unwrap()), inbox, events).unwrap();
+    for (method, path) in [
+        ("GET", "/api/health"),
+        ("GET", "/api/state"),
+        ("POST", "/api/stop"),
+    ] {
+        let r = request(server.addr(), method, path, &[], None);
+        assert_eq!(r.status, 503, "{path}");
+        assert_eq!(r.error().0, "unavailable");
+    }
+    // The document needs no driver.
+    assert_eq!(
+        request(server.addr(), "GET", "/api/openapi.json", &[], None).status,
+        200
+    );
+    server.shutdown();
+}
