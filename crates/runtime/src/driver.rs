@@ -114,6 +114,16 @@ pub enum Command {
         /// Its result.
         reply: Option<Reply<Result<bool, RuntimeError>>>,
     },
+    /// [`Runtime::replace_application`]: the old application's robots get zero through the
+    /// plant's sink, then the plant takes the new one ([`Plant::load`]). Refused with
+    /// [`RuntimeError::Unsupported`] by a plant that cannot ([`Plant::can_load`]). The
+    /// application was loaded off the control thread (the runtime reads no files).
+    Load {
+        /// The new application.
+        app: Box<easyrobots_core::model::Application>,
+        /// Its result.
+        reply: Option<Reply<Result<(), RuntimeError>>>,
+    },
     /// A snapshot of sensors and behaviours, for status lines and the API.
     Status {
         /// Where the snapshot goes.
@@ -286,6 +296,17 @@ pub trait Plant {
 
     /// Where wheel speeds go.
     fn sink(&mut self) -> &mut dyn WheelSink;
+
+    /// Whether this plant can take another application ([`Command::Load`]). A plant whose
+    /// sources and actuators were built for one application (a real run's sockets) cannot.
+    fn can_load(&self) -> bool {
+        false
+    }
+
+    /// Takes the application the runtime now runs, of `generation`: what it simulates or
+    /// drives from now on. Called only when [`can_load`](Plant::can_load) said yes, after every
+    /// robot of the old one was sent zero.
+    fn load(&mut self, _app: &easyrobots_core::model::Application, _generation: Generation) {}
 }
 
 /// Whether the run goes on after a turn.
@@ -524,6 +545,20 @@ impl<P: Plant> Driver<P> {
                     None => self.runtime.reload(&id),
                 };
                 answer(reply, r);
+            }
+            Command::Load { app, reply } => {
+                if !self.plant.can_load() {
+                    let why = "this run cannot take another application: its sources and \
+                               actuators were made for the file it started with";
+                    answer(reply, Err(RuntimeError::Unsupported(why.into())));
+                    return;
+                }
+                self.runtime.replace_application(*app, self.plant.sink());
+                let (app, generation) = (self.runtime.app().clone(), self.runtime.generation());
+                self.plant.load(&app, generation);
+                self.sources = vec![None; app.sensors.len()];
+                self.controllers = vec![None; app.controllers.len()];
+                answer(reply, Ok(()));
             }
             Command::Status { reply } => {
                 let _ = reply.send(self.status());

@@ -42,6 +42,9 @@ pub struct Simulated {
     polled: Vec<Measurement>,
     now: Duration,
     steps: u64,
+    /// Whether a [`Command::Load`](easyrobots_runtime::driver::Command::Load) may replace the
+    /// application ([`Session::set_loadable`]).
+    loadable: bool,
 }
 
 impl Simulated {
@@ -102,6 +105,25 @@ impl Plant for Simulated {
     fn sink(&mut self) -> &mut dyn WheelSink {
         &mut self.world
     }
+
+    fn can_load(&self) -> bool {
+        self.loadable
+    }
+
+    /// A new world and new cameras from the new file's `<simulation>` (or the defaults, with
+    /// the seed in force); time goes on.
+    fn load(&mut self, app: &Application, generation: Generation) {
+        let seed = self.settings.seed;
+        let mut settings = app.simulation.clone().unwrap_or_default();
+        if app.simulation.is_none() {
+            settings.seed = seed;
+        }
+        self.world = World::new(app, &settings);
+        self.vision = Vision::new(app, &settings);
+        self.vision.start_at(self.now);
+        self.settings = settings;
+        self.generation = generation;
+    }
 }
 
 /// One application running in the built-in simulator.
@@ -131,6 +153,7 @@ impl Session {
             polled: Vec::new(),
             now: Duration::ZERO,
             steps: 0,
+            loadable: false,
         };
         let mut s = Session {
             driver: Driver::new(runtime, plant),
@@ -144,6 +167,13 @@ impl Session {
         }
         s.driver.settle();
         s
+    }
+
+    /// Lets `Command::Load` replace the application (the control API's `POST /api/load`).
+    /// Off by default: an owner that keeps per-entity state of the first application (a
+    /// plot's tracks) must not have it replaced under it.
+    pub fn set_loadable(&mut self, loadable: bool) {
+        self.driver.plant_mut().loadable = loadable;
     }
 
     /// The driver loop this session runs.

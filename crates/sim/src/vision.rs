@@ -167,6 +167,14 @@ impl Vision {
         }
     }
 
+    /// Starts every camera at `t` instead of 0: cameras made for an application that replaced
+    /// another mid-run capture from then on, not every frame since the start.
+    pub fn start_at(&mut self, t: Duration) {
+        for c in &mut self.cameras {
+            c.next_capture = t;
+        }
+    }
+
     /// The camera whose capture is next, if it is due by `now` (ties: sensor order).
     fn next_capture(&self, now: Duration) -> Option<usize> {
         let mut best: Option<usize> = None;

@@ -434,14 +434,29 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
     if !resolved.starts_with(&apps) {
         return forbidden(&outside);
     }
-    error(
-        StatusCode::NOT_IMPLEMENTED,
-        "not_implemented",
-        &format!(
-            "{path:?} may be loaded, but replacing the running application is not implemented yet"
-        ),
-        Some("stop the run and start it again with this file"),
-    )
+    // Reading and checking the file is I/O: done here, off the control thread.
+    let file = resolved.clone();
+    let loaded = tokio::task::spawn_blocking(move || easyrobots_config::load(&file)).await;
+    let app = match loaded {
+        Ok(Ok(loaded)) => loaded.app,
+        Ok(Err(e)) => {
+            let mut r = j::error("invalid", &e.to_string(), None);
+            r["error"]["diagnostics"] = json!(e.render(false));
+            return (StatusCode::UNPROCESSABLE_ENTITY, axum::Json(r)).into_response();
+        }
+        Err(_) => return unavailable(),
+    };
+    let name = app.name.clone();
+    let r = ask_blocking(&s, move |reply| Command::Load {
+        app: Box::new(app),
+        reply: Some(reply),
+    })
+    .await;
+    match r {
+        Some(Ok(())) => ok(json!({"loaded": resolved.display().to_string(), "name": name})),
+        Some(Err(e)) => runtime_error(&e),
+        None => unavailable(),
+    }
 }
 
 async fn openapi() -> Response {

@@ -669,10 +669,16 @@ fn load_only_takes_files_under_the_applications_directory() {
     }
     let r = load("sub/missing.xml");
     assert_eq!(r.status, 404, "{}", r.text());
-    // Inside: allowed, and then honestly not done.
+    // Inside: allowed, but a real run's plant cannot take another application.
     let r = load("sub/other.xml");
     assert_eq!(r.status, 501, "{}", r.text());
-    assert_eq!(r.error().0, "not_implemented");
+    let (kind, message) = r.error();
+    assert_eq!(kind, "unsupported");
+    assert!(
+        message.contains("cannot take another application"),
+        "{message}"
+    );
+    assert_eq!(behaviour(&run.state(), "chaseBall")["state"], "inactive");
     let r = run.post("/api/load", Some(r#"{"file": "sub/other.xml"}"#));
     assert_eq!(r.status, 400);
     assert_eq!(r.error().1, "unknown field `file`");
@@ -944,4 +950,116 @@ fn a_driver_that_has_ended_gives_503_not_a_hang() {
         200
     );
     server.shutdown();
+}
+
+/// A second application: another robot, another behaviour, a ball placed by the simulator.
+const OTHER: &str = r#"<application name="other" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="OmnidirectionalRobot" id="rover" positionId="vision" maxwheelrotation="2.5">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="WaypointsStrategy" id="sweepLeft" epsilon="0.05" laps="1" speed="1.0" period="16ms">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>-3</position><position>0</position></waypoint>
+  </strategy>
+  <simulation seed="2">
+    <place entity="rover" x="1.5" y="0.5" />
+  </simulation>
+</application>
+"#;
+
+#[test]
+fn a_simulation_loads_another_application_through_the_api() {
+    let root = TempDir::new("sim-load");
+    std::fs::write(root.0.join("other.xml"), OTHER).unwrap();
+    std::fs::write(
+        root.0.join("broken.xml"),
+        OTHER.replace("<controlledRobot>rover", "<controlledRobot>rovr"),
+    )
+    .unwrap();
+    let app = parse_str(XML, &Origin::named("api.xml")).unwrap().app;
+    let mut session = easyrobots_sim::Session::new(app, None);
+    session.set_loadable(true);
+    let events = session
+        .runtime_mut()
+        .subscribe_filtered(1024, easyrobots_web::streamed);
+    let inbox = session.inbox();
+    // Paced against the wall clock, as `sim --ui` runs.
+    let driver = std::thread::spawn(move || {
+        let start = Instant::now();
+        session.run_until(Duration::from_secs(3600), |s| {
+            std::thread::sleep(s.now().saturating_sub(start.elapsed()));
+        });
+    });
+    let mut config = Config::new("127.0.0.1:0".parse().unwrap());
+    config.apps = Some(root.0.clone());
+    let server = serve(config, inbox.clone(), events).unwrap();
+    let addr = server.addr();
+    let post = |path: &str, body: &str| request(addr, "POST", path, &[], Some(body.as_bytes()));
+    let state = || request(addr, "GET", "/api/state", &[], None).json();
+    let mut ws = Ws::connect(addr);
+    assert_eq!(
+        ws.until("state", 10, |_| true)["state"]["entities"][0]["id"],
+        "ball"
+    );
+
+    let r = post("/api/load", r#"{"path": "broken.xml"}"#);
+    assert_eq!(r.status, 422, "{}", r.text());
+    assert_eq!(r.error().0, "invalid");
+    let shown = r.json()["error"]["diagnostics"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(
+        shown.contains("broken.xml:9:22") && shown.contains("did you mean `rover`?"),
+        "{shown}"
+    );
+    assert_eq!(behaviour(&state(), "chaseBall")["state"], "inactive");
+
+    let r = post("/api/load", r#"{"path": "other.xml"}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["name"], "other");
+    let s = state();
+    let ids: Vec<&str> = s["entities"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["id"].as_str().unwrap())
+        .collect();
+    assert_eq!(ids, ["rover"]);
+    assert_eq!(s["behaviours"][0]["id"], "sweepLeft");
+    // The new application's camera sees the rover where its file places it.
+    let mut seen = None;
+    for _ in 0..1000 {
+        let s = state();
+        if let Some(p) = entity(&s, "rover")["pose"].as_array() {
+            seen = Some((p[0].as_f64().unwrap(), p[1].as_f64().unwrap()));
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (x, y) = seen.expect("the rover is seen");
+    assert!(
+        (x - 1.5).abs() < 0.05 && (y - 0.5).abs() < 0.05,
+        "({x}, {y})"
+    );
+    // The stream says so, with the new ids.
+    let e = ws.until("event", 1000, |m| m["event"] == "application");
+    assert_eq!(e["name"], "other");
+    let r = post("/api/strategies/sweepLeft/activate", "");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let e = ws.until("event", 1000, |m| m["event"] == "behaviour");
+    assert_eq!(
+        (e["behaviour"].as_str(), e["state"].as_str()),
+        (Some("sweepLeft"), Some("active"))
+    );
+    // The old ids are gone.
+    assert_eq!(post("/api/strategies/chaseBall/activate", "").status, 404);
+
+    drop(ws);
+    server.shutdown();
+    inbox.send(Input::Shutdown);
+    driver.join().unwrap();
 }
