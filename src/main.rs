@@ -545,6 +545,9 @@ fn sim(
     }
     let inbox = session.inbox();
     let api = ui::start(ui_args, file, session.runtime_mut(), inbox)?;
+    // `POST /api/load` may replace the application: tracks and summary follow the new one.
+    session.set_loadable(api.is_some());
+    let mut generation = session.runtime().generation();
     let mut tracks = report::Tracks::new(&app, session.world());
     let started = Instant::now();
     let mut bar: Option<indicatif::ProgressBar> = None;
@@ -558,6 +561,10 @@ fn sim(
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
     }
     let ended = session.run_until(duration, |s| {
+        if s.runtime().generation() != generation {
+            generation = s.runtime().generation();
+            tracks = report::Tracks::new(s.runtime().app(), s.world());
+        }
         tracks.record(s.world());
         if let Some(out) = trace_out.as_mut() {
             let truth = |h| s.world().pose(h).to_array();
@@ -630,6 +637,8 @@ fn sim(
         };
         plot::draw(p, &scene).map_err(Failure::io)?;
     }
+    // The application running at the end (another one if the API loaded it).
+    let app = session.runtime().app().clone();
     let summary = report::sim_summary(&app, &session, &tracks, wall);
     out(&summary);
     let failed: Vec<String> = session

@@ -9,9 +9,18 @@ use crate::util::{describe, easyrobots, root};
 
 /// One request on its own connection; the status and the body.
 fn http(addr: &str, method: &str, path: &str) -> (u16, String) {
+    http_with(addr, method, path, "")
+}
+
+fn http_with(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
     let mut s = TcpStream::connect(addr).expect("connects");
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    write!(s, "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n").unwrap();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
     let mut raw = String::new();
     s.read_to_string(&mut raw).unwrap();
     let status = raw.split(' ').nth(1).unwrap().parse().unwrap();
@@ -23,7 +32,7 @@ fn http(addr: &str, method: &str, path: &str) -> (u16, String) {
 }
 
 #[test]
-fn sim_ui_serves_the_api_and_a_stop_through_it_shows_in_the_summary() {
+fn sim_ui_serves_the_api_a_stop_and_a_load_through_it_show_in_the_summary() {
     let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
         .args([
             "sim",
@@ -60,6 +69,11 @@ fn sim_ui_serves_the_api_and_a_stop_through_it_shows_in_the_summary() {
     assert_eq!(state["behaviours"][0]["state"], "active");
     let (status, body) = http(&addr, "POST", "/api/stop");
     assert_eq!((status, body.as_str()), (200, r#"{"stopped":true}"#));
+    // Another example from the same directory replaces it; the summary is of that one.
+    let (status, body) = http_with(&addr, "POST", "/api/load", r#"{"path": "square-tour.xml"}"#);
+    assert_eq!(status, 200, "{body}");
+    let (status, body) = http(&addr, "POST", "/api/strategies/square/activate");
+    assert_eq!(status, 200, "{body}");
     let pid = nix::unistd::Pid::from_raw(child.id() as i32);
     nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).unwrap();
     let mut stdout = String::new();
@@ -71,11 +85,13 @@ fn sim_ui_serves_the_api_and_a_stop_through_it_shows_in_the_summary() {
         .unwrap();
     let status = child.wait().unwrap();
     assert!(status.success(), "{status:?}\n{stdout}");
+    assert!(!stdout.contains("chaseBall"), "{stdout}");
     let row = stdout
         .lines()
-        .find(|l| l.trim_start().starts_with("chaseBall"))
+        .find(|l| l.trim_start().starts_with("square"))
         .unwrap_or_else(|| panic!("no behaviour row in\n{stdout}"));
-    assert!(row.contains("inactive"), "{row}");
+    assert!(row.contains("active") && !row.contains("inactive"), "{row}");
+    assert!(stdout.contains("rover"), "{stdout}");
 }
 
 #[test]
