@@ -546,7 +546,8 @@ fn sim(
     let inbox = session.inbox();
     let api = ui::start(ui_args, file, session.runtime_mut(), inbox)?;
     // `POST /api/load` may replace the application: tracks and summary follow the new one.
-    session.set_loadable(api.is_some());
+    // Not with `--vision-out`, whose sender keeps the first application's object table.
+    session.set_loadable(api.is_some() && vision.is_none());
     let mut generation = session.runtime().generation();
     let mut tracks = report::Tracks::new(&app, session.world());
     let started = Instant::now();
