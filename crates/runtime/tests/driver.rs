@@ -428,3 +428,62 @@ fn an_on_data_behaviour_ticks_when_its_poses_arrive_and_on_its_period_when_none_
     assert_eq!(times, [ms(0), ms(4), ms(7), ms(17), ms(27), ms(30)]);
     assert_eq!(d.plant().sent[1].2, Twist::new(1.0, 0.0, 0.0));
 }
+
+#[test]
+fn the_status_has_every_entity_with_its_age_and_every_robot_with_its_owner() {
+    let (status_reply, statuses) = std::sync::mpsc::channel();
+    let mut d = driver(vec![(
+        ms(4),
+        Input::Command(Command::Status {
+            reply: status_reply,
+        }),
+    )]);
+    let seen = seen(d.runtime(), ms(0));
+    d.handle(seen);
+    d.runtime_mut().activate("chase").unwrap();
+    for _ in 0..3 {
+        d.turn(Duration::MAX);
+    }
+    let status = statuses.try_recv().unwrap();
+    let ids: Vec<&str> = status.entities.iter().map(|e| e.id.as_str()).collect();
+    let mut want: Vec<&str> = d
+        .runtime()
+        .app()
+        .entities
+        .iter()
+        .map(|(_, e)| e.id.as_str())
+        .collect();
+    assert_eq!(ids, want);
+    let ball = status.entities.iter().find(|e| e.id == "ball").unwrap();
+    assert!(!ball.robot);
+    assert_eq!(ball.observation.unwrap().pose, Pose::new(2.0, 0.0, 0.0));
+    // Measured at 0 ms, looked at at 4 ms.
+    assert_eq!(ball.observation.unwrap().measured_at, ms(0));
+    assert_eq!(ball.age, Some(ms(4)));
+    want.retain(|id| *id == "r1");
+    let robots: Vec<&str> = status.robots.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(robots, want);
+    assert_eq!(status.robots[0].owner.as_deref(), Some("chase"));
+    assert!(status.robots[0].command.is_some());
+}
+
+#[test]
+fn a_plant_that_cannot_take_another_application_refuses_a_load() {
+    let (reply, answers) = std::sync::mpsc::channel();
+    let mut d = driver(vec![(
+        ms(1),
+        Input::Command(Command::Load {
+            app: Box::new(Application::default()),
+            reply: Some(reply),
+        }),
+    )]);
+    let before = d.runtime().generation();
+    d.turn(Duration::MAX);
+    let got = answers.try_recv().unwrap();
+    assert!(
+        matches!(&got, Err(RuntimeError::Unsupported(why)) if why.contains("cannot take another application")),
+        "{got:?}"
+    );
+    assert_eq!(d.runtime().generation(), before);
+    assert_eq!(d.runtime().app().entities.len(), 2);
+}
