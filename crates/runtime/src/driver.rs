@@ -114,6 +114,16 @@ pub enum Command {
         /// Its result.
         reply: Option<Reply<Result<bool, RuntimeError>>>,
     },
+    /// [`Runtime::replace_application`]: the old application's robots get zero through the
+    /// plant's sink, then the plant takes the new one ([`Plant::load`]). Refused with
+    /// [`RuntimeError::Unsupported`] by a plant that cannot ([`Plant::can_load`]). The
+    /// application was loaded off the control thread (the runtime reads no files).
+    Load {
+        /// The new application.
+        app: Box<easyrobots_core::model::Application>,
+        /// Its result.
+        reply: Option<Reply<Result<(), RuntimeError>>>,
+    },
     /// A snapshot of sensors and behaviours, for status lines and the API.
     Status {
         /// Where the snapshot goes.
@@ -200,6 +210,36 @@ pub struct SensorStatus {
     pub age: Option<Duration>,
 }
 
+/// One entity as the API shows it: its believed pose and how old it is.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EntityStatus {
+    /// Its id.
+    pub id: String,
+    /// Whether it is a robot (then [`Status::robots`] has its commands).
+    pub robot: bool,
+    /// What the runtime believes now; `None` before its first measurement.
+    pub observation: Option<easyrobots_core::behaviour::Observation>,
+    /// Age of that pose (now − measured_at) at the snapshot's instant.
+    pub age: Option<Duration>,
+}
+
+/// One robot's commands as the API shows it ([`crate::RobotState`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotStatus {
+    /// Its id.
+    pub id: String,
+    /// The id of the behaviour that controls it now.
+    pub owner: Option<String>,
+    /// The last commanded twist, global frame.
+    pub twist: easyrobots_core::Twist,
+    /// The last wheel command (body twist, wheel speeds before and after the limits, scale).
+    pub command: Option<easyrobots_core::kinematics::WheelCommand>,
+    /// When it was last commanded.
+    pub commanded_at: Option<Duration>,
+    /// Whether it is held at zero because its position is stale.
+    pub stale: bool,
+}
+
 /// A snapshot of the running application, taken on the control thread.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Status {
@@ -211,6 +251,10 @@ pub struct Status {
     pub behaviours: Vec<BehaviourReport>,
     /// Every physical controller, in declaration order.
     pub controllers: Vec<ControllerStatus>,
+    /// Every entity, in declaration order.
+    pub entities: Vec<EntityStatus>,
+    /// Every robot, in declaration order.
+    pub robots: Vec<RobotStatus>,
 }
 
 /// The sending side of a driver's inbox: clone it for every source of inputs.
@@ -252,6 +296,17 @@ pub trait Plant {
 
     /// Where wheel speeds go.
     fn sink(&mut self) -> &mut dyn WheelSink;
+
+    /// Whether this plant can take another application ([`Command::Load`]). A plant whose
+    /// sources and actuators were built for one application (a real run's sockets) cannot.
+    fn can_load(&self) -> bool {
+        false
+    }
+
+    /// Takes the application the runtime now runs, of `generation`: what it simulates or
+    /// drives from now on. Called only when [`can_load`](Plant::can_load) said yes, after every
+    /// robot of the old one was sent zero.
+    fn load(&mut self, _app: &easyrobots_core::model::Application, _generation: Generation) {}
 }
 
 /// Whether the run goes on after a turn.
@@ -491,6 +546,20 @@ impl<P: Plant> Driver<P> {
                 };
                 answer(reply, r);
             }
+            Command::Load { app, reply } => {
+                if !self.plant.can_load() {
+                    let why = "this run cannot take another application: its sources and \
+                               actuators were made for the file it started with";
+                    answer(reply, Err(RuntimeError::Unsupported(why.into())));
+                    return;
+                }
+                self.runtime.replace_application(*app, self.plant.sink());
+                let (app, generation) = (self.runtime.app().clone(), self.runtime.generation());
+                self.plant.load(&app, generation);
+                self.sources = vec![None; app.sensors.len()];
+                self.controllers = vec![None; app.controllers.len()];
+                answer(reply, Ok(()));
+            }
             Command::Status { reply } => {
                 let _ = reply.send(self.status());
             }
@@ -524,11 +593,35 @@ impl<P: Plant> Driver<P> {
                 health: self.controllers.get(h.index()).cloned().flatten(),
             })
             .collect();
+        let mut entities = Vec::with_capacity(app.entities.len());
+        let mut robots = Vec::new();
+        for (h, e) in app.entities.iter() {
+            let observation = self.runtime.observation(h);
+            let robot = self.runtime.robot(h);
+            entities.push(EntityStatus {
+                id: e.id.clone(),
+                robot: robot.is_some(),
+                age: observation.map(|o| now.saturating_sub(o.measured_at)),
+                observation,
+            });
+            if let Some(r) = robot {
+                robots.push(RobotStatus {
+                    id: e.id.clone(),
+                    owner: r.owner.map(|b| app.behaviours[b].id.clone()),
+                    twist: r.twist,
+                    command: r.command.clone(),
+                    commanded_at: r.commanded_at,
+                    stale: r.stale,
+                });
+            }
+        }
         Status {
             now,
             sensors,
             behaviours: self.runtime.behaviours(),
             controllers,
+            entities,
+            robots,
         }
     }
 
