@@ -457,25 +457,37 @@ fn check_ids(app: &Application, activate: &[String]) -> Result<(), Failure> {
 }
 
 /// Activates the behaviours asked for, or, when none is, every behaviour in file order,
-/// noting those whose robots are already taken.
+/// noting those whose robots are already taken. A behaviour that cannot be built (a script's
+/// syntax error, a Java compile error, an unregistered Rust name) fails the command either
+/// way: a run that quietly leaves it out would exit 0 with its robots standing still.
 fn start_behaviours(
     app: &Application,
     activate: &[String],
     mut start: impl FnMut(&str) -> Result<(), RuntimeError>,
 ) -> Result<(), Failure> {
+    let refused = |id: &str, e: RuntimeError| match e {
+        RuntimeError::Conflict { .. } => Failure::failed(report::runtime_error(&e)),
+        other => Failure::failed(format!(
+            "cannot activate {:?}: {}",
+            report::short(id),
+            report::runtime_error(&other)
+        )),
+    };
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
-            if let Err(e) = start(&b.id) {
-                eprintln!(
+            match start(&b.id) {
+                Ok(()) => {}
+                Err(e @ RuntimeError::Conflict { .. }) => eprintln!(
                     "note: not activating {:?}: {}",
                     report::short(&b.id),
                     report::runtime_error(&e)
-                );
+                ),
+                Err(e) => return Err(refused(&b.id, e)),
             }
         }
     } else {
         for id in activate {
-            start(id).map_err(|e| Failure::failed(report::runtime_error(&e)))?;
+            start(id).map_err(|e| refused(id, e))?;
         }
     }
     Ok(())

@@ -965,3 +965,45 @@ fn long_ids_are_shortened_in_text_output_and_whole_in_json() {
     assert_eq!(v["summary"]["entities"][1]["id"], long.as_str());
     assert_eq!(v["summary"]["behaviours"][0]["controls"][0], long.as_str());
 }
+
+/// A script with a syntax error on line 2, run without `--activate`: the run is refused
+/// (status 1, naming the behaviour and the script's line), not reported as a success whose
+/// robot never moved.
+#[test]
+fn sim_refuses_a_behaviour_that_cannot_be_built_even_without_activate() {
+    let dir = temp_path("broken-script");
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    std::fs::write(
+        dir.join("broken.lua"),
+        "function speeds(positions, speeds)\n  local x = = 3\nend\n",
+    )
+    .expect("write the script");
+    let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="OmnidirectionalRobot" id="rover" positionId="vision">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="ScriptStrategy" id="broken" filePath="broken.lua">
+    <controlledRobot>rover</controlledRobot>
+  </strategy>
+</application>
+"#;
+    let file = dir.join("app.xml");
+    std::fs::write(&file, xml).expect("write the application");
+    let out = easyrobots([
+        "sim".as_ref(),
+        file.as_os_str(),
+        "--for".as_ref(),
+        "1s".as_ref(),
+    ] as [&std::ffi::OsStr; 4]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot activate \"broken\": ") && err.contains("broken.lua:2: syntax error"),
+        "{}",
+        describe(&out)
+    );
+}
