@@ -500,11 +500,11 @@ fn system_exit_in_get_speeds_fails_the_tick_with_the_status_and_output() {
 #[test]
 fn results_that_are_not_speeds_fail_the_tick() {
     let cases = [
-        ("null", "    return null;", "getSpeeds threw getSpeeds returned null"),
+        ("null", "    return null;", "getSpeeds returned null"),
         (
             "short",
             "    Map<String, double[]> m = new HashMap<>();\n    m.put(\"r1\", new double[] {1, 2});\n    return m;",
-            "getSpeeds threw getSpeeds returned 2 numbers as the speed of r1; a speed is {vx, vy, omega}",
+            "getSpeeds returned 2 numbers as the speed of r1; a speed is {vx, vy, omega}",
         ),
         (
             "nan",

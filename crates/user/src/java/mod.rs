@@ -404,6 +404,9 @@ impl JavaStrategy {
     fn reply_error(&self, e: ReplyError) -> String {
         let ids = || self.controlled.iter().map(|e| e.id.as_str());
         match e {
+            // The host's own checks of a result already say what getSpeeds did; an
+            // exception's text starts with its class name, which has no space.
+            ReplyError::Threw(m) if m.starts_with("getSpeeds ") || m.starts_with("the host ") => m,
             ReplyError::Threw(m) => format!("getSpeeds threw {m}"),
             ReplyError::NotControlled(id) => {
                 let hint = text::closest(&id, ids())
