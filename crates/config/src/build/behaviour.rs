@@ -451,7 +451,8 @@ fn source_file(r: &mut Reader, cx: &mut Cx) -> Option<PathBuf> {
         let Some(base) = cx.base_dir else {
             return Some(given);
         };
-        let file = base.join(&given);
+        // Through components(): `./` + `./Chase.java` reads `./Chase.java`, not `././Chase.java`.
+        let file: PathBuf = base.join(&given).components().collect();
         if file.is_file() {
             Some(file)
         } else {

@@ -102,3 +102,32 @@ fn a_misspelt_script_attribute_is_reported() {
         Some("did you mean `budget`?")
     );
 }
+
+/// An application in the current directory (`./app.xml`) naming `./chase.lua`: the path every
+/// message shows is `./chase.lua`-like, with no `././`.
+#[test]
+fn script_strategy_file_path_has_no_doubled_dot_segments() {
+    let dir = std::env::temp_dir().join(format!("easyrobots-script-dots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("chase.lua"), "function speeds() return {} end\n").unwrap();
+    let origin = Origin {
+        name: "app.xml".into(),
+        base_dir: Some(dir.join(".")),
+    };
+    let l = parse_str(&script("filePath=\"./chase.lua\""), &origin).unwrap();
+    let b = l.app.behaviours.get(l.app.behaviours.find("s").unwrap());
+    let BehaviourKind::Script { file, .. } = &b.kind else {
+        panic!("not a script: {:?}", b.kind)
+    };
+    assert_eq!(file.to_str(), dir.join("chase.lua").to_str());
+    let e = parse_str(&script("filePath=\"./missing.lua\""), &origin).unwrap_err();
+    std::fs::remove_dir_all(&dir).ok();
+    let shown = dir.join("missing.lua");
+    assert_eq!(
+        e.errors()[0].message,
+        format!(
+            "the strategy's source file `{}` does not exist",
+            shown.display()
+        )
+    );
+}
