@@ -517,7 +517,7 @@ impl Worker {
                     self.health.dropped += n;
                 }
                 Err(e) => {
-                    let what = format!("sending to {dest}: {e}");
+                    let what = format!("sending to {dest}: {}", send_error(&e));
                     self.health.dropped += n;
                     self.fail(what);
                 }
@@ -543,17 +543,17 @@ impl Worker {
                                 for (code, message) in &r.errors {
                                     self.errors += 1;
                                     self.health.last_error = Some(format!(
-                                        "{} ({} since the link came up)",
+                                        "{} ({})",
                                         describe_error(code, message),
-                                        self.errors
+                                        tally(self.errors, self.health.connects)
                                     ));
                                 }
                             }
                             Err(e) => {
                                 self.errors += 1;
                                 self.health.last_error = Some(format!(
-                                    "from {dest}: {e} ({} since the link came up)",
-                                    self.errors
+                                    "from {dest}: {e} ({})",
+                                    tally(self.errors, self.health.connects)
                                 ));
                             }
                         }
@@ -561,7 +561,7 @@ impl Worker {
                     Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
                     Err(e) => {
                         // An ICMP error (port unreachable) shows here as well as on a send.
-                        self.fail(format!("sending to {dest}: {e}"));
+                        self.fail(format!("sending to {dest}: {}", send_error(&e)));
                         break;
                     }
                 }
@@ -574,7 +574,10 @@ impl Worker {
         self.errors += 1;
         self.error_at = Some(Instant::now());
         self.health.connected = false;
-        self.health.last_error = Some(format!("{what} ({} since the link came up)", self.errors));
+        self.health.last_error = Some(format!(
+            "{what} ({})",
+            tally(self.errors, self.health.connects)
+        ));
     }
 
     /// Brings the link up once every destination is open and no send failed for
@@ -589,6 +592,25 @@ impl Worker {
             self.errors = 0;
             self.error_at = None;
         }
+    }
+}
+
+/// How many errors there were, and since when: a link that never came up has no "since".
+fn tally(errors: u64, connects: u64) -> String {
+    if connects == 0 {
+        format!("{errors} since the start")
+    } else {
+        format!("{errors} since the link came up")
+    }
+}
+
+/// A send error as a user reads it: UDP's "connection refused" is an ICMP port unreachable,
+/// that is, nothing listens there.
+fn send_error(e: &io::Error) -> String {
+    if e.kind() == io::ErrorKind::ConnectionRefused {
+        format!("{e}: nothing listens there (is the simulator running, on this port?)")
+    } else {
+        e.to_string()
     }
 }
 

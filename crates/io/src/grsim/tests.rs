@@ -248,3 +248,18 @@ fn responses_decode_and_bad_ones_are_refused() {
         })
     );
 }
+
+/// A link that never came up has no "since the link came up"; UDP's "connection refused"
+/// says what it means.
+#[test]
+fn error_tallies_and_refusals_read_as_what_happened() {
+    assert_eq!(tally(64, 0), "64 since the start");
+    assert_eq!(tally(2, 1), "2 since the link came up");
+    let refused = io::Error::from(io::ErrorKind::ConnectionRefused);
+    assert_eq!(
+        send_error(&refused),
+        format!("{refused}: nothing listens there (is the simulator running, on this port?)")
+    );
+    let other = io::Error::from(io::ErrorKind::PermissionDenied);
+    assert_eq!(send_error(&other), other.to_string());
+}
