@@ -1007,3 +1007,21 @@ fn sim_refuses_a_behaviour_that_cannot_be_built_even_without_activate() {
         describe(&out)
     );
 }
+
+/// The first line of `--help` says what the program is for: every job it has, the real runs
+/// included, not only what the first release did.
+#[test]
+fn help_says_the_program_also_runs_real_robots() {
+    let out = easyrobots(["--help"]);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&out));
+    let first = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .next()
+        .unwrap_or_default()
+        .to_owned();
+    assert_eq!(
+        first,
+        "Control teams of mobile robots from one application file: check it, compute wheel \
+         speeds, simulate it, run it on real robots."
+    );
+}
