@@ -356,6 +356,10 @@ fn a_wrong_result_names_the_line_of_speeds() {
     let cases = [
         ("return 3", "`speeds` returned an integer, not a table {[id] = {vx, vy, omega}}"),
         (
+            "local out = {}",
+            "`speeds` returned nil (no `return`?), not a table {[id] = {vx, vy, omega}}",
+        ),
+        (
             "return { r1 = 1 }",
             "`speeds` returned an integer for robot `r1`; expected {vx, vy, omega} (numbers, m/s and rad/s)",
         ),

@@ -475,7 +475,11 @@ impl Script {
                 self.speeds_line,
                 format!(
                     "`speeds` returned {}, not a table {{[id] = {{vx, vy, omega}}}}",
-                    a(result.type_name())
+                    // Forgetting `return` is the usual way to get nil.
+                    match result {
+                        Value::Nil => "nil (no `return`?)".into(),
+                        _ => a(result.type_name()),
+                    }
                 ),
             ));
         };
