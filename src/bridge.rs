@@ -124,8 +124,15 @@ pub fn run(args: Args) -> Result<(), Failure> {
         }
     }
     let listener = TcpListener::bind(&args.listen).map_err(|e| {
+        // As `run` says it for a vision socket: what the refusal usually means.
+        let why = match e.kind() {
+            std::io::ErrorKind::AddrInUse => " (another program listens on it)",
+            std::io::ErrorKind::AddrNotAvailable => " (no local interface has this address)",
+            std::io::ErrorKind::PermissionDenied => " (ports below 1024 need privileges)",
+            _ => "",
+        };
         Failure::io(format!(
-            "cannot listen on {}: {}",
+            "cannot listen on {}: {}{why}",
             args.listen,
             e.kind().to_string().to_lowercase()
         ))

@@ -267,7 +267,27 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains(&format!("cannot listen on {addr}: address in use")),
+        err.contains(&format!(
+            "cannot listen on {addr}: address in use (another program listens on it)"
+        )),
+        "{err}"
+    );
+
+    // 192.0.2.1 is TEST-NET-1 (RFC 5737): no interface of this machine has it.
+    let out = easyrobots([
+        "nxt-bridge",
+        "--listen",
+        "192.0.2.1:7070",
+        "--robot",
+        &format!("{MAC}=/dev/rfcomm0"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(
+            "cannot listen on 192.0.2.1:7070: address not available (no local interface has this \
+             address)"
+        ),
         "{err}"
     );
 }
