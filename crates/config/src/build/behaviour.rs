@@ -455,6 +455,18 @@ fn source_file(r: &mut Reader, cx: &mut Cx) -> Option<PathBuf> {
         let file: PathBuf = base.join(&given).components().collect();
         if file.is_file() {
             Some(file)
+        } else if file.is_dir() {
+            cx.error(
+                v.span.clone(),
+                format!(
+                    "the strategy's source file `{}` is a directory",
+                    file.display()
+                ),
+                "a directory, not a file",
+            )
+            .help =
+                Some("`filePath` names the source file itself (`chase.lua`, `Chase.java`)".into());
+            None
         } else {
             cx.error(
                 v.span.clone(),

@@ -131,3 +131,25 @@ fn script_strategy_file_path_has_no_doubled_dot_segments() {
         )
     );
 }
+
+/// A `filePath` that names a directory says so, rather than "does not exist".
+#[test]
+fn script_strategy_file_path_naming_a_directory_says_so() {
+    let dir = std::env::temp_dir().join(format!("easyrobots-script-dir-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("chase.lua")).unwrap();
+    let origin = Origin {
+        name: "app.xml".into(),
+        base_dir: Some(dir.clone()),
+    };
+    let e = parse_str(&script("filePath=\"chase.lua\""), &origin).unwrap_err();
+    std::fs::remove_dir_all(&dir).ok();
+    let d = &e.errors()[0];
+    assert_eq!(
+        d.message,
+        format!(
+            "the strategy's source file `{}` is a directory",
+            dir.join("chase.lua").display()
+        )
+    );
+    assert_eq!(d.label, "a directory, not a file");
+}
