@@ -739,13 +739,7 @@ pub fn sim_summary(
         "behaviours",
         "behaviour",
         behaviours.iter().map(|b| {
-            let mut line = format!(
-                "  {:width$}  {}, {}, {}",
-                short(&b.id),
-                b.state,
-                count(b.ticks as usize, "tick"),
-                count(b.failures as usize, "failure")
-            );
+            let mut line = behaviour_line(&short(&b.id), width, &b.state, b.ticks, b.failures);
             if let Some(status) = &b.status {
                 let _ = write!(line, " — {status}");
             }
@@ -753,6 +747,28 @@ pub fn sim_summary(
         }),
     );
     s
+}
+
+/// One behaviour of a summary. A failure's message goes last, after the counts: it can end in
+/// a did-you-mean or span lines (a JVM's last output), and counts after it read as part of it.
+fn behaviour_line(
+    id: &str,
+    width: usize,
+    state: &easyrobots_runtime::events::BehaviourState,
+    ticks: u64,
+    failures: u64,
+) -> String {
+    let counts = format!(
+        "{}, {}",
+        count(ticks as usize, "tick"),
+        count(failures as usize, "failure")
+    );
+    match state {
+        easyrobots_runtime::events::BehaviourState::Failed(why) => {
+            format!("  {id:width$}  failed ({counts}): {why}")
+        }
+        other => format!("  {id:width$}  {other}, {counts}"),
+    }
 }
 
 /// Measurement rates of every sensor between two snapshots, per second (`None` where there is
@@ -944,13 +960,7 @@ pub fn run_summary(
         "behaviours",
         "behaviour",
         status.behaviours.iter().map(|b| {
-            let mut line = format!(
-                "  {:width$}  {}, {}, {}",
-                short(&b.id),
-                b.state,
-                count(b.ticks as usize, "tick"),
-                count(b.failures as usize, "failure")
-            );
+            let mut line = behaviour_line(&short(&b.id), width, &b.state, b.ticks, b.failures);
             if let Some(st) = &b.status {
                 let _ = write!(line, " — {st}");
             }
@@ -1003,6 +1013,24 @@ pub fn run_summary(
 #[cfg(test)]
 mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A failure's message, which may end in a question or span lines, comes after the counts.
+    #[test]
+    fn a_failed_behaviour_line_puts_its_message_last() {
+        use easyrobots_runtime::events::BehaviourState;
+        let failed = BehaviourState::Failed(
+            "the JVM exited (exit status: 3); its last output:\n  giving up".into(),
+        );
+        assert_eq!(
+            super::behaviour_line("strike", 8, &failed, 2, 1),
+            "  strike    failed (2 ticks, 1 failure): the JVM exited (exit status: 3); its last \
+             output:\n  giving up"
+        );
+        assert_eq!(
+            super::behaviour_line("patrol", 6, &BehaviourState::Active, 63, 0),
+            "  patrol  active, 63 ticks, 0 failures"
+        );
+    }
 
     use easyrobots_config::{parse_str, Origin};
     use proptest::prelude::*;

@@ -195,7 +195,8 @@ fn a_java_behaviour_that_hangs_is_stopped_after_three_missed_deadlines() {
         .find(|l| l.trim_start().starts_with("java "))
         .unwrap_or_else(|| panic!("{stdout}"));
     assert!(
-        java.contains("failed: missed its 1 s deadline 3 times in a row"),
+        java.contains("failed (")
+            && java.contains(" failure): missed its 1 s deadline 3 times in a row"),
         "{java}"
     );
     let fields = stdout
