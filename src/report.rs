@@ -47,6 +47,16 @@ pub fn shorten(text: &str, max: usize) -> Cow<'_, str> {
     Cow::Owned(format!("{}…{}", &text[..head_end], &text[tail_start..]))
 }
 
+/// `text` cut to at most `max` characters at its end, with an ellipsis: for a line or a
+/// message whose start says what it is about.
+fn shorten_end(text: &str, max: usize) -> Cow<'_, str> {
+    if text.chars().count() <= max {
+        return Cow::Borrowed(text);
+    }
+    let keep: String = text.chars().take(max.max(1) - 1).collect();
+    Cow::Owned(format!("{keep}…"))
+}
+
 /// An id as text output shows it: shortened past [`ID_MAX`] characters.
 pub fn short(id: &str) -> Cow<'_, str> {
     shorten(id, ID_MAX)
@@ -841,7 +851,7 @@ fn controller_health(
         let _ = write!(out, ", {} dropped", h.dropped);
     }
     if let Some(e) = &h.last_error {
-        let _ = write!(out, ": {}", shorten(e, 60));
+        let _ = write!(out, ": {}", shorten_end(e, 60));
     }
     out
 }
@@ -878,7 +888,9 @@ pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> Strin
             controller_health(c, earlier, span)
         ));
     }
-    shorten(&parts.join(" │ "), width).into_owned()
+    // Cut at the end, not in the middle: a middle cut splices two cells into one
+    // ("grsi…Connection r…e the link came up)"), losing both.
+    shorten_end(&parts.join(" │ "), width).into_owned()
 }
 
 /// What `run` prints at its end: how long it ran, every sensor's and behaviour's health, and
@@ -1107,9 +1119,11 @@ mod tests {
             line,
             "10.25 s │ cam 480/s, 4 ms old, 4 dropped, 2 malformed │ kf (stale) 0/s, nothing yet, 5 dropped │ chase active"
         );
-        // Cut to the terminal's width, never longer.
+        // Cut to the terminal's width, never longer, at the end: the time and the first cells
+        // stay whole, no two cells are spliced together.
         let narrow = status_line(&status(10_250, 1120), None, 40);
-        assert!(narrow.chars().count() <= 40, "{narrow}");
+        assert_eq!(narrow, "10.25 s │ cam —/s, 4 ms old, 4 dropped,…");
+        assert_eq!(narrow.chars().count(), 40);
     }
 
     #[test]
