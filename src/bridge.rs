@@ -129,6 +129,8 @@ pub fn run(args: Args) -> Result<(), Failure> {
             std::io::ErrorKind::AddrInUse => " (another program listens on it)",
             std::io::ErrorKind::AddrNotAvailable => " (no local interface has this address)",
             std::io::ErrorKind::PermissionDenied => " (ports below 1024 need privileges)",
+            // `127.0.0.1` without a port, or a name that does not resolve.
+            std::io::ErrorKind::InvalidInput => " (expected ADDR:PORT, e.g. 0.0.0.0:7070)",
             _ => "",
         };
         Failure::io(format!(

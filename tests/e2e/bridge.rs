@@ -273,6 +273,23 @@ fn bad_robots_and_a_port_in_use_are_usage_errors() {
         "{err}"
     );
 
+    let out = easyrobots([
+        "nxt-bridge",
+        "--listen",
+        "127.0.0.1",
+        "--robot",
+        &format!("{MAC}=/dev/rfcomm0"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(
+            "cannot listen on 127.0.0.1: invalid input parameter (expected ADDR:PORT, e.g. \
+             0.0.0.0:7070)"
+        ),
+        "{err}"
+    );
+
     // 192.0.2.1 is TEST-NET-1 (RFC 5737): no interface of this machine has it.
     let out = easyrobots([
         "nxt-bridge",
