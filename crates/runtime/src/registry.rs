@@ -168,7 +168,9 @@ struct Request {
     controlled: Vec<EntityHandle>,
 }
 
-type Reply = Result<Commands, BehaviourError>;
+/// A tick's commands and the logic's status after it (its `print`, "waiting for …"): the
+/// logic lives on the worker, so its status travels with each result.
+type Reply = Result<(Commands, Option<String>), BehaviourError>;
 
 /// User code on a worker thread of its own, behind the [`BehaviourLogic`] the runtime ticks.
 ///
@@ -191,6 +193,8 @@ pub struct Offloaded {
     /// When the request in flight was sent, if one is.
     in_flight: Option<Instant>,
     last: Commands,
+    /// The user logic's own status, as of its last completed tick.
+    user_status: Option<String>,
     misses: u32,
 }
 
@@ -205,6 +209,7 @@ impl Offloaded {
         let (to_worker, requests) = mpsc::channel::<Request>();
         let (replies, from_worker) = mpsc::channel::<Reply>();
         let interrupter = logic.interrupter();
+        let user_status = logic.status();
         let spawned = std::thread::Builder::new()
             .name(format!("behaviour {id}"))
             .spawn(move || {
@@ -220,7 +225,7 @@ impl Offloaded {
                         logic.tick(&tick, &mut out)
                     }));
                     let reply = match result {
-                        Ok(Ok(())) => Ok(out.clone()),
+                        Ok(Ok(())) => Ok((out.clone(), logic.status())),
                         Ok(Err(e)) => Err(e),
                         Err(p) => Err(BehaviourError::Failed(format!(
                             "panicked: {}",
@@ -251,6 +256,7 @@ impl Offloaded {
             deadline,
             in_flight: None,
             last: Commands::new(),
+            user_status,
             misses: 0,
         }
     }
@@ -276,7 +282,7 @@ impl Offloaded {
 
     fn took(&mut self, reply: Reply) -> Result<(), BehaviourError> {
         self.in_flight = None;
-        self.last = reply?;
+        (self.last, self.user_status) = reply?;
         self.misses = 0;
         Ok(())
     }
@@ -327,13 +333,14 @@ impl BehaviourLogic for Offloaded {
     }
 
     fn status(&self) -> Option<String> {
-        (self.misses > 0).then(|| {
-            format!(
-                "{} deadline {} missed",
-                text::human_duration(self.deadline),
-                text::plural(self.misses as usize, "time")
-            )
-        })
+        if self.misses == 0 {
+            return self.user_status.clone();
+        }
+        Some(format!(
+            "{} deadline {} missed",
+            text::human_duration(self.deadline),
+            text::plural(self.misses as usize, "time")
+        ))
     }
 }
 

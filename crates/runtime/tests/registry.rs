@@ -85,6 +85,10 @@ impl BehaviourLogic for Drive1 {
         Ok(())
     }
 
+    fn status(&self) -> Option<String> {
+        Some(format!("ticked {}", self.ticks.load(Ordering::SeqCst)))
+    }
+
     fn interrupter(&self) -> Option<Interrupter> {
         let flag = self.interrupted.clone();
         Some(Arc::new(move || flag.store(true, Ordering::SeqCst)))
@@ -264,4 +268,26 @@ fn reload_swaps_the_logic_keeping_schedule_and_robots_and_a_broken_version_keeps
     assert_eq!(rt.robot(r1).unwrap().owner, Some(user));
     // Reloading a behaviour that is not active does nothing.
     assert_eq!(rt.reload("hold"), Ok(false));
+}
+
+fn status(rt: &Runtime, id: &str) -> Option<String> {
+    rt.behaviours()
+        .into_iter()
+        .find(|b| b.id == id)
+        .unwrap()
+        .status
+}
+
+/// The logic runs on its worker, but its status (a script's `print`, "waiting for the pose
+/// of ball") is what the runtime reports for it, as of its last completed tick.
+#[test]
+fn an_offloaded_behaviour_reports_its_logic_s_own_status() {
+    let (reg, _probe) = registry(Arc::new(AtomicU32::new(2)), Duration::ZERO);
+    let mut rt = runtime("drive", reg, Timing::SIMULATED);
+    rt.activate("user").unwrap();
+    assert_eq!(status(&rt, "user").as_deref(), Some("ticked 0"));
+    rt.advance(Duration::ZERO, &mut NoSink);
+    assert_eq!(status(&rt, "user").as_deref(), Some("ticked 1"));
+    rt.advance(ms(30), &mut NoSink);
+    assert_eq!(status(&rt, "user").as_deref(), Some("ticked 4"));
 }
