@@ -239,3 +239,12 @@ fn the_first_application_misspelt_points_at_the_typo() {
     assert!(stderr.contains(&at), "no {at} in {stderr}");
     assert!(stderr.contains("ball"), "no did-you-mean in {stderr}");
 }
+
+/// Scripts are Lua (Rhai was measured and not chosen): the user guide's examples of what `run`
+/// prints name `.lua` files, never a `.rhai` one a reader would then try to write.
+#[test]
+fn the_user_guide_names_no_rhai_script() {
+    let guide = std::fs::read_to_string(root().join("docs/user-code.md")).expect("user-code.md");
+    let rhai: Vec<&str> = guide.lines().filter(|l| l.contains(".rhai")).collect();
+    assert!(rhai.is_empty(), "{rhai:?}");
+}
