@@ -47,6 +47,16 @@ pub fn shorten(text: &str, max: usize) -> Cow<'_, str> {
     Cow::Owned(format!("{}…{}", &text[..head_end], &text[tail_start..]))
 }
 
+/// `text` cut to at most `max` characters at its end, with an ellipsis: for a line or a
+/// message whose start says what it is about.
+fn shorten_end(text: &str, max: usize) -> Cow<'_, str> {
+    if text.chars().count() <= max {
+        return Cow::Borrowed(text);
+    }
+    let keep: String = text.chars().take(max.max(1) - 1).collect();
+    Cow::Owned(format!("{keep}…"))
+}
+
 /// An id as text output shows it: shortened past [`ID_MAX`] characters.
 pub fn short(id: &str) -> Cow<'_, str> {
     shorten(id, ID_MAX)
@@ -739,13 +749,7 @@ pub fn sim_summary(
         "behaviours",
         "behaviour",
         behaviours.iter().map(|b| {
-            let mut line = format!(
-                "  {:width$}  {}, {}, {}",
-                short(&b.id),
-                b.state,
-                count(b.ticks as usize, "tick"),
-                count(b.failures as usize, "failure")
-            );
+            let mut line = behaviour_line(&short(&b.id), width, &b.state, b.ticks, b.failures);
             if let Some(status) = &b.status {
                 let _ = write!(line, " — {status}");
             }
@@ -753,6 +757,28 @@ pub fn sim_summary(
         }),
     );
     s
+}
+
+/// One behaviour of a summary. A failure's message goes last, after the counts: it can end in
+/// a did-you-mean or span lines (a JVM's last output), and counts after it read as part of it.
+fn behaviour_line(
+    id: &str,
+    width: usize,
+    state: &easyrobots_runtime::events::BehaviourState,
+    ticks: u64,
+    failures: u64,
+) -> String {
+    let counts = format!(
+        "{}, {}",
+        count(ticks as usize, "tick"),
+        count(failures as usize, "failure")
+    );
+    match state {
+        easyrobots_runtime::events::BehaviourState::Failed(why) => {
+            format!("  {id:width$}  failed ({counts}): {why}")
+        }
+        other => format!("  {id:width$}  {other}, {counts}"),
+    }
 }
 
 /// Measurement rates of every sensor between two snapshots, per second (`None` where there is
@@ -825,7 +851,7 @@ fn controller_health(
         let _ = write!(out, ", {} dropped", h.dropped);
     }
     if let Some(e) = &h.last_error {
-        let _ = write!(out, ": {}", shorten(e, 60));
+        let _ = write!(out, ": {}", shorten_end(e, 60));
     }
     out
 }
@@ -862,7 +888,9 @@ pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> Strin
             controller_health(c, earlier, span)
         ));
     }
-    shorten(&parts.join(" │ "), width).into_owned()
+    // Cut at the end, not in the middle: a middle cut splices two cells into one
+    // ("grsi…Connection r…e the link came up)"), losing both.
+    shorten_end(&parts.join(" │ "), width).into_owned()
 }
 
 /// What `run` prints at its end: how long it ran, every sensor's and behaviour's health, and
@@ -944,13 +972,7 @@ pub fn run_summary(
         "behaviours",
         "behaviour",
         status.behaviours.iter().map(|b| {
-            let mut line = format!(
-                "  {:width$}  {}, {}, {}",
-                short(&b.id),
-                b.state,
-                count(b.ticks as usize, "tick"),
-                count(b.failures as usize, "failure")
-            );
+            let mut line = behaviour_line(&short(&b.id), width, &b.state, b.ticks, b.failures);
             if let Some(st) = &b.status {
                 let _ = write!(line, " — {st}");
             }
@@ -1003,6 +1025,24 @@ pub fn run_summary(
 #[cfg(test)]
 mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// A failure's message, which may end in a question or span lines, comes after the counts.
+    #[test]
+    fn a_failed_behaviour_line_puts_its_message_last() {
+        use easyrobots_runtime::events::BehaviourState;
+        let failed = BehaviourState::Failed(
+            "the JVM exited (exit status: 3); its last output:\n  giving up".into(),
+        );
+        assert_eq!(
+            super::behaviour_line("strike", 8, &failed, 2, 1),
+            "  strike    failed (2 ticks, 1 failure): the JVM exited (exit status: 3); its last \
+             output:\n  giving up"
+        );
+        assert_eq!(
+            super::behaviour_line("patrol", 6, &BehaviourState::Active, 63, 0),
+            "  patrol  active, 63 ticks, 0 failures"
+        );
+    }
 
     use easyrobots_config::{parse_str, Origin};
     use proptest::prelude::*;
@@ -1081,9 +1121,11 @@ mod tests {
             line,
             "10.25 s │ cam 480/s, 4 ms old, 4 dropped, 2 malformed │ kf (stale) 0/s, nothing yet, 5 dropped │ chase active"
         );
-        // Cut to the terminal's width, never longer.
+        // Cut to the terminal's width, never longer, at the end: the time and the first cells
+        // stay whole, no two cells are spliced together.
         let narrow = status_line(&status(10_250, 1120), None, 40);
-        assert!(narrow.chars().count() <= 40, "{narrow}");
+        assert_eq!(narrow, "10.25 s │ cam —/s, 4 ms old, 4 dropped,…");
+        assert_eq!(narrow.chars().count(), 40);
     }
 
     #[test]

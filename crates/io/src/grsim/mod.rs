@@ -517,7 +517,7 @@ impl Worker {
                     self.health.dropped += n;
                 }
                 Err(e) => {
-                    let what = format!("sending to {dest}: {}", explain(&e));
+                    let what = format!("sending to {dest}: {}", send_error(&e));
                     self.health.dropped += n;
                     self.fail(what);
                 }
@@ -545,21 +545,23 @@ impl Worker {
                                     self.health.last_error = Some(format!(
                                         "{} ({})",
                                         describe_error(code, message),
-                                        so_far(self.errors)
+                                        tally(self.errors, self.health.connects)
                                     ));
                                 }
                             }
                             Err(e) => {
                                 self.errors += 1;
-                                self.health.last_error =
-                                    Some(format!("from {dest}: {e} ({})", so_far(self.errors)));
+                                self.health.last_error = Some(format!(
+                                    "from {dest}: {e} ({})",
+                                    tally(self.errors, self.health.connects)
+                                ));
                             }
                         }
                     }
                     Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
                     Err(e) => {
                         // An ICMP error (port unreachable) shows here as well as on a send.
-                        self.fail(format!("sending to {dest}: {}", explain(&e)));
+                        self.fail(format!("sending to {dest}: {}", send_error(&e)));
                         break;
                     }
                 }
@@ -572,7 +574,10 @@ impl Worker {
         self.errors += 1;
         self.error_at = Some(Instant::now());
         self.health.connected = false;
-        self.health.last_error = Some(format!("{what} ({})", so_far(self.errors)));
+        self.health.last_error = Some(format!(
+            "{what} ({})",
+            tally(self.errors, self.health.connects)
+        ));
     }
 
     /// Brings the link up once every destination is open and no send failed for
@@ -590,21 +595,22 @@ impl Worker {
     }
 }
 
-/// "1 error so far", "3 errors so far".
-fn so_far(errors: u64) -> String {
-    format!(
-        "{} so far",
-        easyrobots_core::text::plural(errors as usize, "error")
-    )
+/// How many errors there were, and since when: a link that never came up has no "since".
+fn tally(errors: u64, connects: u64) -> String {
+    if connects == 0 {
+        format!("{errors} since the start")
+    } else {
+        format!("{errors} since the link came up")
+    }
 }
 
-/// A socket error in words: what it usually means for a simulator's port.
-fn explain(e: &io::Error) -> String {
-    match e.kind() {
-        io::ErrorKind::ConnectionRefused => {
-            "nothing listens there (connection refused: is the simulator running?)".to_owned()
-        }
-        _ => e.to_string(),
+/// A send error as a user reads it: UDP's "connection refused" is an ICMP port unreachable,
+/// that is, nothing listens there.
+fn send_error(e: &io::Error) -> String {
+    if e.kind() == io::ErrorKind::ConnectionRefused {
+        format!("{e}: nothing listens there (is the simulator running, on this port?)")
+    } else {
+        e.to_string()
     }
 }
 
