@@ -862,7 +862,12 @@ pub fn status_line(now: &Status, before: Option<&Status>, width: usize) -> Strin
     let rates = rates(now, before);
     let mut parts = vec![human_duration(now.now)];
     for (s, rate) in now.sensors.iter().zip(&rates) {
-        let mark = if s.healthy { "" } else { " (stale)" };
+        // Stale only once it had something: before the first measurement, "nothing yet" says it.
+        let mark = if s.healthy || s.age.is_none() {
+            ""
+        } else {
+            " (stale)"
+        };
         parts.push(format!(
             "{}{mark} {}",
             short(&s.id),
@@ -1119,7 +1124,7 @@ mod tests {
         let line = status_line(&status(10_250, 1120), Some(&status(10_000, 1000)), 200);
         assert_eq!(
             line,
-            "10.25 s │ cam 480/s, 4 ms old, 4 dropped, 2 malformed │ kf (stale) 0/s, nothing yet, 5 dropped │ chase active"
+            "10.25 s │ cam 480/s, 4 ms old, 4 dropped, 2 malformed │ kf 0/s, nothing yet, 5 dropped │ chase active"
         );
         // Cut to the terminal's width, never longer, at the end: the time and the first cells
         // stay whole, no two cells are spliced together.

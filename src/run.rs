@@ -406,7 +406,9 @@ pub fn run(
             io_error.get_or_insert(e);
         }
     }
-    if let Some(e) = io_error {
+    // A trace piped to a reader that went away (`--trace /dev/stdout | head`) is no error,
+    // as for stdout: what it did not read, it did not want.
+    if let Some(e) = io_error.filter(|e| e.kind() != std::io::ErrorKind::BrokenPipe) {
         return Err(Failure::io(format!("writing the trace: {e}")));
     }
     let mut summary = report::run_summary(

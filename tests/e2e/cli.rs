@@ -1025,3 +1025,34 @@ fn help_says_the_program_also_runs_real_robots() {
          speeds, simulate it, run it on real robots."
     );
 }
+
+/// A trace piped to a reader that stops reading (`--trace /dev/stdout | head`) ends the run as
+/// stdout would: status 0, no error about a broken pipe.
+#[test]
+fn a_trace_to_a_reader_that_went_away_is_no_error() {
+    use std::io::BufRead;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args([
+            "sim",
+            "examples/chase.xml",
+            "--for",
+            "30s",
+            "--trace",
+            "/dev/stdout",
+        ])
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("{\"t\":0.0"), "{first}");
+    // The reader is gone now; the rest of the trace meets a closed pipe.
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("Broken pipe"), "{stderr}");
+}
