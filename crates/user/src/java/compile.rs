@@ -50,24 +50,28 @@ impl Jdk {
         )
     }
 
-    /// [`Jdk::find`] with the two variables given: `java_home` first, then each directory of
-    /// `path`.
+    /// [`Jdk::find`] with the two variables given: `java_home` if set (its `bin` must hold both
+    /// tools), else the first directory of `path` that holds both `javac` and `java`, so the two
+    /// always come from one installation (a `javac` of one JDK and a `java` of an older one would
+    /// fail with a class-version error).
     pub fn find_in(java_home: Option<&OsStr>, path: Option<&OsStr>) -> Result<Jdk, JavaError> {
-        let dirs: Vec<PathBuf> = java_home
-            .filter(|h| !h.is_empty())
-            .map(|h| Path::new(h).join("bin"))
-            .into_iter()
-            .chain(path.map(env::split_paths).into_iter().flatten())
-            .collect();
-        let find = |name: &'static str| {
-            dirs.iter()
-                .map(|d| d.join(name))
-                .find(|p| is_executable(p))
-                .ok_or(JavaError::NoJdk { missing: name })
+        let both = |dir: &Path| {
+            let (javac, java) = (dir.join("javac"), dir.join("java"));
+            (is_executable(&javac) && is_executable(&java)).then_some(Jdk { javac, java })
         };
-        Ok(Jdk {
-            javac: find("javac")?,
-            java: find("java")?,
+        if let Some(home) = java_home.filter(|h| !h.is_empty()) {
+            return both(&Path::new(home).join("bin")).ok_or_else(|| JavaError::NotAJdk {
+                home: PathBuf::from(home),
+            });
+        }
+        let dirs: Vec<PathBuf> = path.map(env::split_paths).into_iter().flatten().collect();
+        if let Some(jdk) = dirs.iter().find_map(|d| both(d)) {
+            return Ok(jdk);
+        }
+        // Say which one is missing: a JRE has `java` but no `javac`.
+        let has = |name: &str| dirs.iter().any(|d| is_executable(&d.join(name)));
+        Err(JavaError::NoJdk {
+            missing: if has("javac") { "java" } else { "javac" },
         })
     }
 }
@@ -307,5 +311,37 @@ mod tests {
             Jdk::find_in(Some(OsStr::new("")), None),
             Err(JavaError::NoJdk { .. })
         ));
+    }
+
+    /// Two tools from one place: a JAVA_HOME that is not a JDK is refused (not silently
+    /// replaced by PATH's), and on PATH the first directory that has both wins, even when an
+    /// earlier one has only `java` (a JRE).
+    #[test]
+    fn javac_and_java_come_from_one_installation() {
+        let root = env::temp_dir().join(format!("easyrobots-jdk-test-{}", std::process::id()));
+        let (jre, jdk) = (root.join("jre/bin"), root.join("jdk/bin"));
+        for (dir, tools) in [(&jre, &["java"][..]), (&jdk, &["java", "javac"][..])] {
+            fs::create_dir_all(dir).unwrap();
+            for t in tools {
+                let p = dir.join(t);
+                fs::write(&p, "#!/bin/sh\n").unwrap();
+                use std::os::unix::fs::PermissionsExt;
+                fs::set_permissions(&p, fs::Permissions::from_mode(0o755)).unwrap();
+            }
+        }
+        let path = env::join_paths([&jre, &jdk]).unwrap();
+        let found = Jdk::find_in(None, Some(&path)).unwrap();
+        assert_eq!(
+            (found.javac, found.java),
+            (jdk.join("javac"), jdk.join("java"))
+        );
+        let e = Jdk::find_in(Some(root.join("jre").as_os_str()), Some(&path)).unwrap_err();
+        assert!(matches!(e, JavaError::NotAJdk { .. }), "{e}");
+        assert!(e.to_string().contains("is not a JDK"), "{e}");
+        // Only a JRE on PATH: `javac` is what is missing.
+        let only_jre = env::join_paths([&jre]).unwrap();
+        let e = Jdk::find_in(None, Some(&only_jre)).unwrap_err();
+        assert!(matches!(e, JavaError::NoJdk { missing: "javac" }), "{e}");
+        let _ = fs::remove_dir_all(&root);
     }
 }

@@ -17,6 +17,18 @@ pub enum JavaError {
         /// The missing program: `javac` or `java`.
         missing: &'static str,
     },
+    /// `JAVA_HOME` is set, but its `bin` has no `javac` and `java`: not a JDK. Refused rather
+    /// than passed over for whatever PATH has, which the user did not ask for.
+    #[error(
+        "JAVA_HOME is {}, but {}/bin has no `javac` and `java`: it is not a JDK; set JAVA_HOME \
+         to a JDK (one whose bin has both), or unset it to use the JDK on PATH",
+        home.display(),
+        home.display()
+    )]
+    NotAJdk {
+        /// The `JAVA_HOME` given.
+        home: PathBuf,
+    },
     /// The source file cannot be read.
     #[error("cannot read the JavaStrategy's file {}: {source}", file.display())]
     Read {
