@@ -181,8 +181,19 @@ fn behaviour_kind(b: &Behaviour) -> String {
             format!("JavaStrategy, {}", short(&file.display().to_string()))
         }
         BehaviourKind::Native { name } => format!("RustStrategy {:?}", short(name)),
-        BehaviourKind::Script { file, .. } => {
-            format!("ScriptStrategy, {}", short(&file.display().to_string()))
+        BehaviourKind::Script {
+            file,
+            budget,
+            memory_bytes,
+        } => {
+            let mut text = format!("ScriptStrategy, {}", short(&file.display().to_string()));
+            if let Some(b) = budget {
+                let _ = write!(text, ", at most {b} instructions a tick");
+            }
+            if let Some(m) = memory_bytes {
+                let _ = write!(text, ", {} MB of memory", m >> 20);
+            }
+            text
         }
     }
 }
@@ -227,6 +238,15 @@ fn every(period: Duration, effective: Duration) -> String {
             human_duration(period),
             human_duration(effective)
         )
+    }
+}
+
+/// When a behaviour ticks: "every 16 ms", and "and on new data" for `tick="onData"`.
+fn ticks(b: &Behaviour) -> String {
+    let every = every(b.period, b.period.max(easyrobots_runtime::MIN_PERIOD));
+    match b.tick {
+        TickMode::Period => every,
+        TickMode::OnData => format!("on new data and {every}"),
     }
 }
 
@@ -416,7 +436,7 @@ pub fn summary(app: &Application, file: &Path) -> String {
                 "  {:width$}  {}, {}, controls {}",
                 short(&b.id),
                 behaviour_kind(b),
-                every(b.period, b.period.max(easyrobots_runtime::MIN_PERIOD)),
+                ticks(b),
                 ids(app, &b.controlled, "robot")
             );
             if !b.referenced.is_empty() {
@@ -554,6 +574,7 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
             "id": b.id,
             "type": behaviour_kind(b),
             "period_ms": ms(b.period),
+            "tick": match b.tick { TickMode::Period => "period", TickMode::OnData => "onData" },
             "effective_period_ms": ms(b.period.max(easyrobots_runtime::MIN_PERIOD)),
             "controls": b.controlled.iter().map(|&h| app.entities[h].id.clone()).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
@@ -1202,6 +1223,24 @@ mod tests {
             "{s}"
         );
         assert!(s.ends_with("\n1 robot sent zero at the end\n"), "{s}");
+    }
+
+    #[test]
+    fn the_summary_shows_a_behaviours_tick_mode_and_a_scripts_limits() {
+        let dir = std::env::temp_dir();
+        let lua = dir.join(format!("report-{}.lua", std::process::id()));
+        std::fs::write(&lua, "function speeds() return {} end\n").unwrap();
+        let text = format!(
+            "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor xsi:type=\"GlobalPositionSensor\" id=\"cam\" />\n  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"cam\" />\n  <strategy xsi:type=\"ScriptStrategy\" id=\"s\" filePath=\"{}\" tick=\"onData\" budget=\"5000\" memory=\"2\"><controlledRobot>r</controlledRobot></strategy>\n</application>\n",
+            lua.display()
+        );
+        let app = parse_str(&text, &Origin::named("t.xml")).unwrap().app;
+        let s = summary(&app, Path::new("t.xml"));
+        let _ = std::fs::remove_file(&lua);
+        assert!(
+            s.contains("at most 5000 instructions a tick, 2 MB of memory, on new data and every 16 ms, controls r"),
+            "{s}"
+        );
     }
 
     #[test]
