@@ -20,6 +20,7 @@ pub use easyrobots_core as core;
 pub use easyrobots_io as io;
 pub use easyrobots_runtime as runtime;
 pub use easyrobots_sim as sim;
+pub use easyrobots_user as user;
 
 pub mod plot;
 pub mod report;

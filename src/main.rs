@@ -17,9 +17,10 @@ use easyrobots_config::{ErrorKind, LoadError, Loaded};
 use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
-use easyrobots_runtime::registry::{Placement, Registry, Timing};
+use easyrobots_runtime::registry::{Placement, Registry};
 use easyrobots_runtime::RuntimeError;
 use easyrobots_sim::Session;
+use easyrobots_user::offload::Timing;
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -435,9 +436,10 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
 }
 
 /// The behaviour kinds this program runs: the built-in ones, and Java and scripts, which run
-/// off the control thread ([`Placement::Offloaded`]).
-fn registry() -> Registry {
+/// off the control thread ([`Placement::Offloaded`]) as `timing` says.
+fn registry(timing: Timing) -> Registry {
     let mut r = Registry::builtin();
+    r.set_offloader(easyrobots_user::offload::offloader(timing));
     r.register(
         "JavaStrategy",
         Placement::Offloaded,
@@ -524,7 +526,7 @@ fn sim(
     // User code waits for each of its results (up to 1 s of wall clock), so runs replay.
     session
         .runtime_mut()
-        .set_registry(Arc::new(registry()), Timing::SIMULATED);
+        .set_registry(Arc::new(registry(Timing::SIMULATED)));
     let app = session.runtime().app().clone();
     check_ids(&app, activate)?;
     // `--vision-out`: the socket is opened before anything runs; a bad one is a usage error.

@@ -24,8 +24,9 @@ use easyrobots_io::actuate::{ControllerThread, Route, Router, Slots};
 use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
-use easyrobots_runtime::registry::{Registry, Timing};
+use easyrobots_runtime::registry::Registry;
 use easyrobots_runtime::{BehaviourState, Runtime};
+use easyrobots_user::offload::Timing;
 
 use crate::{create_parent, load, start_behaviours, Failure};
 
@@ -264,7 +265,7 @@ fn watcher(
                 *last = now;
                 let spec = &app.behaviours[*h];
                 let id = report::short(&spec.id).into_owned();
-                let logic = match registry.build(spec, &app, Timing::REAL_TIME) {
+                let logic = match registry.build(spec, &app) {
                     Ok(logic) => logic,
                     Err(e) => {
                         eprintln!(
@@ -324,8 +325,8 @@ pub fn run(
     let (inbox, rx) = Inbox::new();
     let mut runtime = Runtime::new(loaded.app);
     // User code never holds a tick: each tick uses its last completed result.
-    let registry = Arc::new(crate::registry());
-    runtime.set_registry(registry.clone(), Timing::REAL_TIME);
+    let registry = Arc::new(crate::registry(Timing::REAL_TIME));
+    runtime.set_registry(registry.clone());
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
     let receivers = receivers(&runtime, clock, &inbox)?;

@@ -192,7 +192,6 @@ pub struct Runtime {
     /// Per entity: the `tick="onData"` behaviours that read it.
     on_data: Vec<Vec<BehaviourHandle>>,
     registry: Arc<registry::Registry>,
-    timing: registry::Timing,
 }
 
 impl std::fmt::Debug for Runtime {
@@ -239,7 +238,6 @@ impl Runtime {
         Runtime {
             on_data,
             registry: Arc::new(registry::Registry::builtin()),
-            timing: registry::Timing::SIMULATED,
             sensing: Sensing::new(&app),
             runners,
             robots,
@@ -266,10 +264,9 @@ impl Runtime {
         self.stop_all(sink);
         let bus = std::mem::take(&mut self.bus);
         let now = self.now;
-        let (registry, timing) = (self.registry.clone(), self.timing);
+        let registry = self.registry.clone();
         *self = Runtime::new(app);
         self.registry = registry;
-        self.timing = timing;
         self.bus = bus;
         self.now = now;
         self.sensing.start_at(now);
@@ -357,7 +354,7 @@ impl Runtime {
         }
         let logic = self
             .registry
-            .build(spec, &self.app, self.timing)
+            .build(spec, &self.app)
             .map_err(RuntimeError::Unsupported)?;
         self.install(h, logic);
         Ok(())
@@ -375,7 +372,7 @@ impl Runtime {
         let spec = &self.app.behaviours[h];
         let logic = self
             .registry
-            .build(spec, &self.app, self.timing)
+            .build(spec, &self.app)
             .map_err(RuntimeError::Unsupported)?;
         self.runners[h.index()].logic = Some(logic);
         Ok(true)
@@ -398,11 +395,10 @@ impl Runtime {
         Ok(true)
     }
 
-    /// The kinds this runtime builds behaviours with, and where user code runs
-    /// ([`registry::Timing`]): [`registry::Timing::SIMULATED`] unless the driver says otherwise.
-    pub fn set_registry(&mut self, registry: Arc<registry::Registry>, timing: registry::Timing) {
+    /// The kinds this runtime builds behaviours with, and how user code runs (the registry's
+    /// offloader): the built-in kinds only unless the driver says otherwise.
+    pub fn set_registry(&mut self, registry: Arc<registry::Registry>) {
         self.registry = registry;
-        self.timing = timing;
     }
 
     /// The kinds this runtime can build.

@@ -8,8 +8,9 @@ use easyrobots_core::behaviour::{BehaviourError, BehaviourLogic, Commands, Inter
 use easyrobots_core::kinematics::Drive;
 use easyrobots_core::model::*;
 use easyrobots_core::Twist;
-use easyrobots_runtime::registry::{Registry, Timing};
+use easyrobots_runtime::registry::Registry;
 use easyrobots_runtime::{BehaviourState, NoSink, Runtime, RuntimeError};
+use easyrobots_user::offload::{offloader, Timing};
 
 fn ms(n: u64) -> Duration {
     Duration::from_millis(n)
@@ -125,7 +126,9 @@ fn registry(vx: Arc<AtomicU32>, sleep: Duration) -> (Registry, Probe) {
 /// A runtime with `registry`, both robots seen at the origin at t = 0 (fresh for 250 ms).
 fn runtime(name: &str, registry: Registry, timing: Timing) -> Runtime {
     let mut rt = Runtime::new(app(name));
-    rt.set_registry(Arc::new(registry), timing);
+    let mut registry = registry;
+    registry.set_offloader(offloader(timing));
+    rt.set_registry(Arc::new(registry));
     for r in ["r1", "r2"] {
         rt.push_pose(
             "cam",

@@ -8,4 +8,5 @@
 #![deny(missing_docs)]
 
 pub mod java;
+pub mod offload;
 pub mod script;

@@ -13,8 +13,9 @@ use std::time::Duration;
 use easyrobots::core::behaviour::{BehaviourError, BehaviourLogic, Commands, Tick};
 use easyrobots::core::model::{Application, Behaviour, EntityHandle};
 use easyrobots::core::Twist;
-use easyrobots::runtime::registry::{Registry, Timing};
+use easyrobots::runtime::registry::Registry;
 use easyrobots::sim::Session;
+use easyrobots::user::offload::{offloader, Timing};
 
 /// Circles a robot round an entity.
 pub struct Orbit {
@@ -70,9 +71,10 @@ pub fn orbit(spec: &Behaviour, _: &Application) -> Result<Box<dyn BehaviourLogic
     }))
 }
 
-/// The built-in kinds and this crate's `orbit`.
+/// The built-in kinds and this crate's `orbit`, user code run as in a simulation.
 pub fn registry() -> Registry {
     let mut r = Registry::builtin();
+    r.set_offloader(offloader(Timing::SIMULATED));
     r.register_native("orbit", orbit);
     r
 }
@@ -89,9 +91,7 @@ pub fn simulate(app: Application, duration: Duration) -> Result<Session, String>
 /// A session of `app` with this crate's behaviours registered and every behaviour active.
 pub fn start(app: Application) -> Result<Session, String> {
     let mut session = Session::new(app, None);
-    session
-        .runtime_mut()
-        .set_registry(Arc::new(registry()), Timing::SIMULATED);
+    session.runtime_mut().set_registry(Arc::new(registry()));
     let ids: Vec<String> = session
         .runtime()
         .app()
