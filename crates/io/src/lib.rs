@@ -27,5 +27,8 @@ pub mod nxt;
 pub mod realtime;
 pub mod ssl;
 
+#[cfg(test)]
+mod proto_text;
+
 pub use net::{spawn, Delivery, LocalClock, Receiver, SourceStats};
 pub use realtime::RealTime;

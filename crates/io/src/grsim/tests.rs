@@ -32,29 +32,12 @@ fn one_field(number: u64, ty: &str) -> Vec<u8> {
 
 /// The `.proto` files, read as text: (message, field name, number, type) for every field.
 fn proto_fields() -> Vec<(String, String, u64, String)> {
-    let mut out = Vec::new();
-    for text in [
+    crate::proto_text::fields(&[
         include_str!("../../proto/grSim_Commands.proto"),
         include_str!("../../proto/grSim_Packet.proto"),
         include_str!("../../proto/ssl_simulation_robot_control.proto"),
         include_str!("../../proto/ssl_simulation_robot_feedback.proto"),
-    ] {
-        let mut message = String::new();
-        for line in text.lines().map(|l| l.split("//").next().unwrap().trim()) {
-            let words: Vec<&str> = line.split_whitespace().collect();
-            match words.as_slice() {
-                ["message", name, "{"] => message = name.to_string(),
-                [label, ty, name, "=", number]
-                    if ["required", "optional", "repeated"].contains(label) =>
-                {
-                    let number = number.trim_end_matches(';').parse().unwrap();
-                    out.push((message.clone(), name.to_string(), number, ty.to_string()));
-                }
-                _ => {}
-            }
-        }
-    }
-    out
+    ])
 }
 
 /// Decodes one message from `bytes` with the struct for `message` and encodes it again. A

@@ -633,28 +633,11 @@ fn merge_of_one_camera_with_a_duplicate_id_and_of_nothing() {
 
 /// The `.proto` files, read as text: (message, field name, number, type) for every field.
 fn proto_fields() -> Vec<(String, String, u64, String)> {
-    let mut out = Vec::new();
-    for text in [
+    crate::proto_text::fields(&[
         include_str!("../../proto/ssl_vision_detection.proto"),
         include_str!("../../proto/ssl_vision_geometry.proto"),
         include_str!("../../proto/ssl_vision_wrapper.proto"),
-    ] {
-        let mut message = String::new();
-        for line in text.lines().map(|l| l.split("//").next().unwrap().trim()) {
-            let words: Vec<&str> = line.split_whitespace().collect();
-            match words.as_slice() {
-                ["message", name, "{"] => message = name.to_string(),
-                [label, ty, name, "=", number]
-                    if ["required", "optional", "repeated"].contains(label) =>
-                {
-                    let number = number.trim_end_matches(';').parse().unwrap();
-                    out.push((message.clone(), name.to_string(), number, ty.to_string()));
-                }
-                _ => {}
-            }
-        }
-    }
-    out
+    ])
 }
 
 /// Decodes one message from `bytes` with the struct for `message` and encodes it again.
