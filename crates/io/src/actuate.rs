@@ -11,10 +11,17 @@
 //! either side, so a controller stuck in a write can neither delay a tick nor another
 //! controller.
 //!
+//! A controller whose send cannot block — a datagram on a non-blocking socket — may also give
+//! its slots a [`FastPath`]: the wake-up after a batch then sends the batch from the control
+//! thread itself, saving the hop to the controller's thread (a thread wake-up, the largest
+//! part of the command latency; docs/PERFORMANCE.md). The controller's thread still owns the
+//! link: it opens it, reads what comes back, reports health, and takes the batch whenever the
+//! fast path declines (the link is busy, down or not yet open).
+//!
 //! Closing the slots ([`Slots::close`]) asks the thread to send what is latest one last time —
 //! at the end of a run, zeros — and to end.
 
-use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::sync::{Arc, Condvar, Mutex, OnceLock, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -39,15 +46,42 @@ struct State {
     latest: Vec<Option<Latest>>,
     /// Commands put so far (the newest `Latest::seq`).
     seq: u64,
-    /// The `seq` at the last wake-up: `flush` wakes only when something is new.
+    /// The `seq` of the last batch (sent by the fast path or woken): `wake` acts only when
+    /// something is new.
+    sent: u64,
+    /// The `seq` at the last wake-up of the thread.
     woken: u64,
     closed: bool,
 }
 
+/// A controller's way to send a batch from the control thread, for links whose send cannot
+/// block (see the module's documentation).
+pub trait FastPath: Send + Sync {
+    /// Sends `latest` (every robot's latest command, in slot order) now if that can be done
+    /// without waiting for anything; returns false, having sent nothing, if not (the link is
+    /// busy with its thread, down, or not open yet): the thread is woken to send instead.
+    fn try_send(&self, latest: &[Option<Latest>]) -> bool;
+}
+
+struct Shared {
+    state: Mutex<State>,
+    wakeup: Condvar,
+    fast: OnceLock<Box<dyn FastPath>>,
+}
+
 /// One controller's latest-value slots, one per robot it drives, shared by the control
 /// thread (which puts) and the controller's thread (which waits and takes copies).
-#[derive(Debug, Clone)]
-pub struct Slots(Arc<(Mutex<State>, Condvar)>);
+#[derive(Clone)]
+pub struct Slots(Arc<Shared>);
+
+impl std::fmt::Debug for Slots {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Slots")
+            .field("state", &*self.lock())
+            .field("fast_path", &self.0.fast.get().is_some())
+            .finish()
+    }
+}
 
 impl Slots {
     /// Slots for `robots` robots, all empty.
@@ -56,11 +90,20 @@ impl Slots {
             latest: vec![None; robots],
             ..State::default()
         };
-        Slots(Arc::new((Mutex::new(state), Condvar::new())))
+        Slots(Arc::new(Shared {
+            state: Mutex::new(state),
+            wakeup: Condvar::new(),
+            fast: OnceLock::new(),
+        }))
+    }
+
+    /// Gives these slots a fast path (at most one; a second is refused and returned).
+    pub fn set_fast_path(&self, fast: Box<dyn FastPath>) -> Result<(), Box<dyn FastPath>> {
+        self.0.fast.set(fast)
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, State> {
-        self.0 .0.lock().unwrap_or_else(PoisonError::into_inner)
+        self.0.state.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
     /// Control thread: replaces robot `index`'s command. Wakes nobody; [`wake`](Slots::wake)
@@ -78,28 +121,37 @@ impl Slots {
         }
     }
 
-    /// Control thread: wakes the controller if anything was put since the last wake-up.
+    /// Control thread: if anything was put since the last batch, sends it through the fast
+    /// path if there is one and it takes it, and otherwise wakes the controller's thread.
     pub fn wake(&self) {
         let mut s = self.lock();
-        if s.seq != s.woken {
-            s.woken = s.seq;
-            self.0 .1.notify_all();
+        if s.seq == s.sent {
+            return;
         }
+        s.sent = s.seq;
+        if let Some(fast) = self.0.fast.get() {
+            if fast.try_send(&s.latest) {
+                return;
+            }
+        }
+        s.woken = s.seq;
+        self.0.wakeup.notify_all();
     }
 
     /// Asks the controller's thread to send what is latest once more and end.
     pub fn close(&self) {
         self.lock().closed = true;
-        self.0 .1.notify_all();
+        self.0.wakeup.notify_all();
     }
 
     /// Controller thread: waits until something newer than `seen` (a `seq`) was put and woken,
     /// the slots are closed, or `timeout` passes; then returns the newest `seq`, a copy of
     /// every robot's latest command, and whether the slots are closed.
     pub fn wait_newer(&self, seen: u64, timeout: Duration) -> (u64, Vec<Option<Latest>>, bool) {
-        let (lock, cvar) = &*self.0;
-        let guard = lock.lock().unwrap_or_else(PoisonError::into_inner);
-        let (s, _) = cvar
+        let guard = self.lock();
+        let (s, _) = self
+            .0
+            .wakeup
             .wait_timeout_while(guard, timeout, |s| !s.closed && s.woken <= seen)
             .unwrap_or_else(PoisonError::into_inner);
         (s.woken, s.latest.clone(), s.closed)
@@ -263,6 +315,48 @@ mod tests {
         slots.close();
         let (seq, vx, closed, closed_after) = waiter.join().unwrap();
         assert_eq!((seq, vx, closed, closed_after), (1, Some(0.5), false, true));
+    }
+
+    /// A fast path that takes batches while `open`, recording the first robot's speed.
+    struct Recorder {
+        open: std::sync::atomic::AtomicBool,
+        got: Mutex<Vec<f64>>,
+    }
+
+    impl FastPath for Arc<Recorder> {
+        fn try_send(&self, latest: &[Option<Latest>]) -> bool {
+            if !self.open.load(std::sync::atomic::Ordering::SeqCst) {
+                return false;
+            }
+            let vx = latest[0].as_ref().map_or(f64::NAN, |l| l.command.body.vx);
+            self.got.lock().unwrap().push(vx);
+            true
+        }
+    }
+
+    #[test]
+    fn a_fast_path_that_takes_a_batch_wakes_nobody_and_one_that_declines_wakes_the_thread() {
+        let slots = Slots::new(1);
+        let fast = Arc::new(Recorder {
+            open: true.into(),
+            got: Mutex::new(Vec::new()),
+        });
+        assert!(slots.set_fast_path(Box::new(Arc::clone(&fast))).is_ok());
+        assert!(slots.set_fast_path(Box::new(Arc::clone(&fast))).is_err());
+        slots.put(0, &command(1.0), Duration::ZERO);
+        slots.wake();
+        slots.wake(); // nothing new: not sent again
+        assert_eq!(*fast.got.lock().unwrap(), [1.0]);
+        let (seq, _, _) = slots.wait_newer(0, Duration::from_millis(1));
+        assert_eq!(seq, 0, "the thread was not woken");
+        // Declined: the thread is woken for the batch, with the latest command.
+        fast.open.store(false, std::sync::atomic::Ordering::SeqCst);
+        slots.put(0, &command(2.0), Duration::ZERO);
+        slots.wake();
+        let (seq, latest, _) = slots.wait_newer(0, Duration::from_secs(5));
+        assert_eq!(seq, 2);
+        assert_eq!(latest[0].as_ref().unwrap().command.body.vx, 2.0);
+        assert_eq!(*fast.got.lock().unwrap(), [1.0]);
     }
 
     #[test]

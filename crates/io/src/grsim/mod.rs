@@ -2,8 +2,11 @@
 //! grSim's own `grSim_Packet` or in the common SSL simulation protocol's `RobotControl`, and
 //! the simulator's `RobotControlResponse` read back for its errors.
 //!
-//! [`spawn`] starts the controller's thread. Each time the [`Slots`] are woken (once per tick
-//! batch) it sends ONE datagram per team holding every robot of that team that has a command:
+//! [`spawn`] starts the controller's thread and gives the [`Slots`] a fast path. Each time the
+//! slots are woken (once per tick batch) ONE datagram per team goes out, holding every robot of
+//! that team that has a command — sent by the control thread itself when the links are open
+//! and free (one non-blocking `send`, a few microseconds, and one thread wake-up fewer between
+//! a vision frame and its command), else by the controller's thread:
 //! grSim takes both teams on one port (a flag in the packet says which), the simulation
 //! protocol one port per team (10301 blue, 10302 yellow). The socket is connected to the
 //! destination, so an ICMP "port unreachable" from a simulator that is not running shows as an
@@ -24,6 +27,7 @@ mod tests;
 
 use std::io;
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::{Duration, Instant};
 
 use easyrobots_core::kinematics::{Drive, Wheel, WheelCommand};
@@ -34,7 +38,7 @@ use easyrobots_core::model::{
 use prost::Message;
 use thiserror::Error;
 
-use crate::actuate::{ControllerThread, Health, Latest, Slots};
+use crate::actuate::{ControllerThread, FastPath, Health, Latest, Slots};
 use crate::LocalClock;
 
 /// Longest datagram a decoder accepts (the largest UDP payload over IPv4).
@@ -403,12 +407,89 @@ pub fn spawn(
         errors: 0,
         error_at: None,
         buffer: vec![0; MAX_DATAGRAM_BYTES + 1],
+        ended: false,
     };
+    let worker = Arc::new(Mutex::new(worker));
     let thread_slots = slots.clone();
+    let thread_worker = Arc::clone(&worker);
     let thread = std::thread::Builder::new()
         .name(format!("grsim {}", controller.id))
-        .spawn(move || worker.run(thread_slots, report))?;
+        .spawn(move || run(&thread_worker, &thread_slots, report))?;
+    // Datagrams on a non-blocking socket: the control thread may send them itself.
+    let _ = slots.set_fast_path(Box::new(Fast(worker)));
     Ok(ControllerThread::new(slots, thread))
+}
+
+fn lock(worker: &Mutex<Worker>) -> MutexGuard<'_, Worker> {
+    worker.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// The controller's thread: opens the links, sends the batches the fast path declined, reads
+/// what comes back and reports health. It holds the worker only while it works, never while
+/// it waits or reports, so the fast path finds it free but for a few microseconds.
+fn run(worker: &Mutex<Worker>, slots: &Slots, report: Box<dyn FnMut(Health) -> bool + Send>) {
+    serve(worker, slots, report);
+    // The driver is gone or the slots closed: the fast path sends nothing more either.
+    lock(worker).ended = true;
+}
+
+fn serve(worker: &Mutex<Worker>, slots: &Slots, mut report: Box<dyn FnMut(Health) -> bool + Send>) {
+    let mut seen = 0;
+    let mut reported: Option<Health> = None;
+    let mut reported_at = Instant::now();
+    loop {
+        let (seq, latest, closed) = slots.wait_newer(seen, WAIT);
+        let health = {
+            let mut w = lock(worker);
+            w.open_links();
+            if seq != seen || closed {
+                seen = seq;
+                w.send_batch(&latest);
+            }
+            w.read_responses();
+            w.settle();
+            w.health.clone()
+        };
+        let due = match &reported {
+            None => true,
+            Some(r) => {
+                r.connected != health.connected
+                    || r.last_error.is_some() != health.last_error.is_some()
+                    || (*r != health && reported_at.elapsed() >= WAIT)
+                    || (closed && *r != health)
+            }
+        };
+        if due {
+            if !report(health.clone()) {
+                return;
+            }
+            reported = Some(health);
+            reported_at = Instant::now();
+        }
+        if closed {
+            return;
+        }
+    }
+}
+
+/// The fast path: the control thread sends a batch itself when every link is open and the
+/// thread is not using them (a non-blocking send: a full buffer drops, nothing waits), and
+/// takes in what the simulator sent back meanwhile (non-blocking reads, bounded).
+struct Fast(Arc<Mutex<Worker>>);
+
+impl FastPath for Fast {
+    fn try_send(&self, latest: &[Option<Latest>]) -> bool {
+        let Ok(mut w) = self.0.try_lock() else {
+            return false;
+        };
+        if w.ended || !w.links.iter().all(|l| l.socket.is_some()) {
+            return false;
+        }
+        w.send_batch(latest);
+        w.read_responses();
+        w.settle();
+        true
+    }
 }
 
 struct Worker {
@@ -423,44 +504,11 @@ struct Worker {
     /// When the last send error was.
     error_at: Option<Instant>,
     buffer: Vec<u8>,
+    /// The thread has ended.
+    ended: bool,
 }
 
 impl Worker {
-    fn run(mut self, slots: Slots, mut report: Box<dyn FnMut(Health) -> bool + Send>) {
-        let mut seen = 0;
-        let mut reported: Option<Health> = None;
-        let mut reported_at = Instant::now();
-        loop {
-            let (seq, latest, closed) = slots.wait_newer(seen, WAIT);
-            self.open_links();
-            if seq != seen || closed {
-                seen = seq;
-                self.send_batch(&latest);
-            }
-            self.read_responses();
-            self.settle();
-            let due = match &reported {
-                None => true,
-                Some(r) => {
-                    r.connected != self.health.connected
-                        || r.last_error.is_some() != self.health.last_error.is_some()
-                        || (*r != self.health && reported_at.elapsed() >= WAIT)
-                        || (closed && *r != self.health)
-                }
-            };
-            if due {
-                if !report(self.health.clone()) {
-                    return;
-                }
-                reported = Some(self.health.clone());
-                reported_at = Instant::now();
-            }
-            if closed {
-                return;
-            }
-        }
-    }
-
     /// Resolves and binds the links that have no socket yet, at most every [`RETRY`].
     fn open_links(&mut self) {
         let now = Instant::now();

@@ -642,3 +642,40 @@ fn robots_of_lists_a_controllers_robots_in_file_order() {
     assert!((got[0].1.wheels[0].gamma - std::f64::consts::FRAC_PI_3).abs() < 1e-7);
     assert_eq!(got[0].1.wheels[3].radius_m, 0.027);
 }
+
+#[test]
+fn once_the_link_is_up_a_batch_leaves_from_the_waking_thread_itself() {
+    let (rx, port) = listener();
+    let slots = Slots::new(1);
+    // The controller's thread reports, then is held inside its report until released: while
+    // it is held it can send nothing, so whatever arrives meanwhile was sent by `wake`.
+    let (reports, health) = mpsc::channel();
+    let (release, held) = mpsc::channel::<()>();
+    let _thread = spawn(
+        &controller(Some(port), GrSimProtocol::GrSim),
+        vec![robot(SimTeam::Blue, 2, GrSimMode::Velocity)],
+        slots.clone(),
+        LocalClock::new(),
+        Box::new(move |h| {
+            let _ = reports.send(h);
+            held.recv().is_ok()
+        }),
+    )
+    .unwrap();
+    // Declared after the thread, so dropped before it if the test fails: the held thread is
+    // then let go and ends, and the join at the thread's drop does not hang.
+    let release = release;
+    let first = health.recv_timeout(WAIT).expect("a first report");
+    assert!(first.connected, "{first:?}");
+    for vx in [0.25f32, -0.5, 1.0] {
+        slots.put(0, &command((vx.into(), 0.0, 0.0), &[]), Duration::ZERO);
+        slots.wake();
+        let (_, yellow, robots) = grsim_packet(&recv(&rx).0);
+        assert!(!yellow);
+        assert_eq!(grsim_robot(&robots[0]), (2, [vx, 0.0, 0.0], false, None));
+    }
+    // Released, the thread still owns the link's health: it reports what the fast path sent.
+    release.send(()).unwrap();
+    let h = health.recv_timeout(WAIT).expect("a second report");
+    assert_eq!((h.sent, h.dropped, h.connected), (3, 0, true));
+}
