@@ -564,7 +564,18 @@ fn sim(
     session.set_loadable(api.is_some() && vision.is_none());
     let mut generation = session.runtime().generation();
     let mut tracks = report::Tracks::new(&app, session.world());
+    if realtime {
+        session.driver_mut().set_speed(Some(1.0));
+    }
+    if vision.is_some() {
+        session.driver_mut().hold_clock(
+            "--vision-out sends this simulation's vision at real time: it cannot be paused or \
+             run at another speed",
+        );
+    }
     let started = Instant::now();
+    // (epoch, simulated time, wall time) of the pace's anchor.
+    let mut pace = (session.driver().clock().epoch, Duration::ZERO, started);
     let mut bar: Option<indicatif::ProgressBar> = None;
     let mut io_error = None;
     {
@@ -587,8 +598,15 @@ fn sim(
                 io_error.get_or_insert(e);
             }
         }
-        if realtime {
-            let ahead = s.now().saturating_sub(started.elapsed());
+        // The pace is the driver's (the API may change it): simulated time since the anchor
+        // over the speed, against wall time since it; re-anchored at every change and resume.
+        let clock = s.driver().clock();
+        if pace.0 != clock.epoch {
+            pace = (clock.epoch, s.now(), Instant::now());
+        }
+        if let (Some(speed), false) = (clock.speed, clock.paused) {
+            let due = s.now().saturating_sub(pace.1).div_f64(speed);
+            let ahead = due.saturating_sub(pace.2.elapsed());
             if !ahead.is_zero() {
                 std::thread::sleep(ahead);
             }

@@ -630,6 +630,7 @@ pub struct Tracks {
     points: Vec<Vec<(f64, f64)>>,
     distance: Vec<f64>,
     ids: Vec<String>,
+    teleports: Vec<u64>,
 }
 
 impl Tracks {
@@ -647,6 +648,7 @@ impl Tracks {
         Tracks {
             points,
             distance: vec![0.0; ids.len()],
+            teleports: app.entities.handles().map(|h| world.teleports(h)).collect(),
             ids,
         }
     }
@@ -655,11 +657,17 @@ impl Tracks {
     /// plot, but every step counts towards the distance.
     pub fn record(&mut self, world: &World) {
         for (i, pts) in self.points.iter_mut().enumerate() {
-            let p = world.pose(EntityHandle::from_index(i));
+            let h = EntityHandle::from_index(i);
+            let p = world.pose(h);
             let last = *pts.last().expect("started with one point");
             let d = (p.x - last.0).hypot(p.y - last.1);
+            // A body moved by hand (the API's teleport) did not travel the jump.
+            let moved_by_hand = world.teleports(h) != self.teleports[i];
+            self.teleports[i] = world.teleports(h);
             if d >= 0.005 {
-                self.distance[i] += d;
+                if !moved_by_hand {
+                    self.distance[i] += d;
+                }
                 pts.push((p.x, p.y));
             }
         }

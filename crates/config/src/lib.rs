@@ -12,6 +12,7 @@
 #![deny(missing_docs)]
 
 mod build;
+pub mod edit;
 mod diagnostic;
 mod raw;
 mod reader;

@@ -26,6 +26,7 @@ use std::time::Duration;
 use easyrobots_core::model::{ControllerHandle, Measurement, SensorHandle};
 use easyrobots_core::Pose;
 
+use crate::control::{self, Clock, FieldSamples, Scene, SimControl, SimError};
 use crate::{BehaviourReport, Generation, Runtime, RuntimeError, SensorStats, WheelSink};
 
 /// What arrives at the driver from outside the control loop.
@@ -129,6 +130,49 @@ pub enum Command {
         /// Where the snapshot goes.
         reply: Reply<Status>,
     },
+    /// Pauses or resumes a simulation and sets its pace ([`Clock`]); either may be left as it
+    /// is. Refused in a real run and, with [`Driver::hold_clock`], by a simulation whose pace
+    /// is fixed.
+    Clock {
+        /// Pause (true) or resume (false).
+        paused: Option<bool>,
+        /// The pace: `Some(None)` as fast as possible.
+        speed: Option<Option<f64>>,
+        /// The clock now.
+        reply: Option<Reply<Result<Clock, SimError>>>,
+    },
+    /// Advances a paused simulation by `seconds` (default: one physics step) and pauses it
+    /// again; answered with the time once there.
+    Step {
+        /// How far; at most [`control::MAX_STEP_SECONDS`].
+        seconds: Option<f64>,
+        /// The time reached.
+        reply: Option<Reply<Result<Duration, SimError>>>,
+    },
+    /// Moves an entity's simulated body to a pose inside the walls, at rest.
+    Teleport {
+        /// The entity's id.
+        entity: String,
+        /// Where.
+        pose: Pose,
+        /// Its result.
+        reply: Option<Reply<Result<(), SimError>>>,
+    },
+    /// Every entity's true pose, and the application's file, to save the scene.
+    Scene {
+        /// The poses.
+        reply: Reply<Result<Scene, SimError>>,
+    },
+    /// A potential-field behaviour's command sampled on a grid over the field
+    /// ([`control::sample_field`]).
+    Field {
+        /// The behaviour's id.
+        id: String,
+        /// Grid spacing, metres.
+        step: f64,
+        /// The samples.
+        reply: Reply<Result<FieldSamples, SimError>>,
+    },
 }
 
 /// A behaviour's running logic on its way to the control thread ([`Command::Reload`]).
@@ -208,6 +252,41 @@ pub struct SensorStatus {
     pub filter: Option<crate::FilterCounts>,
     /// Age of its last measurement at the snapshot's instant.
     pub age: Option<Duration>,
+    /// Its own latest measurement of each entity it measured (before any fusion), in entity
+    /// order.
+    pub detections: Vec<Detection>,
+}
+
+/// A sensor's latest measurement of one entity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Detection {
+    /// The entity's id.
+    pub entity: String,
+    /// The pose measured.
+    pub pose: Pose,
+    /// When it was measured.
+    pub at: Duration,
+}
+
+/// What the dashboard draws of a behaviour besides its counters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BehaviourInfo {
+    /// Its `xsi:type`, as in the file.
+    pub kind: &'static str,
+    /// Whether its field can be sampled now ([`Command::Field`]): an active
+    /// `PotentialFieldsStrategy`.
+    pub field: bool,
+    /// The ids of the robots it controls, as declared.
+    pub controlled: Vec<String>,
+}
+
+/// A simulation's clock and progress, in [`Status::sim`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimStatus {
+    /// The clock.
+    pub clock: Clock,
+    /// Physics steps taken.
+    pub steps: u64,
 }
 
 /// One entity as the API shows it: its believed pose and how old it is.
@@ -221,6 +300,10 @@ pub struct EntityStatus {
     pub observation: Option<easyrobots_core::behaviour::Observation>,
     /// Age of that pose (now − measured_at) at the snapshot's instant.
     pub age: Option<Duration>,
+    /// `robot`, `ball`, `obstacle` or `object` ([`control::kind_and_radius`]).
+    pub kind: &'static str,
+    /// Its body's radius, metres, if known.
+    pub radius: Option<f64>,
 }
 
 /// One robot's commands as the API shows it ([`crate::RobotState`]).
@@ -255,6 +338,13 @@ pub struct Status {
     pub entities: Vec<EntityStatus>,
     /// Every robot, in declaration order.
     pub robots: Vec<RobotStatus>,
+    /// Every behaviour's kind and robots, in declaration order (beside
+    /// [`behaviours`](Status::behaviours)).
+    pub behaviour_info: Vec<BehaviourInfo>,
+    /// The field's length and width, metres, when known (a simulation's walls).
+    pub field: Option<(f64, f64)>,
+    /// The simulated clock; `None` in a real run.
+    pub sim: Option<SimStatus>,
 }
 
 /// The sending side of a driver's inbox: clone it for every source of inputs.
@@ -307,6 +397,23 @@ pub trait Plant {
     /// drives from now on. Called only when [`can_load`](Plant::can_load) said yes, after every
     /// robot of the old one was sent zero.
     fn load(&mut self, _app: &easyrobots_core::model::Application, _generation: Generation) {}
+
+    /// The simulated world, if this plant is a simulator's.
+    fn sim(&self) -> Option<&dyn SimControl> {
+        None
+    }
+
+    /// The simulated world, mutably.
+    fn sim_mut(&mut self) -> Option<&mut dyn SimControl> {
+        None
+    }
+
+    /// Waits for the first input without moving the clock (a paused simulation), appending
+    /// what arrived to `inputs`. The default waits as [`wait`](Plant::wait) does until now.
+    fn hold(&mut self, inputs: &mut Vec<Input>) {
+        let now = self.now();
+        self.wait(now, inputs);
+    }
 }
 
 /// Whether the run goes on after a turn.
@@ -339,6 +446,17 @@ pub struct Driver<P: Plant> {
     controllers: Vec<Option<ControllerHealth>>,
     next_report: Duration,
     shut_down: bool,
+    clock: Clock,
+    /// Why the pace may not change ([`Driver::hold_clock`]).
+    clock_held: Option<String>,
+    stepping: Option<Stepping>,
+}
+
+/// A step of a paused simulation under way ([`Command::Step`]).
+struct Stepping {
+    /// Where it ends; `None`: after one move of the clock.
+    until: Option<Duration>,
+    reply: Option<Reply<Result<Duration, SimError>>>,
 }
 
 impl<P: Plant> std::fmt::Debug for Driver<P> {
@@ -363,7 +481,31 @@ impl<P: Plant> Driver<P> {
             controllers: vec![None; controllers],
             next_report: REPORT_PERIOD,
             shut_down: false,
+            clock: Clock {
+                paused: false,
+                speed: None,
+                epoch: 0,
+            },
+            clock_held: None,
+            stepping: None,
         }
+    }
+
+    /// The simulated clock: paused or not, and the pace a pacer should keep.
+    pub fn clock(&self) -> Clock {
+        self.clock
+    }
+
+    /// Sets the pace the run starts with (the command line's `--realtime`: 1); a new epoch.
+    pub fn set_speed(&mut self, speed: Option<f64>) {
+        self.clock.speed = speed;
+        self.clock.epoch += 1;
+    }
+
+    /// Refuses every later [`Command::Clock`] that would pause or change the pace, saying
+    /// `why` (`--vision-out`, whose receivers expect real time).
+    pub fn hold_clock(&mut self, why: impl Into<String>) {
+        self.clock_held = Some(why.into());
     }
 
     /// The runtime, to read between turns.
@@ -412,9 +554,41 @@ impl<P: Plant> Driver<P> {
             return Flow::Shutdown;
         }
         self.settle();
-        let deadline = self.runtime.next_due().unwrap_or(Duration::MAX).min(limit);
+        let mut deadline = self.runtime.next_due().unwrap_or(Duration::MAX).min(limit);
         let mut inputs = std::mem::take(&mut self.inputs);
+        let before = self.plant.now();
+        if self.clock.paused && self.plant.sim().is_some() {
+            match &self.stepping {
+                Some(Stepping { until: Some(t), .. }) => deadline = deadline.min(*t),
+                Some(Stepping { until: None, .. }) => {}
+                None => {
+                    // Paused: nothing moves until an input comes (a resume, a step, Ctrl-C).
+                    self.plant.hold(&mut inputs);
+                    return self.take(inputs);
+                }
+            }
+        }
         self.plant.wait(deadline, &mut inputs);
+        let now = self.plant.now();
+        let done = match &self.stepping {
+            Some(Stepping { until: Some(t), .. }) => now >= *t,
+            Some(Stepping { until: None, .. }) => now > before,
+            None => false,
+        };
+        if done {
+            // The instant's work is done before the answer, so the state it shows is settled.
+            self.settle();
+            if let Some(Stepping { reply, .. }) = self.stepping.take() {
+                if let Some(r) = reply {
+                    let _ = r.send(Ok(now));
+                }
+            }
+        }
+        self.take(inputs)
+    }
+
+    /// Takes in what a wait gathered.
+    fn take(&mut self, mut inputs: Vec<Input>) -> Flow {
         let mut flow = Flow::Continue;
         for input in inputs.drain(..) {
             if self.handle(input) == Flow::Shutdown {
@@ -563,7 +737,149 @@ impl<P: Plant> Driver<P> {
             Command::Status { reply } => {
                 let _ = reply.send(self.status());
             }
+            Command::Clock {
+                paused,
+                speed,
+                reply,
+            } => {
+                let r = self.set_clock(paused, speed);
+                answer(reply, r);
+            }
+            Command::Step { seconds, reply } => {
+                if let Err(e) = self.start_step(seconds, now) {
+                    answer(reply, Err(e));
+                    return;
+                }
+                self.stepping = Some(Stepping {
+                    until: seconds.map(|s| now + Duration::from_secs_f64(s)),
+                    reply,
+                });
+            }
+            Command::Teleport {
+                entity,
+                pose,
+                reply,
+            } => {
+                let r = self.teleport(&entity, pose);
+                answer(reply, r);
+            }
+            Command::Scene { reply } => {
+                let app = self.runtime.app();
+                let r = match self.plant.sim() {
+                    None => Err(SimError::NotSimulated(control::NO_WORLD)),
+                    Some(sim) => Ok(Scene {
+                        file: app.origin.clone(),
+                        poses: app
+                            .entities
+                            .iter()
+                            .map(|(h, e)| (e.id.clone(), sim.pose(h)))
+                            .collect(),
+                    }),
+                };
+                let _ = reply.send(r);
+            }
+            Command::Field { id, step, reply } => {
+                let _ = reply.send(self.sample_field(&id, step));
+            }
         }
+    }
+
+    fn set_clock(
+        &mut self,
+        paused: Option<bool>,
+        speed: Option<Option<f64>>,
+    ) -> Result<Clock, SimError> {
+        if self.plant.sim().is_none() {
+            return Err(SimError::NotSimulated(control::NO_CLOCK));
+        }
+        if let Some(s) = speed {
+            control::check_speed(s)?;
+        }
+        let pausing = paused == Some(true) && !self.clock.paused;
+        let changing = speed.is_some_and(|s| s != self.clock.speed);
+        if let (Some(why), true) = (&self.clock_held, pausing || changing) {
+            return Err(SimError::Conflict(why.clone()));
+        }
+        if let Some(s) = speed {
+            if s != self.clock.speed {
+                self.clock.speed = s;
+                self.clock.epoch += 1;
+            }
+        }
+        if let Some(p) = paused {
+            if self.clock.paused && !p {
+                self.clock.epoch += 1;
+                // A step under way ends where it is.
+                if let Some(Stepping { reply: Some(r), .. }) = self.stepping.take() {
+                    let _ = r.send(Ok(self.plant.now()));
+                }
+            }
+            self.clock.paused = p;
+        }
+        Ok(self.clock)
+    }
+
+    fn start_step(&self, seconds: Option<f64>, _now: Duration) -> Result<(), SimError> {
+        if self.plant.sim().is_none() {
+            return Err(SimError::NotSimulated(control::NO_CLOCK));
+        }
+        if let Some(s) = seconds {
+            control::check_step(s)?;
+        }
+        if !self.clock.paused {
+            return Err(SimError::Conflict(
+                "the simulation is running: pause it first (POST /api/sim/clock {\"paused\": true})"
+                    .into(),
+            ));
+        }
+        if self.stepping.is_some() {
+            return Err(SimError::Conflict("a step is already under way".into()));
+        }
+        Ok(())
+    }
+
+    fn teleport(&mut self, id: &str, pose: Pose) -> Result<(), SimError> {
+        let app = self.runtime.app().clone();
+        let Some(sim) = self.plant.sim_mut() else {
+            return Err(SimError::NotSimulated(control::NO_WORLD));
+        };
+        let Some(h) = app.entities.find(id) else {
+            let known: Vec<&str> = app.entities.iter().map(|(_, e)| e.id.as_str()).collect();
+            return Err(RuntimeError::Unknown {
+                kind: "entity",
+                id: id.to_owned(),
+                help: easyrobots_core::text::did_you_mean(id, known.iter().copied(), "entity"),
+            }
+            .into());
+        };
+        control::check_inside(pose, sim.body(h).1, sim.field())?;
+        sim.teleport(h, pose);
+        Ok(())
+    }
+
+    fn sample_field(&self, id: &str, step: f64) -> Result<FieldSamples, SimError> {
+        let active: Vec<bool> = self
+            .runtime
+            .behaviours()
+            .iter()
+            .map(|b| b.state == crate::BehaviourState::Active)
+            .collect();
+        let field = self.field().ok_or_else(|| {
+            SimError::Conflict("the field's size is not known: there is no grid to sample".into())
+        })?;
+        control::sample_field(
+            self.runtime.app(),
+            id,
+            |i| active.get(i).copied().unwrap_or(false),
+            |e| self.runtime.observation(e).map(|o| o.pose.position()),
+            field,
+            step,
+        )
+    }
+
+    /// The field's length and width when known: a simulation's walls.
+    fn field(&self) -> Option<(f64, f64)> {
+        self.plant.sim().map(|s| s.field())
     }
 
     /// A snapshot of every sensor and behaviour now.
@@ -582,6 +898,18 @@ impl<P: Plant> Driver<P> {
                     source: self.sources.get(h.index()).copied().flatten(),
                     filter: self.runtime.filter_counts(h),
                     age: stats.last_delivery.map(|t| now.saturating_sub(t)),
+                    detections: app
+                        .entities
+                        .handles()
+                        .filter_map(|e| {
+                            let m = self.runtime.latest(h, e)?;
+                            Some(Detection {
+                                entity: app.entities[e].id.clone(),
+                                pose: m.pose,
+                                at: m.measured_at,
+                            })
+                        })
+                        .collect(),
                 }
             })
             .collect();
@@ -598,9 +926,12 @@ impl<P: Plant> Driver<P> {
         for (h, e) in app.entities.iter() {
             let observation = self.runtime.observation(h);
             let robot = self.runtime.robot(h);
+            let (kind, radius) = control::kind_and_radius(app, h, self.plant.sim());
             entities.push(EntityStatus {
                 id: e.id.clone(),
                 robot: robot.is_some(),
+                kind,
+                radius,
                 age: observation.map(|o| now.saturating_sub(o.measured_at)),
                 observation,
             });
@@ -615,13 +946,37 @@ impl<P: Plant> Driver<P> {
                 });
             }
         }
+        let behaviours = self.runtime.behaviours();
+        let behaviour_info = app
+            .behaviours
+            .iter()
+            .zip(&behaviours)
+            .map(|((_, b), r)| BehaviourInfo {
+                kind: control::xsi_type(&b.kind),
+                field: matches!(b.kind, easyrobots_core::model::BehaviourKind::Fields(_))
+                    && r.state == crate::BehaviourState::Active
+                    && !b.controlled.is_empty()
+                    && self.field().is_some(),
+                controlled: b
+                    .controlled
+                    .iter()
+                    .map(|&r| app.entities[r].id.clone())
+                    .collect(),
+            })
+            .collect();
         Status {
             now,
             sensors,
-            behaviours: self.runtime.behaviours(),
+            behaviours,
             controllers,
             entities,
             robots,
+            behaviour_info,
+            field: self.field(),
+            sim: self.plant.sim().map(|s| SimStatus {
+                clock: self.clock,
+                steps: s.steps(),
+            }),
         }
     }
 

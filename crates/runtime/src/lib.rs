@@ -22,6 +22,7 @@
 //! tick wait.
 #![deny(missing_docs)]
 
+pub mod control;
 pub mod driver;
 pub mod events;
 pub mod registry;

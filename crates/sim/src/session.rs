@@ -17,7 +17,9 @@
 use std::sync::mpsc::Receiver;
 use std::time::Duration;
 
-use easyrobots_core::model::{Application, Measurement, Simulation};
+use easyrobots_core::model::{Application, BodyKind, EntityHandle, Measurement, Simulation};
+use easyrobots_core::Pose;
+use easyrobots_runtime::control::SimControl;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Flow, Inbox, Input, Plant};
 use easyrobots_runtime::{Generation, Runtime, RuntimeError, WheelSink};
 
@@ -110,6 +112,25 @@ impl Plant for Simulated {
         self.loadable
     }
 
+    fn sim(&self) -> Option<&dyn SimControl> {
+        Some(self)
+    }
+
+    fn sim_mut(&mut self) -> Option<&mut dyn SimControl> {
+        Some(self)
+    }
+
+    /// Paused: blocks on the inbox (a Ctrl-C, a resume, any command) without moving the world.
+    fn hold(&mut self, inputs: &mut Vec<Input>) {
+        inputs.extend(self.inbox.try_iter());
+        if inputs.is_empty() {
+            // The session keeps a sender, so this returns only with an input.
+            if let Ok(i) = self.inbox.recv() {
+                inputs.push(i);
+            }
+        }
+    }
+
     /// A new world and new cameras from the new file's `<simulation>` (or the defaults, with
     /// the seed in force); time goes on.
     fn load(&mut self, app: &Application, generation: Generation) {
@@ -123,6 +144,28 @@ impl Plant for Simulated {
         self.vision.start_at(self.now);
         self.settings = settings;
         self.generation = generation;
+    }
+}
+
+impl SimControl for Simulated {
+    fn field(&self) -> (f64, f64) {
+        self.world.field()
+    }
+
+    fn body(&self, entity: EntityHandle) -> (BodyKind, f64) {
+        (self.world.kind(entity), self.world.radius(entity))
+    }
+
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn pose(&self, entity: EntityHandle) -> Pose {
+        self.world.pose(entity)
+    }
+
+    fn teleport(&mut self, entity: EntityHandle, pose: Pose) {
+        self.world.teleport(entity, pose);
     }
 }
 

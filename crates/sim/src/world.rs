@@ -92,6 +92,8 @@ pub struct World {
     free_steps: u64,
     /// Per-body (x, y, reach) for the contact check, kept to avoid allocating every step.
     scratch: Vec<(f64, f64, f64)>,
+    /// Hand moves per entity ([`World::teleport`]).
+    teleports: Vec<u64>,
 }
 
 impl World {
@@ -153,6 +155,7 @@ impl World {
             physics_steps: 0,
             free_steps: 0,
             scratch: Vec::new(),
+            teleports: vec![0; kinds.len()],
         };
         // A kicked ball: the start velocities the file declares (never for robots).
         for place in &settings.places {
@@ -368,6 +371,20 @@ impl World {
         rb.set_rotation(Rotation::new(pose.theta as f32), true);
         rb.set_linvel(Vector::ZERO, true);
         rb.set_angvel(0.0, true);
+    }
+
+    /// Moves an entity by hand ([`set_pose`](World::set_pose)) and counts it, so that a track
+    /// can start a new segment there instead of drawing the jump as motion.
+    pub fn teleport(&mut self, entity: EntityHandle, pose: Pose) {
+        self.set_pose(entity, pose);
+        if let Some(n) = self.teleports.get_mut(entity.index()) {
+            *n += 1;
+        }
+    }
+
+    /// How often an entity was [`teleport`](World::teleport)ed.
+    pub fn teleports(&self, entity: EntityHandle) -> u64 {
+        self.teleports.get(entity.index()).copied().unwrap_or(0)
     }
 
     /// Sets an entity's global-frame velocity (a kick, a throw). A robot's own command

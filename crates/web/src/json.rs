@@ -45,6 +45,8 @@ pub fn state(s: &Status) -> Value {
                 "twist": o.map(|o| twist(o.twist)),
                 "measured_at": o.map(|o| secs(o.measured_at)),
                 "age": e.age.map(secs),
+                "kind": e.kind,
+                "radius": e.radius,
             })
         })
         .collect();
@@ -82,13 +84,19 @@ pub fn state(s: &Status) -> Value {
                 "non_finite": x.stats.non_finite,
                 "datagrams": x.source.map(|c| c.datagrams),
                 "dropped": x.source.map(|c| c.dropped()),
+                "detections": x.detections.iter().map(|d| json!({
+                    "entity": d.entity,
+                    "pose": pose(d.pose),
+                    "at": secs(d.at),
+                })).collect::<Vec<_>>(),
             })
         })
         .collect();
     let behaviours: Vec<Value> = s
         .behaviours
         .iter()
-        .map(|b| {
+        .zip(&s.behaviour_info)
+        .map(|(b, info)| {
             let (word, error) = state_word(&b.state);
             json!({
                 "id": b.id,
@@ -97,6 +105,9 @@ pub fn state(s: &Status) -> Value {
                 "ticks": b.ticks,
                 "failures": b.failures,
                 "status": b.status,
+                "kind": info.kind,
+                "field": info.field,
+                "controlled": info.controlled,
             })
         })
         .collect();
@@ -119,6 +130,13 @@ pub fn state(s: &Status) -> Value {
         .collect();
     json!({
         "t": secs(s.now),
+        "mode": if s.sim.is_some() { "sim" } else { "run" },
+        "field": s.field.map(|(length, width)| json!({"length": length, "width": width})),
+        "sim": s.sim.map(|x| json!({
+            "paused": x.clock.paused,
+            "speed": x.clock.speed,
+            "steps": x.steps,
+        })),
         "entities": entities,
         "robots": robots,
         "sensors": sensors,

@@ -18,6 +18,8 @@ use easyrobots_runtime::driver::{Command, Inbox};
 use easyrobots_runtime::RuntimeError;
 use serde_json::{json, Map, Value};
 
+mod sim;
+
 use crate::fanout::{Hub, Subscription};
 use crate::{ask, json as j};
 
@@ -42,6 +44,11 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("post", "/api/sensors/{id}/pose"),
     ("get", "/api/events"),
     ("get", "/api/openapi.json"),
+    ("post", "/api/sim/clock"),
+    ("post", "/api/sim/step"),
+    ("post", "/api/sim/entities/{id}/pose"),
+    ("post", "/api/sim/scene"),
+    ("get", "/api/strategies/{id}/field"),
 ];
 
 /// The hand-written OpenAPI 3 document (docs/api.md is its prose).
@@ -58,6 +65,11 @@ pub(crate) fn router(shared: Arc<Shared>) -> Router {
         .route("/api/sensors/{id}/pose", post(push_pose))
         .route("/api/events", get(events))
         .route("/api/openapi.json", get(openapi))
+        .route("/api/sim/clock", post(sim::clock))
+        .route("/api/sim/step", post(sim::step))
+        .route("/api/sim/entities/{id}/pose", post(sim::teleport))
+        .route("/api/sim/scene", post(sim::scene))
+        .route("/api/strategies/{id}/field", get(sim::field))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(crate::BODY_LIMIT))
@@ -334,6 +346,26 @@ fn string_field(map: &Map<String, Value>, name: &str, what: &str) -> Result<Stri
     }
 }
 
+/// The body's `pose`: `[x, y, θ]`.
+fn pose_field(map: &Map<String, Value>) -> Result<Pose, Response> {
+    let shape = "`pose` must be an array of three numbers [x, y, θ] (metres, radians)";
+    match map.get("pose") {
+        None => Err(bad(&format!("missing field `pose`: {shape}"))),
+        Some(Value::Array(a)) if a.len() == 3 => {
+            let n: Vec<f64> = a.iter().filter_map(Value::as_f64).collect();
+            if n.len() != 3 {
+                return Err(bad(shape));
+            }
+            Ok(Pose {
+                x: n[0],
+                y: n[1],
+                theta: n[2],
+            })
+        }
+        Some(_) => Err(bad(shape)),
+    }
+}
+
 async fn push_pose(
     State(s): S,
     Path(sensor): Path<String>,
@@ -347,21 +379,9 @@ async fn push_pose(
         Ok(e) => e,
         Err(r) => return r,
     };
-    let shape = "`pose` must be an array of three numbers [x, y, θ] (metres, radians)";
-    let pose = match map.get("pose") {
-        None => return bad(&format!("missing field `pose`: {shape}")),
-        Some(Value::Array(a)) if a.len() == 3 => {
-            let n: Vec<f64> = a.iter().filter_map(Value::as_f64).collect();
-            if n.len() != 3 {
-                return bad(shape);
-            }
-            Pose {
-                x: n[0],
-                y: n[1],
-                theta: n[2],
-            }
-        }
-        Some(_) => return bad(shape),
+    let pose = match pose_field(&map) {
+        Ok(p) => p,
+        Err(r) => return r,
     };
     let (want_sensor, want_entity) = (sensor.clone(), entity.clone());
     let r = ask_blocking(&s, move |reply| Command::PushPose {

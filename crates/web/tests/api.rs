@@ -1063,3 +1063,189 @@ fn a_simulation_loads_another_application_through_the_api() {
     inbox.send(Input::Shutdown);
     driver.join().unwrap();
 }
+
+/// A simulation for the dashboard's routes: a robot chasing a ball with one potential field,
+/// an obstacle, a tour on the same robot, noiseless vision, an 8 × 6 m field.
+const SIM: &str = r#"<application name="simapi" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="Entity" id="crate" positionId="vision" />
+  <entity xsi:type="OmnidirectionalRobot" id="rover" positionId="vision" maxwheelrotation="2.5">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="PotentialFieldsStrategy" id="chase" period="16ms">
+    <controlledRobot>rover</controlledRobot>
+    <referencedEntity>ball</referencedEntity>
+    <field xsi:type="FieldCircle" minWidth="0.0" maxWidth="20" powStart="-1.2" powEnd="-1.2">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <strategy xsi:type="WaypointsStrategy" id="sweep" epsilon="0.05" laps="1" speed="1.0" period="16ms">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>-3</position><position>0</position></waypoint>
+  </strategy>
+  <!-- where things start -->
+  <simulation seed="3"   fieldLength="8" fieldWidth="6">
+    <place entity="rover" x="-1" y="0" />
+    <place entity="ball"  x="1" y="0.5" radius="0.03" />
+    <place entity="crate" body="obstacle" x="0" y="-1" radius="0.2"/>
+    <vision sensor="vision" noise="0" angleNoise="0" />
+  </simulation>
+</application>
+"#;
+
+/// A simulation in a thread, as fast as it goes, with the API in front of it; dropping it (or
+/// [`Sim::finish`]) shuts it down.
+struct Sim {
+    server: Option<Server>,
+    inbox: Inbox,
+    driver: Option<JoinHandle<easyrobots_sim::Session>>,
+}
+
+impl Sim {
+    fn start(app: easyrobots_core::model::Application, set_up: impl FnOnce(&mut easyrobots_sim::Session)) -> Sim {
+        let mut session = easyrobots_sim::Session::new(app, None);
+        set_up(&mut session);
+        let events = session
+            .runtime_mut()
+            .subscribe_filtered(1024, easyrobots_web::streamed);
+        let inbox = session.inbox();
+        let driver = std::thread::spawn(move || {
+            session.run_until(Duration::from_secs(3600), |_| {});
+            session
+        });
+        let server = serve(Config::new("127.0.0.1:0".parse().unwrap()), inbox.clone(), events)
+            .expect("serves");
+        Sim {
+            server: Some(server),
+            inbox,
+            driver: Some(driver),
+        }
+    }
+
+    fn of(xml: &str) -> Sim {
+        Sim::start(parse_str(xml, &Origin::named("sim.xml")).unwrap().app, |_| {})
+    }
+
+    fn addr(&self) -> SocketAddr {
+        self.server.as_ref().unwrap().addr()
+    }
+
+    fn get(&self, path: &str) -> Reply {
+        request(self.addr(), "GET", path, &[], None)
+    }
+
+    fn post(&self, path: &str, body: &str) -> Reply {
+        request(self.addr(), "POST", path, &[], Some(body.as_bytes()))
+    }
+
+    fn state(&self) -> Value {
+        let r = self.get("/api/state");
+        assert_eq!(r.status, 200, "{}", r.text());
+        r.json()
+    }
+
+    fn t(&self) -> f64 {
+        self.state()["t"].as_f64().unwrap()
+    }
+
+    /// Polls the state until `done` holds, at most 1000 times.
+    fn until(&self, what: &str, done: impl Fn(&Value) -> bool) -> Value {
+        for _ in 0..1000 {
+            let s = self.state();
+            if done(&s) {
+                return s;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        panic!("never: {what}; last state {}", self.state());
+    }
+
+    /// Shuts the simulation down and hands its session back.
+    fn finish(mut self) -> easyrobots_sim::Session {
+        drop(self.server.take());
+        self.inbox.send(Input::Shutdown);
+        self.driver.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        drop(self.server.take());
+        self.inbox.send(Input::Shutdown);
+        if let Some(t) = self.driver.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn a_simulation_state_has_its_mode_field_clock_kinds_and_detections() {
+    let sim = Sim::of(SIM);
+    let s = sim.until("the camera saw all three", |s| {
+        s["sensors"][0]["detections"].as_array().unwrap().len() == 3
+    });
+    assert_eq!(s["mode"], "sim");
+    assert_eq!(s["field"], json!({"length": 8.0, "width": 6.0}));
+    assert_eq!(s["sim"]["paused"], false);
+    assert_eq!(s["sim"]["speed"], Value::Null);
+    assert!(s["sim"]["steps"].as_u64().unwrap() >= 1, "{}", s["sim"]);
+    let kinds: Vec<(&str, f64)> = ["ball", "crate", "rover"]
+        .iter()
+        .map(|id| {
+            let e = entity(&s, id);
+            (e["kind"].as_str().unwrap(), f(&e["radius"]))
+        })
+        .collect();
+    assert_eq!(kinds, [("ball", 0.03), ("obstacle", 0.2), ("robot", 0.09)]);
+    let chase = behaviour(&s, "chase");
+    assert_eq!(chase["kind"], "PotentialFieldsStrategy");
+    assert_eq!(chase["controlled"], json!(["rover"]));
+    // Not active: no field to show yet.
+    assert_eq!(chase["field"], false);
+    assert_eq!(behaviour(&s, "sweep")["kind"], "WaypointsStrategy");
+    // Noiseless vision: each detection is the body where the file placed it (f32 physics).
+    let d = &s["sensors"][0]["detections"];
+    let ball = d.as_array().unwrap().iter().find(|d| d["entity"] == "ball").unwrap();
+    let p = ball["pose"].as_array().unwrap();
+    assert!((f(&p[0]) - 1.0).abs() < 1e-6 && (f(&p[1]) - 0.5).abs() < 1e-6, "{ball}");
+    assert!(f(&ball["at"]) <= f(&s["t"]));
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    let s = sim.until("chase active", |s| behaviour(s, "chase")["state"] == "active");
+    assert_eq!(behaviour(&s, "chase")["field"], true);
+    assert_eq!(behaviour(&s, "sweep")["field"], false);
+}
+
+#[test]
+fn a_real_run_state_says_run_with_default_sizes_and_raw_detections() {
+    let run = Run::start(XML, |_| {});
+    let s = run.state();
+    assert_eq!(s["mode"], "run");
+    assert_eq!(s["field"], Value::Null);
+    assert_eq!(s["sim"], Value::Null);
+    assert_eq!(entity(&s, "ball")["kind"], "ball");
+    assert_eq!(entity(&s, "ball")["radius"], 0.0215);
+    assert_eq!(entity(&s, "striker")["kind"], "robot");
+    assert_eq!(entity(&s, "striker")["radius"], 0.09);
+    assert_eq!(s["sensors"][0]["detections"], json!([]));
+    push(&run, "ball", [0.5, -0.25, 1.0]);
+    let s = run.until("detected", |s| {
+        !s["sensors"][0]["detections"].as_array().unwrap().is_empty()
+    });
+    let d = &s["sensors"][0]["detections"][0];
+    assert_eq!(d["entity"], "ball");
+    assert_eq!(d["pose"], json!([0.5, -0.25, 1.0]));
+    assert_eq!(d["at"], entity(&s, "ball")["measured_at"]);
+    // An object whose id says nothing is an object of unknown size.
+    let crowd = crowded();
+    let run = Run::start(&crowd.replace("id=\"ball0\"", "id=\"crate\""), |_| {});
+    let s = run.state();
+    assert_eq!(entity(&s, "crate")["kind"], "object");
+    assert_eq!(entity(&s, "crate")["radius"], Value::Null);
+}
