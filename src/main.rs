@@ -604,12 +604,9 @@ fn sim(
         if pace.0 != clock.epoch {
             pace = (clock.epoch, s.now(), Instant::now());
         }
-        if let (Some(speed), false) = (clock.speed, clock.paused) {
-            let due = s.now().saturating_sub(pace.1).div_f64(speed);
-            let ahead = due.saturating_sub(pace.2.elapsed());
-            if !ahead.is_zero() {
-                std::thread::sleep(ahead);
-            }
+        let ahead = clock.ahead(s.now().saturating_sub(pace.1), pace.2.elapsed());
+        if !ahead.is_zero() {
+            std::thread::sleep(ahead);
         }
         if let Some(v) = vision.as_mut() {
             v.step(s);

@@ -54,6 +54,17 @@ pub struct Clock {
     pub epoch: u64,
 }
 
+impl Clock {
+    /// How long a pacer should sleep now: the simulated time since its anchor over the speed,
+    /// less the wall time since it; zero when paused, as fast as possible, or behind.
+    pub fn ahead(&self, simulated: Duration, wall: Duration) -> Duration {
+        match (self.paused, self.speed) {
+            (false, Some(speed)) if speed > 0.0 => simulated.div_f64(speed).saturating_sub(wall),
+            _ => Duration::ZERO,
+        }
+    }
+}
+
 /// Why a simulation request was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -289,6 +300,22 @@ mod tests {
         assert!(check_inside(Pose::new(0.91, 0.0, 0.0), 0.1, f).is_err());
         assert!(check_inside(Pose::new(0.0, -0.41, 0.0), 0.1, f).is_err());
         assert!(check_inside(Pose::new(f64::NAN, 0.0, 0.0), 0.1, f).is_err());
+    }
+
+    #[test]
+    fn a_pacer_sleeps_the_simulated_time_over_the_speed_less_the_wall_time() {
+        let ms = Duration::from_millis;
+        let c = |paused, speed| Clock {
+            paused,
+            speed,
+            epoch: 0,
+        };
+        // 1 s simulated at 2× is due at 0.5 s of wall time; 0.3 s have passed.
+        assert_eq!(c(false, Some(2.0)).ahead(ms(1000), ms(300)), ms(200));
+        assert_eq!(c(false, Some(0.25)).ahead(ms(100), ms(100)), ms(300));
+        assert_eq!(c(false, Some(1.0)).ahead(ms(100), ms(400)), Duration::ZERO);
+        assert_eq!(c(false, None).ahead(ms(1000), ms(0)), Duration::ZERO);
+        assert_eq!(c(true, Some(1.0)).ahead(ms(1000), ms(0)), Duration::ZERO);
     }
 
     #[test]

@@ -1249,3 +1249,126 @@ fn a_real_run_state_says_run_with_default_sizes_and_raw_detections() {
     assert_eq!(entity(&s, "crate")["kind"], "object");
     assert_eq!(entity(&s, "crate")["radius"], Value::Null);
 }
+
+#[test]
+fn a_paused_simulation_stands_still_answers_everything_and_steps_exactly() {
+    let sim = Sim::of(SIM);
+    let r = sim.post("/api/sim/clock", r#"{"paused": true}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"paused": true, "speed": null}));
+    let before = sim.state();
+    assert_eq!(before["sim"]["paused"], true);
+    // Commands are answered while paused; time does not move for them.
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    let after = sim.state();
+    assert_eq!(behaviour(&after, "chase")["state"], "active");
+    assert_eq!(after["t"], before["t"]);
+    assert_eq!(after["sim"]["steps"], before["sim"]["steps"]);
+
+    // Half a second, exactly, then paused again.
+    let t0 = f(&after["t"]);
+    let r = sim.post("/api/sim/step", r#"{"seconds": 0.5}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    let t1 = f(&r.json()["t"]);
+    assert!((t1 - (t0 + 0.5)).abs() < 1e-9, "{t0} + 0.5 gave {t1}");
+    let s = sim.state();
+    assert_eq!(f(&s["t"]), t1);
+    assert_eq!(s["sim"]["paused"], true);
+    assert!(behaviour(&s, "chase")["ticks"].as_u64().unwrap() >= 31, "0.5 s at 16 ms");
+    // No body: one physics step, at most 20 ms.
+    let steps = s["sim"]["steps"].as_u64().unwrap();
+    let r = sim.post("/api/sim/step", "");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let t2 = f(&r.json()["t"]);
+    assert!(t2 > t1 && t2 - t1 <= 0.020 + 1e-9, "{t1} → {t2}");
+    assert_eq!(sim.state()["sim"]["steps"].as_u64().unwrap(), steps + 1);
+
+    for (body, status, words) in [
+        (r#"{"seconds": 10.5}"#, 422, "out of range"),
+        (r#"{"seconds": 0}"#, 422, "out of range"),
+        (r#"{"seconds": -1}"#, 422, "out of range"),
+        (r#"{"seconds": "1s"}"#, 400, "must be a number"),
+        (r#"{"second": 1}"#, 400, "unknown field `second`"),
+    ] {
+        let r = sim.post("/api/sim/step", body);
+        assert_eq!(r.status, status, "{body}: {}", r.text());
+        assert!(r.error().1.contains(words), "{body}: {}", r.text());
+    }
+    assert_eq!(f(&sim.state()["t"]), t2, "a refused step moved nothing");
+
+    // Pace: reported, checked.
+    let r = sim.post("/api/sim/clock", r#"{"speed": 2}"#);
+    assert_eq!(r.json(), json!({"paused": true, "speed": 2.0}));
+    assert_eq!(sim.state()["sim"]["speed"], 2.0);
+    for (body, status) in [
+        (r#"{"speed": 0.2}"#, 422),
+        (r#"{"speed": 65}"#, 422),
+        (r#"{"speed": "fast"}"#, 400),
+        (r#"{"paused": "yes"}"#, 400),
+        ("[1]", 400),
+    ] {
+        let r = sim.post("/api/sim/clock", body);
+        assert_eq!(r.status, status, "{body}: {}", r.text());
+    }
+    let r = sim.post("/api/sim/clock", r#"{"speed": null}"#);
+    assert_eq!(r.json(), json!({"paused": true, "speed": null}));
+    // An empty body changes nothing and tells the clock.
+    assert_eq!(sim.post("/api/sim/clock", "").json(), json!({"paused": true, "speed": null}));
+
+    // Resumed: time goes on, and stepping is refused.
+    let r = sim.post("/api/sim/clock", r#"{"paused": false}"#);
+    assert_eq!(r.json()["paused"], false);
+    sim.until("time moves again", |s| f(&s["t"]) > t2);
+    let r = sim.post("/api/sim/step", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("pause it first"), "{}", r.text());
+}
+
+#[test]
+fn ctrl_c_ends_a_paused_simulation_at_once() {
+    let sim = Sim::of(SIM);
+    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
+    let t = sim.t();
+    // The driver is blocked on its inbox; the shutdown wakes it and it ends where it stood.
+    let session = sim.finish();
+    assert_eq!(session.now().as_secs_f64(), t);
+    assert!(session.driver().is_shut_down());
+}
+
+#[test]
+fn a_real_run_has_no_clock_and_no_bodies_to_move() {
+    let run = Run::start(XML, |_| {});
+    for (path, body, words) in [
+        ("/api/sim/clock", r#"{"paused": true}"#, "only a simulation has a clock to pause"),
+        ("/api/sim/step", "", "only a simulation has a clock to pause"),
+        ("/api/sim/entities/ball/pose", r#"{"pose": [0, 0, 0]}"#, "only a simulation has bodies to move"),
+        ("/api/sim/scene", "", "only a simulation has bodies to move"),
+    ] {
+        let r = run.post(path, Some(body));
+        assert_eq!(r.status, 409, "{path}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "conflict");
+        assert!(message.contains(words), "{path}: {message}");
+    }
+    // The run goes on.
+    let t = f(&run.state()["t"]);
+    run.until("time moves", |s| f(&s["t"]) > t);
+}
+
+#[test]
+fn a_simulation_whose_clock_is_held_refuses_pause_and_pace_but_says_the_clock() {
+    let app = parse_str(SIM, &Origin::named("sim.xml")).unwrap().app;
+    let sim = Sim::start(app, |s| {
+        s.driver_mut().set_speed(Some(1.0));
+        s.driver_mut().hold_clock("--vision-out sends at real time");
+    });
+    for body in [r#"{"paused": true}"#, r#"{"speed": 2}"#, r#"{"speed": null}"#] {
+        let r = sim.post("/api/sim/clock", body);
+        assert_eq!(r.status, 409, "{body}: {}", r.text());
+        assert_eq!(r.error().1, "--vision-out sends at real time");
+    }
+    let r = sim.post("/api/sim/clock", r#"{"paused": false, "speed": 1}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"paused": false, "speed": 1.0}));
+    assert_eq!(sim.state()["sim"]["paused"], false);
+}
