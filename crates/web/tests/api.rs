@@ -1372,3 +1372,107 @@ fn a_simulation_whose_clock_is_held_refuses_pause_and_pace_but_says_the_clock() 
     assert_eq!(r.json(), json!({"paused": false, "speed": 1.0}));
     assert_eq!(sim.state()["sim"]["paused"], false);
 }
+
+#[test]
+fn a_body_moved_by_hand_is_seen_there_and_bad_moves_are_refused() {
+    let sim = Sim::of(SIM);
+    let r = sim.post("/api/sim/entities/ball/pose", r#"{"pose": [-2.5, 1.25, 0.5]}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"entity": "ball", "pose": [-2.5, 1.25, 0.5]}));
+    // Vision measures the new truth, as it measures any motion.
+    let s = sim.until("the ball is seen where it was put", |s| {
+        let p = &entity(s, "ball")["pose"];
+        p.is_array() && (f(&p[0]) + 2.5).abs() < 1e-6 && (f(&p[1]) - 1.25).abs() < 1e-6
+    });
+    let d = s["sensors"][0]["detections"].as_array().unwrap();
+    let seen = d.iter().find(|d| d["entity"] == "ball").unwrap();
+    assert!((f(&seen["pose"][0]) + 2.5).abs() < 1e-6, "{seen}");
+
+    let r = sim.post("/api/sim/entities/bal/pose", r#"{"pose": [0, 0, 0]}"#);
+    assert_eq!(r.status, 404, "{}", r.text());
+    assert!(r.json()["error"]["message"].as_str().unwrap().contains("did you mean `ball`?"), "{}", r.text());
+    // The field is 8 × 6 m: a ball of radius 0.03 fits within x ±3.97, y ±2.97.
+    for pose in ["[3.98, 0, 0]", "[0, -2.98, 0]", "[100, 0, 0]"] {
+        let r = sim.post("/api/sim/entities/ball/pose", &format!(r#"{{"pose": {pose}}}"#));
+        assert_eq!(r.status, 422, "{pose}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "invalid");
+        assert!(message.contains("outside the walls") && message.contains("x ±3.9700"), "{message}");
+    }
+    assert_eq!(sim.post("/api/sim/entities/ball/pose", r#"{"pose": [3.96, 0, 0]}"#).status, 200);
+    for body in [r#"{"pose": [1, 2]}"#, r#"{"pose": "here"}"#, "{}", r#"{"pose": [0,0,0], "x": 1}"#] {
+        let r = sim.post("/api/sim/entities/ball/pose", body);
+        assert_eq!(r.status, 400, "{body}: {}", r.text());
+    }
+    let session = sim.finish();
+    // The truth is where the last good move put it, at rest, and the move was counted.
+    let ball = session.runtime().app().entities.find("ball").unwrap();
+    let p = session.world().pose(ball);
+    assert!((p.x - 3.96).abs() < 1e-6 && p.y.abs() < 1e-6, "{p:?}");
+    assert_eq!(session.world().twist(ball).vx, 0.0);
+    assert_eq!(session.world().teleports(ball), 2);
+}
+
+#[test]
+fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
+    let sim = Sim::of(SIM);
+    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
+    // Not active yet: nothing to sample.
+    let r = sim.get("/api/strategies/chase/field");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not active"), "{}", r.text());
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    // The camera saw the ball at its place (1, 0.5) at t = 0, before the pause.
+    sim.until("the ball is seen", |s| entity(s, "ball")["pose"].is_array());
+    let ball = {
+        let s = sim.state();
+        let p = &entity(&s, "ball")["pose"];
+        (f(&p[0]), f(&p[1]))
+    };
+    let r = sim.get("/api/strategies/chase/field?step=0.5");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    assert_eq!(v["robot"], "rover");
+    assert_eq!(v["step"], 0.5);
+    let points = v["points"].as_array().unwrap();
+    // 8 × 6 m at 0.5 m: x from -4 to 4 (17), y from -3 to 3 (13).
+    assert_eq!(points.len(), 17 * 13);
+    assert_eq!(points[0], json!([-4.0, -3.0, points[0][2], points[0][3]]));
+    assert_eq!((f(&points[16][0]), f(&points[16][1])), (4.0, -3.0));
+    assert_eq!((f(&points[17][0]), f(&points[17][1])), (-4.0, -2.5));
+    // One circle, powStart = powEnd = -1.2 out to 20 m: 1.2 m/s straight at the ball, from
+    // everywhere but the ball itself.
+    for p in points {
+        let (x, y, vx, vy) = (f(&p[0]), f(&p[1]), f(&p[2]), f(&p[3]));
+        let (dx, dy) = (ball.0 - x, ball.1 - y);
+        let r = dx.hypot(dy);
+        if r == 0.0 {
+            assert_eq!((vx, vy), (0.0, 0.0));
+            continue;
+        }
+        assert!((vx - 1.2 * dx / r).abs() < 1e-9 && (vy - 1.2 * dy / r).abs() < 1e-9, "{p}");
+    }
+    // The default step is 0.25 m: 33 × 25 points.
+    let r = sim.get("/api/strategies/chase/field");
+    assert_eq!(r.json()["points"].as_array().unwrap().len(), 33 * 25);
+
+    for (path, status, words) in [
+        ("/api/strategies/chase/field?step=0.05", 422, "19481 points"),
+        ("/api/strategies/chase/field?step=0.01", 422, "out of range"),
+        ("/api/strategies/chase/field?step=3", 422, "out of range"),
+        ("/api/strategies/chase/field?step=big", 400, "must be a number"),
+        ("/api/strategies/chase/field?stp=1", 400, "unknown query parameter"),
+        ("/api/strategies/sweep/field", 409, "not a PotentialFieldsStrategy"),
+        ("/api/strategies/chace/field", 404, "did you mean `chase`?"),
+    ] {
+        let r = sim.get(path);
+        assert_eq!(r.status, status, "{path}: {}", r.text());
+        assert!(r.json()["error"]["message"].as_str().unwrap().contains(words), "{path}: {}", r.text());
+    }
+    // A real run knows no field size.
+    let run = Run::start(XML, |_| {});
+    assert_eq!(run.post("/api/strategies/chaseBall/activate", None).status, 200);
+    let r = run.get("/api/strategies/chaseBall/field");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not known"), "{}", r.text());
+}
