@@ -1476,3 +1476,141 @@ fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
     assert_eq!(r.status, 409, "{}", r.text());
     assert!(r.error().1.contains("not known"), "{}", r.text());
 }
+
+#[test]
+fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
+    let root = TempDir::new("scene");
+    let file = root.0.join("scene.xml");
+    std::fs::write(&file, SIM).unwrap();
+    let loaded = easyrobots_config::load(&file).unwrap();
+    let sim = Sim::start(loaded.app, |_| {});
+    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
+    let r = sim.post("/api/sim/entities/ball/pose", r#"{"pose": [0.5, -0.75, 0.25]}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        r.json(),
+        json!({"path": file.display().to_string(), "placed": 3})
+    );
+    // The file before, byte for byte, in FILE.bak.
+    assert_eq!(std::fs::read_to_string(root.0.join("scene.xml.bak")).unwrap(), SIM);
+    // Only the places' x, y and theta changed (theta added where it was missing); the
+    // comment, the spacing, the quoting and the order are as they were.
+    let expected = SIM
+        .replace(
+            r#"<place entity="rover" x="-1" y="0" />"#,
+            r#"<place entity="rover" x="-1" y="0" theta="0" />"#,
+        )
+        .replace(
+            r#"<place entity="ball"  x="1" y="0.5" radius="0.03" />"#,
+            r#"<place entity="ball"  x="0.5" y="-0.75" radius="0.03" theta="0.25" />"#,
+        )
+        .replace(
+            r#"<place entity="crate" body="obstacle" x="0" y="-1" radius="0.2"/>"#,
+            r#"<place entity="crate" body="obstacle" x="0" y="-1" radius="0.2" theta="0"/>"#,
+        );
+    assert_ne!(expected, SIM);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), expected);
+    // It loads, and a new simulation of it starts where the scene was.
+    let again = easyrobots_config::load(&file).expect("the saved file loads").app;
+    let session = easyrobots_sim::Session::new(again, None);
+    let app = session.runtime().app().clone();
+    for (id, x, y, theta) in [("rover", -1.0, 0.0, 0.0), ("ball", 0.5, -0.75, 0.25), ("crate", 0.0, -1.0, 0.0)] {
+        let p = session.world().pose(app.entities.find(id).unwrap());
+        assert!(
+            (p.x - x).abs() < 1e-6 && (p.y - y).abs() < 1e-6 && (p.theta - theta).abs() < 1e-6,
+            "{id}: {p:?}"
+        );
+    }
+
+    // A file that cannot be read or written any more is a JSON error, and the run goes on.
+    std::fs::remove_file(&file).unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    let (kind, message) = r.error();
+    assert_eq!(kind, "io");
+    assert!(message.starts_with(&format!("cannot read {}", file.display())), "{message}");
+    std::fs::create_dir(&file).unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    assert_eq!(r.error().0, "io");
+    assert_eq!(sim.state()["sim"]["paused"], true);
+    // A file that is not XML any more is not overwritten.
+    std::fs::remove_dir(&file).unwrap();
+    std::fs::write(&file, "<application>").unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not well-formed"), "{}", r.text());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "<application>");
+}
+
+#[test]
+fn an_application_that_came_from_no_file_has_no_scene_to_save() {
+    let sim = Sim::of(SIM);
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("did not come from a file"), "{}", r.text());
+}
+
+#[test]
+fn the_websocket_takes_the_token_from_the_query_and_nothing_else_does() {
+    let run = Run::start(XML, |c| c.token = Some("t0ken".into()));
+    assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ken").0, 101);
+    assert_eq!(Ws::handshake(run.addr(), "/api/events?x=1&token=t0ken").0, 101);
+    assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ke").0, 401);
+    // Other routes take only the header: a token in a URL ends up in logs and histories.
+    let r = request(run.addr(), "GET", "/api/state?token=t0ken", &[], None);
+    assert_eq!(r.status, 401, "{}", r.text());
+    let r = request(run.addr(), "GET", "/api/state", &[("Authorization", "Bearer t0ken")], None);
+    assert_eq!(r.status, 200);
+}
+
+/// Makes a file unwritable: read-only permissions, and for a user they do not bind (root),
+/// the immutable attribute (`chattr +i`). Undone when dropped.
+struct Unwritable(PathBuf);
+
+impl Unwritable {
+    fn new(file: &std::path::Path) -> Unwritable {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(file, std::fs::Permissions::from_mode(0o444)).unwrap();
+        if std::fs::OpenOptions::new().write(true).open(file).is_ok() {
+            let done = std::process::Command::new("chattr").arg("+i").arg(file).status();
+            assert!(
+                done.is_ok_and(|s| s.success()),
+                "cannot make {} unwritable for this user (root without chattr)",
+                file.display()
+            );
+        }
+        Unwritable(file.to_owned())
+    }
+}
+
+impl Drop for Unwritable {
+    fn drop(&mut self) {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::process::Command::new("chattr").arg("-i").arg(&self.0).status();
+        let _ = std::fs::set_permissions(&self.0, std::fs::Permissions::from_mode(0o644));
+    }
+}
+
+#[test]
+fn a_read_only_application_file_is_a_json_error_and_stays_as_it_was() {
+    let root = TempDir::new("scene-ro");
+    let file = root.0.join("ro.xml");
+    std::fs::write(&file, SIM).unwrap();
+    let sim = Sim::start(easyrobots_config::load(&file).unwrap().app, |_| {});
+    let guard = Unwritable::new(&file);
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    let (kind, message) = r.error();
+    assert_eq!(kind, "io");
+    assert!(message.starts_with(&format!("cannot write {}", file.display())), "{message}");
+    drop(guard);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), SIM);
+    // Nothing was backed up for a write that could not happen.
+    assert!(!root.0.join("ro.xml.bak").exists());
+    // The run goes on.
+    let t = sim.t();
+    sim.until("time moves", |s| f(&s["t"]) > t);
+}
