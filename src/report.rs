@@ -1112,6 +1112,7 @@ mod tests {
                     }),
                     filter: None,
                     age: Some(Duration::from_millis(4)),
+                    detections: vec![],
                 },
                 SensorStatus {
                     id: "kf".into(),
@@ -1124,6 +1125,7 @@ mod tests {
                         too_late: 2,
                     }),
                     age: None,
+                    detections: vec![],
                 },
             ],
             behaviours: vec![BehaviourReport {
@@ -1136,6 +1138,9 @@ mod tests {
             controllers: vec![],
             entities: vec![],
             robots: vec![],
+            behaviour_info: vec![],
+            field: None,
+            sim: None,
         }
     }
 

@@ -110,3 +110,97 @@ fn api_options_without_ui_are_usage_errors() {
         );
     }
 }
+
+/// The rest of a child's stderr, kept open so that it can go on writing.
+type Stderr = BufReader<std::process::ChildStderr>;
+
+/// `sim examples/chase.xml --ui` with `extra` arguments; the child, the API's address and the
+/// child's stderr after that line.
+fn sim_ui(extra: &[&str]) -> (std::process::Child, String, Stderr) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args([
+            "sim",
+            "examples/chase.xml",
+            "--ui",
+            "--listen",
+            "127.0.0.1:0",
+            "--for",
+            "60s",
+        ])
+        .args(extra)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    for _ in 0..100 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            return (child, a.to_owned(), stderr);
+        }
+    }
+    panic!("no address printed");
+}
+
+fn json(body: &str) -> serde_json::Value {
+    serde_json::from_str(body).unwrap_or_else(|e| panic!("{e}: {body}"))
+}
+
+#[test]
+fn sim_ui_pauses_steps_and_ends_paused_at_ctrl_c_where_it_stood() {
+    let (child, addr, mut stderr) = sim_ui(&[]);
+    let state = json(&http(&addr, "GET", "/api/state").1);
+    // `--ui` runs at real time.
+    assert_eq!(state["sim"]["speed"], 1.0);
+    let (status, body) = http_with(&addr, "POST", "/api/sim/clock", r#"{"paused": true}"#);
+    assert_eq!(
+        (status, json(&body)),
+        (200, serde_json::json!({"paused": true, "speed": 1.0}))
+    );
+    let (status, body) = http_with(&addr, "POST", "/api/sim/step", r#"{"seconds": 0.25}"#);
+    assert_eq!(status, 200, "{body}");
+    let t = json(&body)["t"].as_f64().unwrap();
+    assert_eq!(
+        json(&http(&addr, "GET", "/api/state").1)["t"].as_f64(),
+        Some(t)
+    );
+    // Paused with 60 s to go: Ctrl-C ends it at once, at the instant it stood.
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let mut said = String::new();
+    stderr.read_to_string(&mut said).unwrap();
+    assert!(out.status.success(), "{out:?} {said}");
+    let shown = easyrobots_core::text::human_duration(Duration::from_secs_f64(t));
+    assert!(
+        said.contains(&format!("stopped by Ctrl-C at {shown}")),
+        "{said}"
+    );
+}
+
+#[test]
+fn sim_ui_with_vision_out_refuses_to_pause_or_change_pace() {
+    let receiver = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let to = receiver.local_addr().unwrap().to_string();
+    let (mut child, addr, _stderr) = sim_ui(&["--vision-out", &to]);
+    for body in [r#"{"paused": true}"#, r#"{"speed": 4}"#] {
+        let (status, reply) = http_with(&addr, "POST", "/api/sim/clock", body);
+        assert_eq!(status, 409, "{body}: {reply}");
+        assert!(
+            reply.contains("--vision-out sends this simulation's vision at real time"),
+            "{reply}"
+        );
+    }
+    assert_eq!(
+        json(&http(&addr, "GET", "/api/state").1)["sim"]["paused"],
+        false
+    );
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    assert!(child.wait().unwrap().success());
+}

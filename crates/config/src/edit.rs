@@ -60,7 +60,10 @@ pub fn place_entities(text: &str, poses: &[(String, Pose)]) -> Result<String, Ed
     let mut missing = String::new();
     for (id, pose) in poses {
         let place = sim.children.iter().find(|p| {
-            p.name == "place" && p.attrs.iter().any(|a| a.name == "entity" && a.value.value == *id)
+            p.name == "place"
+                && p.attrs
+                    .iter()
+                    .any(|a| a.name == "entity" && a.value.value == *id)
         });
         let Some(place) = place else {
             missing.push_str(&format!("{inner}{}{nl}", place_tag(id, *pose)));
@@ -110,7 +113,10 @@ fn line_indent<'t>(text: &'t str, el: &Element) -> Option<&'t str> {
     let start = el.span.start;
     let line = text[..start].rfind('\n').map_or(0, |i| i + 1);
     let before = &text[line..start];
-    before.chars().all(|c| c == ' ' || c == '\t').then_some(before)
+    before
+        .chars()
+        .all(|c| c == ' ' || c == '\t')
+        .then_some(before)
 }
 
 /// One level of indentation: what the root's first child is indented by, or two spaces.
@@ -144,7 +150,11 @@ fn end_of_attributes(text: &str, el: &Element) -> Result<usize, EditError> {
     let gt = rest.find('>').ok_or_else(|| {
         EditError::Unsupported(format!("the start tag of <{}> has no end", el.name))
     })?;
-    let close = if rest[..gt].ends_with('/') { gt - 1 } else { gt };
+    let close = if rest[..gt].ends_with('/') {
+        gt - 1
+    } else {
+        gt
+    };
     // Keep the space before `/>` where there is one: `<place … />` stays spaced.
     let trimmed = rest[..close].trim_end().len();
     Ok(after + trimmed)
@@ -163,10 +173,7 @@ fn insert_before_close(
     if body.ends_with("/>") {
         // `<simulation seed="2" />` becomes `<simulation seed="2">…</simulation>`.
         let at = end_of_attributes(text, el)?;
-        edits.push((
-            at..el.span.end,
-            format!(">{nl}{block}{own}</{}>", el.name),
-        ));
+        edits.push((at..el.span.end, format!(">{nl}{block}{own}</{}>", el.name)));
         return Ok(());
     }
     let close = body
@@ -228,7 +235,8 @@ mod tests {
             out,
             "<application>\n\t<sensor id=\"cam\" />\n\t<simulation>\n\t\t<place entity=\"a\" x=\"1\" y=\"2\" theta=\"0\" />\n\t</simulation>\n</application>"
         );
-        let text = "<application>\n  <sensor id=\"cam\" />\n  <simulation seed=\"2\" />\n</application>\n";
+        let text =
+            "<application>\n  <sensor id=\"cam\" />\n  <simulation seed=\"2\" />\n</application>\n";
         let out = place_entities(text, &[("b".into(), p(0.0, 0.0, 0.5))]).unwrap();
         assert_eq!(
             out,

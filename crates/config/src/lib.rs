@@ -12,8 +12,8 @@
 #![deny(missing_docs)]
 
 mod build;
-pub mod edit;
 mod diagnostic;
+pub mod edit;
 mod raw;
 mod reader;
 mod values;

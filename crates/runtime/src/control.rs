@@ -9,9 +9,7 @@ use std::time::Duration;
 
 use easyrobots_core::fields::dot_resolver;
 use easyrobots_core::geometry::Vec2;
-use easyrobots_core::model::{
-    Application, BehaviourKind, BodyKind, Dot, EntityHandle, EntityKind,
-};
+use easyrobots_core::model::{Application, BehaviourKind, BodyKind, Dot, EntityHandle, EntityKind};
 use easyrobots_core::{text, Pose};
 
 use crate::RuntimeError;
@@ -281,7 +279,10 @@ mod tests {
     #[test]
     fn a_grid_refuses_steps_out_of_range_and_too_many_points() {
         for bad in [0.0, 0.04, 2.5, f64::NAN, -1.0] {
-            assert!(matches!(grid((9.0, 6.0), bad), Err(SimError::Invalid(_))), "{bad}");
+            assert!(
+                matches!(grid((9.0, 6.0), bad), Err(SimError::Invalid(_))),
+                "{bad}"
+            );
         }
         // 9 × 6 m at 0.05 m: 181 × 121 = 21,901 points.
         let Err(SimError::Invalid(why)) = grid((9.0, 6.0), 0.05) else {

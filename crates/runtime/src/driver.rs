@@ -578,10 +578,8 @@ impl<P: Plant> Driver<P> {
         if done {
             // The instant's work is done before the answer, so the state it shows is settled.
             self.settle();
-            if let Some(Stepping { reply, .. }) = self.stepping.take() {
-                if let Some(r) = reply {
-                    let _ = r.send(Ok(now));
-                }
+            if let Some(Stepping { reply: Some(r), .. }) = self.stepping.take() {
+                let _ = r.send(Ok(now));
             }
         }
         self.take(inputs)

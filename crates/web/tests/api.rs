@@ -1105,7 +1105,10 @@ struct Sim {
 }
 
 impl Sim {
-    fn start(app: easyrobots_core::model::Application, set_up: impl FnOnce(&mut easyrobots_sim::Session)) -> Sim {
+    fn start(
+        app: easyrobots_core::model::Application,
+        set_up: impl FnOnce(&mut easyrobots_sim::Session),
+    ) -> Sim {
         let mut session = easyrobots_sim::Session::new(app, None);
         set_up(&mut session);
         let events = session
@@ -1116,8 +1119,12 @@ impl Sim {
             session.run_until(Duration::from_secs(3600), |_| {});
             session
         });
-        let server = serve(Config::new("127.0.0.1:0".parse().unwrap()), inbox.clone(), events)
-            .expect("serves");
+        let server = serve(
+            Config::new("127.0.0.1:0".parse().unwrap()),
+            inbox.clone(),
+            events,
+        )
+        .expect("serves");
         Sim {
             server: Some(server),
             inbox,
@@ -1126,7 +1133,10 @@ impl Sim {
     }
 
     fn of(xml: &str) -> Sim {
-        Sim::start(parse_str(xml, &Origin::named("sim.xml")).unwrap().app, |_| {})
+        Sim::start(
+            parse_str(xml, &Origin::named("sim.xml")).unwrap().app,
+            |_| {},
+        )
     }
 
     fn addr(&self) -> SocketAddr {
@@ -1212,12 +1222,22 @@ fn a_simulation_state_has_its_mode_field_clock_kinds_and_detections() {
     assert_eq!(behaviour(&s, "sweep")["kind"], "WaypointsStrategy");
     // Noiseless vision: each detection is the body where the file placed it (f32 physics).
     let d = &s["sensors"][0]["detections"];
-    let ball = d.as_array().unwrap().iter().find(|d| d["entity"] == "ball").unwrap();
+    let ball = d
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["entity"] == "ball")
+        .unwrap();
     let p = ball["pose"].as_array().unwrap();
-    assert!((f(&p[0]) - 1.0).abs() < 1e-6 && (f(&p[1]) - 0.5).abs() < 1e-6, "{ball}");
+    assert!(
+        (f(&p[0]) - 1.0).abs() < 1e-6 && (f(&p[1]) - 0.5).abs() < 1e-6,
+        "{ball}"
+    );
     assert!(f(&ball["at"]) <= f(&s["t"]));
     assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
-    let s = sim.until("chase active", |s| behaviour(s, "chase")["state"] == "active");
+    let s = sim.until("chase active", |s| {
+        behaviour(s, "chase")["state"] == "active"
+    });
     assert_eq!(behaviour(&s, "chase")["field"], true);
     assert_eq!(behaviour(&s, "sweep")["field"], false);
 }
@@ -1274,7 +1294,10 @@ fn a_paused_simulation_stands_still_answers_everything_and_steps_exactly() {
     let s = sim.state();
     assert_eq!(f(&s["t"]), t1);
     assert_eq!(s["sim"]["paused"], true);
-    assert!(behaviour(&s, "chase")["ticks"].as_u64().unwrap() >= 31, "0.5 s at 16 ms");
+    assert!(
+        behaviour(&s, "chase")["ticks"].as_u64().unwrap() >= 31,
+        "0.5 s at 16 ms"
+    );
     // No body: one physics step, at most 20 ms.
     let steps = s["sim"]["steps"].as_u64().unwrap();
     let r = sim.post("/api/sim/step", "");
@@ -1313,7 +1336,10 @@ fn a_paused_simulation_stands_still_answers_everything_and_steps_exactly() {
     let r = sim.post("/api/sim/clock", r#"{"speed": null}"#);
     assert_eq!(r.json(), json!({"paused": true, "speed": null}));
     // An empty body changes nothing and tells the clock.
-    assert_eq!(sim.post("/api/sim/clock", "").json(), json!({"paused": true, "speed": null}));
+    assert_eq!(
+        sim.post("/api/sim/clock", "").json(),
+        json!({"paused": true, "speed": null})
+    );
 
     // Resumed: time goes on, and stepping is refused.
     let r = sim.post("/api/sim/clock", r#"{"paused": false}"#);
@@ -1327,7 +1353,10 @@ fn a_paused_simulation_stands_still_answers_everything_and_steps_exactly() {
 #[test]
 fn ctrl_c_ends_a_paused_simulation_at_once() {
     let sim = Sim::of(SIM);
-    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
     let t = sim.t();
     // The driver is blocked on its inbox; the shutdown wakes it and it ends where it stood.
     let session = sim.finish();
@@ -1339,9 +1368,21 @@ fn ctrl_c_ends_a_paused_simulation_at_once() {
 fn a_real_run_has_no_clock_and_no_bodies_to_move() {
     let run = Run::start(XML, |_| {});
     for (path, body, words) in [
-        ("/api/sim/clock", r#"{"paused": true}"#, "only a simulation has a clock to pause"),
-        ("/api/sim/step", "", "only a simulation has a clock to pause"),
-        ("/api/sim/entities/ball/pose", r#"{"pose": [0, 0, 0]}"#, "only a simulation has bodies to move"),
+        (
+            "/api/sim/clock",
+            r#"{"paused": true}"#,
+            "only a simulation has a clock to pause",
+        ),
+        (
+            "/api/sim/step",
+            "",
+            "only a simulation has a clock to pause",
+        ),
+        (
+            "/api/sim/entities/ball/pose",
+            r#"{"pose": [0, 0, 0]}"#,
+            "only a simulation has bodies to move",
+        ),
         ("/api/sim/scene", "", "only a simulation has bodies to move"),
     ] {
         let r = run.post(path, Some(body));
@@ -1362,7 +1403,11 @@ fn a_simulation_whose_clock_is_held_refuses_pause_and_pace_but_says_the_clock() 
         s.driver_mut().set_speed(Some(1.0));
         s.driver_mut().hold_clock("--vision-out sends at real time");
     });
-    for body in [r#"{"paused": true}"#, r#"{"speed": 2}"#, r#"{"speed": null}"#] {
+    for body in [
+        r#"{"paused": true}"#,
+        r#"{"speed": 2}"#,
+        r#"{"speed": null}"#,
+    ] {
         let r = sim.post("/api/sim/clock", body);
         assert_eq!(r.status, 409, "{body}: {}", r.text());
         assert_eq!(r.error().1, "--vision-out sends at real time");
@@ -1376,9 +1421,15 @@ fn a_simulation_whose_clock_is_held_refuses_pause_and_pace_but_says_the_clock() 
 #[test]
 fn a_body_moved_by_hand_is_seen_there_and_bad_moves_are_refused() {
     let sim = Sim::of(SIM);
-    let r = sim.post("/api/sim/entities/ball/pose", r#"{"pose": [-2.5, 1.25, 0.5]}"#);
+    let r = sim.post(
+        "/api/sim/entities/ball/pose",
+        r#"{"pose": [-2.5, 1.25, 0.5]}"#,
+    );
     assert_eq!(r.status, 200, "{}", r.text());
-    assert_eq!(r.json(), json!({"entity": "ball", "pose": [-2.5, 1.25, 0.5]}));
+    assert_eq!(
+        r.json(),
+        json!({"entity": "ball", "pose": [-2.5, 1.25, 0.5]})
+    );
     // Vision measures the new truth, as it measures any motion.
     let s = sim.until("the ball is seen where it was put", |s| {
         let p = &entity(s, "ball")["pose"];
@@ -1390,17 +1441,39 @@ fn a_body_moved_by_hand_is_seen_there_and_bad_moves_are_refused() {
 
     let r = sim.post("/api/sim/entities/bal/pose", r#"{"pose": [0, 0, 0]}"#);
     assert_eq!(r.status, 404, "{}", r.text());
-    assert!(r.json()["error"]["message"].as_str().unwrap().contains("did you mean `ball`?"), "{}", r.text());
+    assert!(
+        r.json()["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("did you mean `ball`?"),
+        "{}",
+        r.text()
+    );
     // The field is 8 × 6 m: a ball of radius 0.03 fits within x ±3.97, y ±2.97.
     for pose in ["[3.98, 0, 0]", "[0, -2.98, 0]", "[100, 0, 0]"] {
-        let r = sim.post("/api/sim/entities/ball/pose", &format!(r#"{{"pose": {pose}}}"#));
+        let r = sim.post(
+            "/api/sim/entities/ball/pose",
+            &format!(r#"{{"pose": {pose}}}"#),
+        );
         assert_eq!(r.status, 422, "{pose}: {}", r.text());
         let (kind, message) = r.error();
         assert_eq!(kind, "invalid");
-        assert!(message.contains("outside the walls") && message.contains("x ±3.9700"), "{message}");
+        assert!(
+            message.contains("outside the walls") && message.contains("x ±3.9700"),
+            "{message}"
+        );
     }
-    assert_eq!(sim.post("/api/sim/entities/ball/pose", r#"{"pose": [3.96, 0, 0]}"#).status, 200);
-    for body in [r#"{"pose": [1, 2]}"#, r#"{"pose": "here"}"#, "{}", r#"{"pose": [0,0,0], "x": 1}"#] {
+    assert_eq!(
+        sim.post("/api/sim/entities/ball/pose", r#"{"pose": [3.96, 0, 0]}"#)
+            .status,
+        200
+    );
+    for body in [
+        r#"{"pose": [1, 2]}"#,
+        r#"{"pose": "here"}"#,
+        "{}",
+        r#"{"pose": [0,0,0], "x": 1}"#,
+    ] {
         let r = sim.post("/api/sim/entities/ball/pose", body);
         assert_eq!(r.status, 400, "{body}: {}", r.text());
     }
@@ -1416,7 +1489,10 @@ fn a_body_moved_by_hand_is_seen_there_and_bad_moves_are_refused() {
 #[test]
 fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
     let sim = Sim::of(SIM);
-    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
     // Not active yet: nothing to sample.
     let r = sim.get("/api/strategies/chase/field");
     assert_eq!(r.status, 409, "{}", r.text());
@@ -1450,7 +1526,10 @@ fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
             assert_eq!((vx, vy), (0.0, 0.0));
             continue;
         }
-        assert!((vx - 1.2 * dx / r).abs() < 1e-9 && (vy - 1.2 * dy / r).abs() < 1e-9, "{p}");
+        assert!(
+            (vx - 1.2 * dx / r).abs() < 1e-9 && (vy - 1.2 * dy / r).abs() < 1e-9,
+            "{p}"
+        );
     }
     // The default step is 0.25 m: 33 × 25 points.
     let r = sim.get("/api/strategies/chase/field");
@@ -1460,18 +1539,40 @@ fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
         ("/api/strategies/chase/field?step=0.05", 422, "19481 points"),
         ("/api/strategies/chase/field?step=0.01", 422, "out of range"),
         ("/api/strategies/chase/field?step=3", 422, "out of range"),
-        ("/api/strategies/chase/field?step=big", 400, "must be a number"),
-        ("/api/strategies/chase/field?stp=1", 400, "unknown query parameter"),
-        ("/api/strategies/sweep/field", 409, "not a PotentialFieldsStrategy"),
+        (
+            "/api/strategies/chase/field?step=big",
+            400,
+            "must be a number",
+        ),
+        (
+            "/api/strategies/chase/field?stp=1",
+            400,
+            "unknown query parameter",
+        ),
+        (
+            "/api/strategies/sweep/field",
+            409,
+            "not a PotentialFieldsStrategy",
+        ),
         ("/api/strategies/chace/field", 404, "did you mean `chase`?"),
     ] {
         let r = sim.get(path);
         assert_eq!(r.status, status, "{path}: {}", r.text());
-        assert!(r.json()["error"]["message"].as_str().unwrap().contains(words), "{path}: {}", r.text());
+        assert!(
+            r.json()["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains(words),
+            "{path}: {}",
+            r.text()
+        );
     }
     // A real run knows no field size.
     let run = Run::start(XML, |_| {});
-    assert_eq!(run.post("/api/strategies/chaseBall/activate", None).status, 200);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
     let r = run.get("/api/strategies/chaseBall/field");
     assert_eq!(r.status, 409, "{}", r.text());
     assert!(r.error().1.contains("not known"), "{}", r.text());
@@ -1484,8 +1585,14 @@ fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
     std::fs::write(&file, SIM).unwrap();
     let loaded = easyrobots_config::load(&file).unwrap();
     let sim = Sim::start(loaded.app, |_| {});
-    assert_eq!(sim.post("/api/sim/clock", r#"{"paused": true}"#).status, 200);
-    let r = sim.post("/api/sim/entities/ball/pose", r#"{"pose": [0.5, -0.75, 0.25]}"#);
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let r = sim.post(
+        "/api/sim/entities/ball/pose",
+        r#"{"pose": [0.5, -0.75, 0.25]}"#,
+    );
     assert_eq!(r.status, 200, "{}", r.text());
     let r = sim.post("/api/sim/scene", "");
     assert_eq!(r.status, 200, "{}", r.text());
@@ -1494,7 +1601,10 @@ fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
         json!({"path": file.display().to_string(), "placed": 3})
     );
     // The file before, byte for byte, in FILE.bak.
-    assert_eq!(std::fs::read_to_string(root.0.join("scene.xml.bak")).unwrap(), SIM);
+    assert_eq!(
+        std::fs::read_to_string(root.0.join("scene.xml.bak")).unwrap(),
+        SIM
+    );
     // Only the places' x, y and theta changed (theta added where it was missing); the
     // comment, the spacing, the quoting and the order are as they were.
     let expected = SIM
@@ -1513,10 +1623,16 @@ fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
     assert_ne!(expected, SIM);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), expected);
     // It loads, and a new simulation of it starts where the scene was.
-    let again = easyrobots_config::load(&file).expect("the saved file loads").app;
+    let again = easyrobots_config::load(&file)
+        .expect("the saved file loads")
+        .app;
     let session = easyrobots_sim::Session::new(again, None);
     let app = session.runtime().app().clone();
-    for (id, x, y, theta) in [("rover", -1.0, 0.0, 0.0), ("ball", 0.5, -0.75, 0.25), ("crate", 0.0, -1.0, 0.0)] {
+    for (id, x, y, theta) in [
+        ("rover", -1.0, 0.0, 0.0),
+        ("ball", 0.5, -0.75, 0.25),
+        ("crate", 0.0, -1.0, 0.0),
+    ] {
         let p = session.world().pose(app.entities.find(id).unwrap());
         assert!(
             (p.x - x).abs() < 1e-6 && (p.y - y).abs() < 1e-6 && (p.theta - theta).abs() < 1e-6,
@@ -1530,7 +1646,10 @@ fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
     assert_eq!(r.status, 500, "{}", r.text());
     let (kind, message) = r.error();
     assert_eq!(kind, "io");
-    assert!(message.starts_with(&format!("cannot read {}", file.display())), "{message}");
+    assert!(
+        message.starts_with(&format!("cannot read {}", file.display())),
+        "{message}"
+    );
     std::fs::create_dir(&file).unwrap();
     let r = sim.post("/api/sim/scene", "");
     assert_eq!(r.status, 500, "{}", r.text());
@@ -1550,19 +1669,32 @@ fn an_application_that_came_from_no_file_has_no_scene_to_save() {
     let sim = Sim::of(SIM);
     let r = sim.post("/api/sim/scene", "");
     assert_eq!(r.status, 409, "{}", r.text());
-    assert!(r.error().1.contains("did not come from a file"), "{}", r.text());
+    assert!(
+        r.error().1.contains("did not come from a file"),
+        "{}",
+        r.text()
+    );
 }
 
 #[test]
 fn the_websocket_takes_the_token_from_the_query_and_nothing_else_does() {
     let run = Run::start(XML, |c| c.token = Some("t0ken".into()));
     assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ken").0, 101);
-    assert_eq!(Ws::handshake(run.addr(), "/api/events?x=1&token=t0ken").0, 101);
+    assert_eq!(
+        Ws::handshake(run.addr(), "/api/events?x=1&token=t0ken").0,
+        101
+    );
     assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ke").0, 401);
     // Other routes take only the header: a token in a URL ends up in logs and histories.
     let r = request(run.addr(), "GET", "/api/state?token=t0ken", &[], None);
     assert_eq!(r.status, 401, "{}", r.text());
-    let r = request(run.addr(), "GET", "/api/state", &[("Authorization", "Bearer t0ken")], None);
+    let r = request(
+        run.addr(),
+        "GET",
+        "/api/state",
+        &[("Authorization", "Bearer t0ken")],
+        None,
+    );
     assert_eq!(r.status, 200);
 }
 
@@ -1575,7 +1707,10 @@ impl Unwritable {
         use std::os::unix::fs::PermissionsExt;
         std::fs::set_permissions(file, std::fs::Permissions::from_mode(0o444)).unwrap();
         if std::fs::OpenOptions::new().write(true).open(file).is_ok() {
-            let done = std::process::Command::new("chattr").arg("+i").arg(file).status();
+            let done = std::process::Command::new("chattr")
+                .arg("+i")
+                .arg(file)
+                .status();
             assert!(
                 done.is_ok_and(|s| s.success()),
                 "cannot make {} unwritable for this user (root without chattr)",
@@ -1589,7 +1724,10 @@ impl Unwritable {
 impl Drop for Unwritable {
     fn drop(&mut self) {
         use std::os::unix::fs::PermissionsExt;
-        let _ = std::process::Command::new("chattr").arg("-i").arg(&self.0).status();
+        let _ = std::process::Command::new("chattr")
+            .arg("-i")
+            .arg(&self.0)
+            .status();
         let _ = std::fs::set_permissions(&self.0, std::fs::Permissions::from_mode(0o644));
     }
 }
@@ -1605,7 +1743,10 @@ fn a_read_only_application_file_is_a_json_error_and_stays_as_it_was() {
     assert_eq!(r.status, 500, "{}", r.text());
     let (kind, message) = r.error();
     assert_eq!(kind, "io");
-    assert!(message.starts_with(&format!("cannot write {}", file.display())), "{message}");
+    assert!(
+        message.starts_with(&format!("cannot write {}", file.display())),
+        "{message}"
+    );
     drop(guard);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), SIM);
     // Nothing was backed up for a write that could not happen.

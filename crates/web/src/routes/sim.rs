@@ -12,7 +12,9 @@ use easyrobots_runtime::control::{SimError, FIELD_STEP_RANGE};
 use easyrobots_runtime::driver::Command;
 use serde_json::{json, Map, Value};
 
-use super::{ask_blocking, bad, error, kind, object, ok, pose_field, runtime_error, unavailable, S};
+use super::{
+    ask_blocking, bad, error, kind, object, ok, pose_field, runtime_error, unavailable, S,
+};
 
 /// A simulation error with the status that fits it.
 fn sim_error(e: &SimError) -> Response {
@@ -47,12 +49,7 @@ pub(super) async fn clock(State(s): S, body: Result<Bytes, BytesRejection>) -> R
     let paused = match map.get("paused") {
         None => None,
         Some(Value::Bool(b)) => Some(*b),
-        Some(v) => {
-            return bad(&format!(
-                "`paused` must be true or false, not {}",
-                kind(v)
-            ))
-        }
+        Some(v) => return bad(&format!("`paused` must be true or false, not {}", kind(v))),
     };
     let speed = match map.get("speed") {
         None => None,
@@ -134,7 +131,12 @@ pub(super) async fn teleport(
 
 pub(super) async fn field(State(s): S, Path(id): Path<String>, uri: Uri) -> Response {
     let mut step = 0.25;
-    for kv in uri.query().unwrap_or("").split('&').filter(|kv| !kv.is_empty()) {
+    for kv in uri
+        .query()
+        .unwrap_or("")
+        .split('&')
+        .filter(|kv| !kv.is_empty())
+    {
         match kv.split_once('=') {
             Some(("step", v)) => match v.parse::<f64>() {
                 Ok(v) => step = v,
@@ -164,8 +166,7 @@ fn io_error(message: String) -> Response {
 /// permissions), and only once the edited text is known to load.
 fn save(file: &FsPath, poses: &[(String, easyrobots_core::Pose)]) -> Result<PathBuf, Response> {
     let shown = file.display();
-    let bytes =
-        std::fs::read(file).map_err(|e| io_error(format!("cannot read {shown}: {e}")))?;
+    let bytes = std::fs::read(file).map_err(|e| io_error(format!("cannot read {shown}: {e}")))?;
     let (bom, rest) = match bytes.strip_prefix(b"\xEF\xBB\xBF") {
         Some(rest) => (&bytes[..3], rest),
         None => (&bytes[..0], &bytes[..]),
@@ -187,8 +188,7 @@ fn save(file: &FsPath, poses: &[(String, easyrobots_core::Pose)]) -> Result<Path
         )
     })?;
     // What is written must load: a file the next run refuses would be worse than none.
-    if let Err(e) = easyrobots_config::parse_str(&edited, &easyrobots_config::Origin::file(file))
-    {
+    if let Err(e) = easyrobots_config::parse_str(&edited, &easyrobots_config::Origin::file(file)) {
         return Err(io_error(format!(
             "the edited {shown} would not load ({e}); nothing was written"
         )));
