@@ -144,7 +144,9 @@ fn sim_ui(extra: &[&str]) -> (std::process::Child, String, Stderr) {
             return (child, a.to_owned(), stderr);
         }
     }
-    panic!("no address printed");
+    let _ = child.kill();
+    let status = child.wait();
+    panic!("no address printed ({status:?})");
 }
 
 fn json(body: &str) -> serde_json::Value {
