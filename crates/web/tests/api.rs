@@ -1205,7 +1205,9 @@ fn a_simulation_state_has_its_mode_field_clock_kinds_and_detections() {
     assert_eq!(s["field"], json!({"length": 8.0, "width": 6.0}));
     assert_eq!(s["sim"]["paused"], false);
     assert_eq!(s["sim"]["speed"], Value::Null);
-    assert!(s["sim"]["steps"].as_u64().unwrap() >= 1, "{}", s["sim"]);
+    // Steps count up as the world moves (the camera saw everything at t = 0, before any).
+    assert!(s["sim"]["steps"].is_u64(), "{}", s["sim"]);
+    sim.until("a physics step", |s| s["sim"]["steps"].as_u64() > Some(0));
     let kinds: Vec<(&str, f64)> = ["ball", "crate", "rover"]
         .iter()
         .map(|id| {
