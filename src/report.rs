@@ -1144,6 +1144,25 @@ mod tests {
         }
     }
 
+    #[test]
+    fn a_body_moved_by_hand_has_not_travelled_the_jump() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor id=\"cam\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"cam\" />\n  <simulation><place entity=\"ball\" x=\"0\" y=\"0\" /></simulation>\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let mut world = World::new(&app, app.simulation.as_ref().unwrap());
+        let ball = app.entities.find("ball").unwrap();
+        let mut tracks = Tracks::new(&app, &world);
+        world.teleport(ball, easyrobots_core::Pose::new(2.0, 1.0, 0.0));
+        tracks.record(&world);
+        assert_eq!(tracks.distance(ball), 0.0);
+        // Rolled 0.5 m from there by a push: that counts.
+        world.set_pose(ball, easyrobots_core::Pose::new(2.5, 1.0, 0.0));
+        tracks.record(&world);
+        assert!((tracks.distance(ball) - 0.5).abs() < 1e-6);
+        // The plot still draws where it has been, the jump included.
+        let t = tracks.finish(&world);
+        assert_eq!(t[0].points.len(), 3);
+    }
+
     fn two_sensor_app() -> Application {
         let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <entity xsi:type=\"AbstractRobot\" id=\"r\" positionId=\"kf\" />\n  <sensor xsi:type=\"SslVisionClient\" id=\"cam\"><track entity=\"r\" team=\"blue\" robot=\"0\" /></sensor>\n  <sensor xsi:type=\"KalmanSensorFusion\" id=\"kf\" managedEntityId=\"r\"><fusionedSensorId>cam</fusionedSensorId></sensor>\n  <strategy xsi:type=\"Strategy\" id=\"chase\"><controlledRobot>r</controlledRobot></strategy>\n</application>\n";
         parse_str(text, &Origin::named("t.xml"))
