@@ -148,7 +148,16 @@ fn receivers(
             continue;
         }
         let to_driver = inbox.clone();
+        let mut field = None;
         let deliver = Box::new(move |d: net::Delivery| {
+            // The field's size for the API, once and at every change.
+            let size = d.field.map(|f| (f.field_length_m, f.field_width_m));
+            if size.is_some() && size != field {
+                field = size;
+                if let Some(size) = size {
+                    to_driver.send(Input::Field { generation, size });
+                }
+            }
             let counts = SourceCounts {
                 datagrams: d.stats.datagrams,
                 malformed: d.stats.malformed,

@@ -60,6 +60,14 @@ pub enum Input {
         /// Its health now.
         health: ControllerHealth,
     },
+    /// The field's size as a network source learnt it (an SSL-Vision geometry packet):
+    /// length (X) and width (Y), metres. What the API shows as the field in a real run.
+    Field {
+        /// The application the source belongs to.
+        generation: Generation,
+        /// Length and width, metres.
+        size: (f64, f64),
+    },
     /// A request to the controller facade.
     Command(Command),
     /// Send every robot zero and end the run (Ctrl-C, a closing API, a test).
@@ -447,6 +455,8 @@ pub struct Driver<P: Plant> {
     next_report: Duration,
     shut_down: bool,
     clock: Clock,
+    /// The field's size a source reported ([`Input::Field`]).
+    field_seen: Option<(f64, f64)>,
     /// Why the pace may not change ([`Driver::hold_clock`]).
     clock_held: Option<String>,
     stepping: Option<Stepping>,
@@ -487,6 +497,7 @@ impl<P: Plant> Driver<P> {
                 epoch: 0,
             },
             clock_held: None,
+            field_seen: None,
             stepping: None,
         }
     }
@@ -674,6 +685,13 @@ impl<P: Plant> Driver<P> {
                     }
                 }
             }
+            Input::Field { generation, size } => {
+                let usable =
+                    size.0.is_finite() && size.1.is_finite() && size.0 > 0.0 && size.1 > 0.0;
+                if generation == self.runtime.generation() && usable {
+                    self.field_seen = Some(size);
+                }
+            }
             Input::Command(command) => self.command(command, now),
             Input::Shutdown => {
                 self.halt();
@@ -730,6 +748,7 @@ impl<P: Plant> Driver<P> {
                 self.plant.load(&app, generation);
                 self.sources = vec![None; app.sensors.len()];
                 self.controllers = vec![None; app.controllers.len()];
+                self.field_seen = None;
                 answer(reply, Ok(()));
             }
             Command::Status { reply } => {
@@ -875,9 +894,10 @@ impl<P: Plant> Driver<P> {
         )
     }
 
-    /// The field's length and width when known: a simulation's walls.
+    /// The field's length and width when known: a simulation's walls, or what a source
+    /// reported.
     fn field(&self) -> Option<(f64, f64)> {
-        self.plant.sim().map(|s| s.field())
+        self.plant.sim().map(|s| s.field()).or(self.field_seen)
     }
 
     /// A snapshot of every sensor and behaviour now.

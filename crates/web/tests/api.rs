@@ -64,6 +64,7 @@ struct Run {
     inbox: Inbox,
     driver: Option<JoinHandle<()>>,
     sent: Sent,
+    generation: easyrobots_runtime::Generation,
 }
 
 impl Run {
@@ -72,6 +73,7 @@ impl Run {
             .expect("loads")
             .app;
         let mut runtime = Runtime::new(app);
+        let generation = runtime.generation();
         let events = runtime.subscribe_filtered(1024, easyrobots_web::streamed);
         let (inbox, rx) = Inbox::new();
         let sent = Sent::default();
@@ -88,6 +90,7 @@ impl Run {
             inbox,
             driver: Some(thread),
             sent,
+            generation,
         }
     }
 
@@ -1756,4 +1759,49 @@ fn a_read_only_application_file_is_a_json_error_and_stays_as_it_was() {
     // The run goes on.
     let t = sim.t();
     sim.until("time moves", |s| f(&s["t"]) > t);
+}
+
+#[test]
+fn a_real_run_shows_the_field_a_source_reported_and_samples_over_it() {
+    let run = Run::start(XML, |_| {});
+    let field = |size| Input::Field {
+        generation: run.generation,
+        size,
+    };
+    // Nonsense is not taken.
+    run.inbox.send(field((f64::NAN, 2.0)));
+    run.inbox.send(field((0.0, 2.0)));
+    run.inbox.send(field((4.0, 2.0)));
+    let s = run.until("the field is known", |s| !s["field"].is_null());
+    assert_eq!(s["field"], json!({"length": 4.0, "width": 2.0}));
+    push(&run, "ball", [1.0, 0.0, 0.0]);
+    push(&run, "striker", [-1.0, 0.0, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let s = run.until("active", |s| behaviour(s, "chaseBall")["field"] == true);
+    assert_eq!(s["mode"], "run");
+    let r = run.get("/api/strategies/chaseBall/field?step=1");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let points = r.json()["points"].as_array().unwrap().clone();
+    // 4 × 2 m at 1 m: x −2 … 2, y −1 … 1.
+    assert_eq!(points.len(), 5 * 3);
+    // At (−1, −1): 1.2 m/s towards the ball at (1, 0), along (2, 1)/√5.
+    let at = points
+        .iter()
+        .find(|p| p[0] == -1.0 && p[1] == -1.0)
+        .unwrap();
+    let n = 5f64.sqrt();
+    assert!(
+        (f(&at[2]) - 2.4 / n).abs() < 1e-9 && (f(&at[3]) - 1.2 / n).abs() < 1e-9,
+        "{at:?}"
+    );
+    // Another application's report is not this one's.
+    let other = Run::start(XML, |_| {});
+    other.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (9.0, 6.0),
+    });
+    assert_eq!(other.state()["field"], Value::Null);
 }
