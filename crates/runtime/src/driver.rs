@@ -642,6 +642,10 @@ impl<P: Plant> Driver<P> {
     pub fn halt(&mut self) {
         self.shut_down = true;
         self.runtime.halt(self.plant.sink());
+        // A step cut short by the end is answered where the run ended.
+        if let Some(Stepping { reply: Some(r), .. }) = self.stepping.take() {
+            let _ = r.send(Ok(self.plant.now()));
+        }
     }
 
     /// Takes one input in, now. A [`Input::Shutdown`] stops every robot.

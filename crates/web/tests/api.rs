@@ -1805,3 +1805,47 @@ fn a_real_run_shows_the_field_a_source_reported_and_samples_over_it() {
     });
     assert_eq!(other.state()["field"], Value::Null);
 }
+
+#[test]
+fn a_step_past_the_end_of_the_run_is_answered_where_the_run_ended() {
+    let app = parse_str(SIM, &Origin::named("sim.xml")).unwrap().app;
+    let mut session = easyrobots_sim::Session::new(app, None);
+    let events = session.runtime_mut().subscribe(16);
+    let inbox = session.inbox();
+    // Paused before anything moves: the first turn takes this in before the world steps.
+    inbox.send(Input::Command(easyrobots_runtime::driver::Command::Clock {
+        paused: Some(true),
+        speed: None,
+        reply: None,
+    }));
+    let driver = std::thread::spawn(move || {
+        session.run_until(Duration::from_secs(1), |_| {});
+        session.halt();
+        session
+    });
+    let server = serve(
+        Config::new("127.0.0.1:0".parse().unwrap()),
+        inbox.clone(),
+        events,
+    )
+    .unwrap();
+    let addr = server.addr();
+    let state = request(addr, "GET", "/api/state", &[], None).json();
+    assert_eq!(
+        (state["t"].as_f64(), state["sim"]["paused"].as_bool()),
+        (Some(0.0), Some(true))
+    );
+    // `--for 1s` ends the run half way through a 2 s step: the step says where.
+    let r = request(
+        addr,
+        "POST",
+        "/api/sim/step",
+        &[],
+        Some(br#"{"seconds": 2}"#),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["t"], 1.0);
+    let session = driver.join().unwrap();
+    assert_eq!(session.now(), Duration::from_secs(1));
+    server.shutdown();
+}
