@@ -40,7 +40,7 @@ pub struct Track {
     pub kind: Kind,
     /// Body radius, metres.
     pub radius: f64,
-    /// Positions over time, first to last.
+    /// Positions over time, first to last; a NaN point breaks the track (a hand move).
     pub points: Vec<(f64, f64)>,
     /// Final heading, radians.
     pub heading: f64,
@@ -678,21 +678,32 @@ fn paint<DB: DrawingBackend>(
     };
     let mut ends: Vec<Option<(i32, i32, i32)>> = Vec::with_capacity(scene.tracks.len());
     for (t, &colour) in scene.tracks.iter().zip(&colours) {
-        let points = thin(&t.points, layout.m_per_px);
-        let (Some(&first), Some(&last)) = (points.first(), points.last()) else {
+        // A non-finite point breaks the track (a body moved by hand): no stroke across it.
+        let pieces: Vec<Vec<(f64, f64)>> = t
+            .points
+            .split(|p| p.0.is_nan())
+            .map(|piece| thin(piece, layout.m_per_px))
+            .filter(|piece| !piece.is_empty())
+            .collect();
+        let (Some(&first), Some(&last)) = (
+            pieces.first().and_then(|p| p.first()),
+            pieces.last().and_then(|p| p.last()),
+        ) else {
             ends.push(None);
             continue;
         };
         let r = body_px(t);
-        if vector {
-            plot.draw(&PathElement::new(points.clone(), colour.stroke_width(2)))?;
-        } else {
-            root.draw(&Stroke {
-                points: points.iter().map(|&p| to_px(p)).collect(),
-                half_width: 1.0,
-                colour,
-                clip: bounds,
-            })?;
+        for points in &pieces {
+            if vector {
+                plot.draw(&PathElement::new(points.clone(), colour.stroke_width(2)))?;
+            } else {
+                root.draw(&Stroke {
+                    points: points.iter().map(|&p| to_px(p)).collect(),
+                    half_width: 1.0,
+                    colour,
+                    clip: bounds,
+                })?;
+            }
         }
         plot.draw(&Circle::new(first, r, colour.stroke_width(2)))?;
         plot.draw(&Circle::new(last, r, colour.filled()))?;
@@ -1277,6 +1288,22 @@ mod tests {
             check(&format!("{from:?} → {to:?} and back"), hit, metres);
         }
         assert!(broken.is_empty(), "{}", broken.join("\n"));
+    }
+
+    /// A body moved by hand (a NaN point in its track) jumped: no stroke across the jump.
+    #[test]
+    fn a_track_broken_by_a_hand_move_has_no_stroke_across_the_jump() {
+        let mut track = through(&[(-3.0, -2.0), (-1.0, -2.0)]);
+        let after = through(&[(1.0, -2.0), (3.0, -2.0)]);
+        track.points.push((f64::NAN, f64::NAN));
+        track.points.extend(after.points);
+        let png = png_of(track);
+        let w = decode(png.clone()).0 as f64;
+        let hit = lines_with(png, PALETTE[0], false, (1.0 - LEGEND_W as f64 / w, 1.0));
+        // About 94 pixels a metre: the 2 m jump is one run of empty columns, all else drawn.
+        let empty: Vec<usize> = (0..hit.len()).filter(|&i| !hit[i]).collect();
+        assert!((170..=200).contains(&empty.len()), "{} empty", empty.len());
+        assert_eq!(empty.last().unwrap() - empty[0] + 1, empty.len(), "one run");
     }
 
     /// (x, text) of every `<text>` of an SVG.

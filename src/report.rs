@@ -664,10 +664,12 @@ impl Tracks {
             // A body moved by hand (the API's teleport) did not travel the jump.
             let moved_by_hand = world.teleports(h) != self.teleports[i];
             self.teleports[i] = world.teleports(h);
-            if d >= 0.005 {
-                if !moved_by_hand {
-                    self.distance[i] += d;
-                }
+            if moved_by_hand {
+                // The plot breaks the track there instead of drawing the jump as motion.
+                pts.push((f64::NAN, f64::NAN));
+                pts.push((p.x, p.y));
+            } else if d >= 0.005 {
+                self.distance[i] += d;
                 pts.push((p.x, p.y));
             }
         }
@@ -1158,9 +1160,11 @@ mod tests {
         world.set_pose(ball, easyrobots_core::Pose::new(2.5, 1.0, 0.0));
         tracks.record(&world);
         assert!((tracks.distance(ball) - 0.5).abs() < 1e-6);
-        // The plot still draws where it has been, the jump included.
+        // The plot's track breaks at the jump: start, break, where it was put, where it rolled.
         let t = tracks.finish(&world);
-        assert_eq!(t[0].points.len(), 3);
+        assert_eq!(t[0].points.len(), 4);
+        assert!(t[0].points[1].0.is_nan());
+        assert_eq!(t[0].points[2], (2.0, 1.0));
     }
 
     fn two_sensor_app() -> Application {
