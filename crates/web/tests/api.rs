@@ -1849,3 +1849,70 @@ fn a_step_past_the_end_of_the_run_is_answered_where_the_run_ended() {
     assert_eq!(session.now(), Duration::from_secs(1));
     server.shutdown();
 }
+
+#[test]
+fn a_file_without_a_simulation_gets_one_with_every_entity_placed() {
+    let root = TempDir::new("scene-new");
+    let file = root.0.join("bare.xml");
+    std::fs::write(&file, XML).unwrap();
+    let sim = Sim::start(easyrobots_config::load(&file).unwrap().app, |_| {});
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let r = sim.post(
+        "/api/sim/entities/striker/pose",
+        r#"{"pose": [1.25, -0.5, 3]}"#,
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.json()["placed"], 2);
+    let saved = std::fs::read_to_string(&file).unwrap();
+    // Everything before the new element is the file as it was; it ends the application.
+    let (head, tail) = saved.split_at(XML.rfind("</application>").unwrap());
+    assert!(XML.starts_with(head), "{saved}");
+    assert!(
+        tail.starts_with("  <simulation>\n    <place entity=\"ball\" x=\""),
+        "{tail}"
+    );
+    assert!(
+        tail.contains("<place entity=\"striker\" x=\"1.25\" y=\"-0.5\" theta=\"3\" />"),
+        "{tail}"
+    );
+    assert!(
+        tail.ends_with("  </simulation>\n</application>\n"),
+        "{tail}"
+    );
+    let again = easyrobots_config::load(&file).expect("loads").app;
+    let session = easyrobots_sim::Session::new(again, None);
+    let striker = session.runtime().app().entities.find("striker").unwrap();
+    let p = session.world().pose(striker);
+    assert!(
+        (p.x - 1.25).abs() < 1e-6 && (p.y + 0.5).abs() < 1e-6 && (p.theta - 3.0).abs() < 1e-6,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn a_field_around_the_robot_itself_moves_with_it() {
+    // The striker's own circle: wherever it stands it is at the centre, where a circle is zero.
+    let own = XML.replace("<dot><id>ball</id></dot>", "<dot><id>striker</id></dot>");
+    let run = Run::start(&own, |_| {});
+    run.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (2.0, 2.0),
+    });
+    push(&run, "striker", [0.3, 0.3, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    run.until("sampleable", |s| behaviour(s, "chaseBall")["field"] == true);
+    let r = run.get("/api/strategies/chaseBall/field?step=0.5");
+    let points = r.json()["points"].as_array().unwrap().clone();
+    assert_eq!(points.len(), 25);
+    assert!(
+        points.iter().all(|p| p[2] == 0.0 && p[3] == 0.0),
+        "{points:?}"
+    );
+}
