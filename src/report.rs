@@ -630,6 +630,7 @@ pub struct Tracks {
     points: Vec<Vec<(f64, f64)>>,
     distance: Vec<f64>,
     ids: Vec<String>,
+    teleports: Vec<u64>,
 }
 
 impl Tracks {
@@ -647,6 +648,7 @@ impl Tracks {
         Tracks {
             points,
             distance: vec![0.0; ids.len()],
+            teleports: app.entities.handles().map(|h| world.teleports(h)).collect(),
             ids,
         }
     }
@@ -655,10 +657,18 @@ impl Tracks {
     /// plot, but every step counts towards the distance.
     pub fn record(&mut self, world: &World) {
         for (i, pts) in self.points.iter_mut().enumerate() {
-            let p = world.pose(EntityHandle::from_index(i));
+            let h = EntityHandle::from_index(i);
+            let p = world.pose(h);
             let last = *pts.last().expect("started with one point");
             let d = (p.x - last.0).hypot(p.y - last.1);
-            if d >= 0.005 {
+            // A body moved by hand (the API's teleport) did not travel the jump.
+            let moved_by_hand = world.teleports(h) != self.teleports[i];
+            self.teleports[i] = world.teleports(h);
+            if moved_by_hand {
+                // The plot breaks the track there instead of drawing the jump as motion.
+                pts.push((f64::NAN, f64::NAN));
+                pts.push((p.x, p.y));
+            } else if d >= 0.005 {
                 self.distance[i] += d;
                 pts.push((p.x, p.y));
             }
@@ -1104,6 +1114,7 @@ mod tests {
                     }),
                     filter: None,
                     age: Some(Duration::from_millis(4)),
+                    detections: vec![],
                 },
                 SensorStatus {
                     id: "kf".into(),
@@ -1116,6 +1127,7 @@ mod tests {
                         too_late: 2,
                     }),
                     age: None,
+                    detections: vec![],
                 },
             ],
             behaviours: vec![BehaviourReport {
@@ -1128,7 +1140,31 @@ mod tests {
             controllers: vec![],
             entities: vec![],
             robots: vec![],
+            behaviour_info: vec![],
+            field: None,
+            sim: None,
         }
+    }
+
+    #[test]
+    fn a_body_moved_by_hand_has_not_travelled_the_jump() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor id=\"cam\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"cam\" />\n  <simulation><place entity=\"ball\" x=\"0\" y=\"0\" /></simulation>\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let mut world = World::new(&app, app.simulation.as_ref().unwrap());
+        let ball = app.entities.find("ball").unwrap();
+        let mut tracks = Tracks::new(&app, &world);
+        world.teleport(ball, easyrobots_core::Pose::new(2.0, 1.0, 0.0));
+        tracks.record(&world);
+        assert_eq!(tracks.distance(ball), 0.0);
+        // Rolled 0.5 m from there by a push: that counts.
+        world.set_pose(ball, easyrobots_core::Pose::new(2.5, 1.0, 0.0));
+        tracks.record(&world);
+        assert!((tracks.distance(ball) - 0.5).abs() < 1e-6);
+        // The plot's track breaks at the jump: start, break, where it was put, where it rolled.
+        let t = tracks.finish(&world);
+        assert_eq!(t[0].points.len(), 4);
+        assert!(t[0].points[1].0.is_nan());
+        assert_eq!(t[0].points[2], (2.0, 1.0));
     }
 
     fn two_sensor_app() -> Application {

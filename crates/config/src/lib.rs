@@ -13,6 +13,7 @@
 
 mod build;
 mod diagnostic;
+pub mod edit;
 mod raw;
 mod reader;
 mod values;

@@ -64,6 +64,7 @@ struct Run {
     inbox: Inbox,
     driver: Option<JoinHandle<()>>,
     sent: Sent,
+    generation: easyrobots_runtime::Generation,
 }
 
 impl Run {
@@ -72,6 +73,7 @@ impl Run {
             .expect("loads")
             .app;
         let mut runtime = Runtime::new(app);
+        let generation = runtime.generation();
         let events = runtime.subscribe_filtered(1024, easyrobots_web::streamed);
         let (inbox, rx) = Inbox::new();
         let sent = Sent::default();
@@ -88,6 +90,7 @@ impl Run {
             inbox,
             driver: Some(thread),
             sent,
+            generation,
         }
     }
 
@@ -1062,4 +1065,854 @@ fn a_simulation_loads_another_application_through_the_api() {
     server.shutdown();
     inbox.send(Input::Shutdown);
     driver.join().unwrap();
+}
+
+/// A simulation for the dashboard's routes: a robot chasing a ball with one potential field,
+/// an obstacle, a tour on the same robot, noiseless vision, an 8 × 6 m field.
+const SIM: &str = r#"<application name="simapi" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="Entity" id="crate" positionId="vision" />
+  <entity xsi:type="OmnidirectionalRobot" id="rover" positionId="vision" maxwheelrotation="2.5">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  <strategy xsi:type="PotentialFieldsStrategy" id="chase" period="16ms">
+    <controlledRobot>rover</controlledRobot>
+    <referencedEntity>ball</referencedEntity>
+    <field xsi:type="FieldCircle" minWidth="0.0" maxWidth="20" powStart="-1.2" powEnd="-1.2">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <strategy xsi:type="WaypointsStrategy" id="sweep" epsilon="0.05" laps="1" speed="1.0" period="16ms">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>-3</position><position>0</position></waypoint>
+  </strategy>
+  <!-- where things start -->
+  <simulation seed="3"   fieldLength="8" fieldWidth="6">
+    <place entity="rover" x="-1" y="0" />
+    <place entity="ball"  x="1" y="0.5" radius="0.03" />
+    <place entity="crate" body="obstacle" x="0" y="-1" radius="0.2"/>
+    <vision sensor="vision" noise="0" angleNoise="0" />
+  </simulation>
+</application>
+"#;
+
+/// A simulation in a thread, as fast as it goes, with the API in front of it; dropping it (or
+/// [`Sim::finish`]) shuts it down.
+struct Sim {
+    server: Option<Server>,
+    inbox: Inbox,
+    driver: Option<JoinHandle<easyrobots_sim::Session>>,
+}
+
+impl Sim {
+    fn start(
+        app: easyrobots_core::model::Application,
+        set_up: impl FnOnce(&mut easyrobots_sim::Session),
+    ) -> Sim {
+        let mut session = easyrobots_sim::Session::new(app, None);
+        set_up(&mut session);
+        let events = session
+            .runtime_mut()
+            .subscribe_filtered(1024, easyrobots_web::streamed);
+        let inbox = session.inbox();
+        let driver = std::thread::spawn(move || {
+            session.run_until(Duration::from_secs(3600), |_| {});
+            session
+        });
+        let server = serve(
+            Config::new("127.0.0.1:0".parse().unwrap()),
+            inbox.clone(),
+            events,
+        )
+        .expect("serves");
+        Sim {
+            server: Some(server),
+            inbox,
+            driver: Some(driver),
+        }
+    }
+
+    fn of(xml: &str) -> Sim {
+        Sim::start(
+            parse_str(xml, &Origin::named("sim.xml")).unwrap().app,
+            |_| {},
+        )
+    }
+
+    fn addr(&self) -> SocketAddr {
+        self.server.as_ref().unwrap().addr()
+    }
+
+    fn get(&self, path: &str) -> Reply {
+        request(self.addr(), "GET", path, &[], None)
+    }
+
+    fn post(&self, path: &str, body: &str) -> Reply {
+        request(self.addr(), "POST", path, &[], Some(body.as_bytes()))
+    }
+
+    fn state(&self) -> Value {
+        let r = self.get("/api/state");
+        assert_eq!(r.status, 200, "{}", r.text());
+        r.json()
+    }
+
+    fn t(&self) -> f64 {
+        self.state()["t"].as_f64().unwrap()
+    }
+
+    /// Polls the state until `done` holds, at most 1000 times.
+    fn until(&self, what: &str, done: impl Fn(&Value) -> bool) -> Value {
+        for _ in 0..1000 {
+            let s = self.state();
+            if done(&s) {
+                return s;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        panic!("never: {what}; last state {}", self.state());
+    }
+
+    /// Shuts the simulation down and hands its session back.
+    fn finish(mut self) -> easyrobots_sim::Session {
+        drop(self.server.take());
+        self.inbox.send(Input::Shutdown);
+        self.driver.take().unwrap().join().unwrap()
+    }
+}
+
+impl Drop for Sim {
+    fn drop(&mut self) {
+        drop(self.server.take());
+        self.inbox.send(Input::Shutdown);
+        if let Some(t) = self.driver.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+#[test]
+fn a_simulation_state_has_its_mode_field_clock_kinds_and_detections() {
+    let sim = Sim::of(SIM);
+    let s = sim.until("the camera saw all three", |s| {
+        s["sensors"][0]["detections"].as_array().unwrap().len() == 3
+    });
+    assert_eq!(s["mode"], "sim");
+    assert_eq!(s["field"], json!({"length": 8.0, "width": 6.0}));
+    assert_eq!(s["sim"]["paused"], false);
+    assert_eq!(s["sim"]["speed"], Value::Null);
+    // Steps count up as the world moves (the camera saw everything at t = 0, before any).
+    assert!(s["sim"]["steps"].is_u64(), "{}", s["sim"]);
+    sim.until("a physics step", |s| s["sim"]["steps"].as_u64() > Some(0));
+    let kinds: Vec<(&str, f64)> = ["ball", "crate", "rover"]
+        .iter()
+        .map(|id| {
+            let e = entity(&s, id);
+            (e["kind"].as_str().unwrap(), f(&e["radius"]))
+        })
+        .collect();
+    assert_eq!(kinds, [("ball", 0.03), ("obstacle", 0.2), ("robot", 0.09)]);
+    let chase = behaviour(&s, "chase");
+    assert_eq!(chase["kind"], "PotentialFieldsStrategy");
+    assert_eq!(chase["controlled"], json!(["rover"]));
+    // Not active: no field to show yet.
+    assert_eq!(chase["field"], false);
+    assert_eq!(behaviour(&s, "sweep")["kind"], "WaypointsStrategy");
+    // Noiseless vision: each detection is the body where the file placed it (f32 physics).
+    let d = &s["sensors"][0]["detections"];
+    let ball = d
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["entity"] == "ball")
+        .unwrap();
+    let p = ball["pose"].as_array().unwrap();
+    assert!(
+        (f(&p[0]) - 1.0).abs() < 1e-6 && (f(&p[1]) - 0.5).abs() < 1e-6,
+        "{ball}"
+    );
+    assert!(f(&ball["at"]) <= f(&s["t"]));
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    let s = sim.until("chase active", |s| {
+        behaviour(s, "chase")["state"] == "active"
+    });
+    assert_eq!(behaviour(&s, "chase")["field"], true);
+    assert_eq!(behaviour(&s, "sweep")["field"], false);
+}
+
+#[test]
+fn a_real_run_state_says_run_with_default_sizes_and_raw_detections() {
+    let run = Run::start(XML, |_| {});
+    let s = run.state();
+    assert_eq!(s["mode"], "run");
+    assert_eq!(s["field"], Value::Null);
+    assert_eq!(s["sim"], Value::Null);
+    assert_eq!(entity(&s, "ball")["kind"], "ball");
+    assert_eq!(entity(&s, "ball")["radius"], 0.0215);
+    assert_eq!(entity(&s, "striker")["kind"], "robot");
+    assert_eq!(entity(&s, "striker")["radius"], 0.09);
+    assert_eq!(s["sensors"][0]["detections"], json!([]));
+    push(&run, "ball", [0.5, -0.25, 1.0]);
+    let s = run.until("detected", |s| {
+        !s["sensors"][0]["detections"].as_array().unwrap().is_empty()
+    });
+    let d = &s["sensors"][0]["detections"][0];
+    assert_eq!(d["entity"], "ball");
+    assert_eq!(d["pose"], json!([0.5, -0.25, 1.0]));
+    assert_eq!(d["at"], entity(&s, "ball")["measured_at"]);
+    // An object whose id says nothing is an object of unknown size.
+    let crowd = crowded();
+    let run = Run::start(&crowd.replace("id=\"ball0\"", "id=\"crate\""), |_| {});
+    let s = run.state();
+    assert_eq!(entity(&s, "crate")["kind"], "object");
+    assert_eq!(entity(&s, "crate")["radius"], Value::Null);
+}
+
+#[test]
+fn a_paused_simulation_stands_still_answers_everything_and_steps_exactly() {
+    let sim = Sim::of(SIM);
+    let r = sim.post("/api/sim/clock", r#"{"paused": true}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"paused": true, "speed": null}));
+    let before = sim.state();
+    assert_eq!(before["sim"]["paused"], true);
+    // Commands are answered while paused; time does not move for them.
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    let after = sim.state();
+    assert_eq!(behaviour(&after, "chase")["state"], "active");
+    assert_eq!(after["t"], before["t"]);
+    assert_eq!(after["sim"]["steps"], before["sim"]["steps"]);
+
+    // Half a second, exactly, then paused again.
+    let t0 = f(&after["t"]);
+    let r = sim.post("/api/sim/step", r#"{"seconds": 0.5}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    let t1 = f(&r.json()["t"]);
+    assert!((t1 - (t0 + 0.5)).abs() < 1e-9, "{t0} + 0.5 gave {t1}");
+    let s = sim.state();
+    assert_eq!(f(&s["t"]), t1);
+    assert_eq!(s["sim"]["paused"], true);
+    assert!(
+        behaviour(&s, "chase")["ticks"].as_u64().unwrap() >= 31,
+        "0.5 s at 16 ms"
+    );
+    // No body: one physics step, at most 20 ms.
+    let steps = s["sim"]["steps"].as_u64().unwrap();
+    let r = sim.post("/api/sim/step", "");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let t2 = f(&r.json()["t"]);
+    assert!(t2 > t1 && t2 - t1 <= 0.020 + 1e-9, "{t1} → {t2}");
+    assert_eq!(sim.state()["sim"]["steps"].as_u64().unwrap(), steps + 1);
+
+    for (body, status, words) in [
+        (r#"{"seconds": 10.5}"#, 422, "out of range"),
+        (r#"{"seconds": 0}"#, 422, "out of range"),
+        (r#"{"seconds": -1}"#, 422, "out of range"),
+        (r#"{"seconds": "1s"}"#, 400, "must be a number"),
+        (r#"{"second": 1}"#, 400, "unknown field `second`"),
+    ] {
+        let r = sim.post("/api/sim/step", body);
+        assert_eq!(r.status, status, "{body}: {}", r.text());
+        assert!(r.error().1.contains(words), "{body}: {}", r.text());
+    }
+    assert_eq!(f(&sim.state()["t"]), t2, "a refused step moved nothing");
+
+    // Pace: reported, checked.
+    let r = sim.post("/api/sim/clock", r#"{"speed": 2}"#);
+    assert_eq!(r.json(), json!({"paused": true, "speed": 2.0}));
+    assert_eq!(sim.state()["sim"]["speed"], 2.0);
+    for (body, status) in [
+        (r#"{"speed": 0.2}"#, 422),
+        (r#"{"speed": 65}"#, 422),
+        (r#"{"speed": "fast"}"#, 400),
+        (r#"{"paused": "yes"}"#, 400),
+        ("[1]", 400),
+    ] {
+        let r = sim.post("/api/sim/clock", body);
+        assert_eq!(r.status, status, "{body}: {}", r.text());
+    }
+    let r = sim.post("/api/sim/clock", r#"{"speed": null}"#);
+    assert_eq!(r.json(), json!({"paused": true, "speed": null}));
+    // An empty body changes nothing and tells the clock.
+    assert_eq!(
+        sim.post("/api/sim/clock", "").json(),
+        json!({"paused": true, "speed": null})
+    );
+
+    // Resumed: time goes on, and stepping is refused.
+    let r = sim.post("/api/sim/clock", r#"{"paused": false}"#);
+    assert_eq!(r.json()["paused"], false);
+    sim.until("time moves again", |s| f(&s["t"]) > t2);
+    let r = sim.post("/api/sim/step", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("pause it first"), "{}", r.text());
+}
+
+#[test]
+fn ctrl_c_ends_a_paused_simulation_at_once() {
+    let sim = Sim::of(SIM);
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let t = sim.t();
+    // The driver is blocked on its inbox; the shutdown wakes it and it ends where it stood.
+    let session = sim.finish();
+    assert_eq!(session.now().as_secs_f64(), t);
+    assert!(session.driver().is_shut_down());
+}
+
+#[test]
+fn a_real_run_has_no_clock_and_no_bodies_to_move() {
+    let run = Run::start(XML, |_| {});
+    for (path, body, words) in [
+        (
+            "/api/sim/clock",
+            r#"{"paused": true}"#,
+            "only a simulation has a clock to pause",
+        ),
+        (
+            "/api/sim/step",
+            "",
+            "only a simulation has a clock to pause",
+        ),
+        (
+            "/api/sim/entities/ball/pose",
+            r#"{"pose": [0, 0, 0]}"#,
+            "only a simulation has bodies to move",
+        ),
+        ("/api/sim/scene", "", "only a simulation has bodies to move"),
+    ] {
+        let r = run.post(path, Some(body));
+        assert_eq!(r.status, 409, "{path}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "conflict");
+        assert!(message.contains(words), "{path}: {message}");
+    }
+    // The run goes on.
+    let t = f(&run.state()["t"]);
+    run.until("time moves", |s| f(&s["t"]) > t);
+}
+
+#[test]
+fn a_simulation_whose_clock_is_held_refuses_pause_and_pace_but_says_the_clock() {
+    let app = parse_str(SIM, &Origin::named("sim.xml")).unwrap().app;
+    let sim = Sim::start(app, |s| {
+        s.driver_mut().set_speed(Some(1.0));
+        s.driver_mut().hold_clock("--vision-out sends at real time");
+    });
+    for body in [
+        r#"{"paused": true}"#,
+        r#"{"speed": 2}"#,
+        r#"{"speed": null}"#,
+    ] {
+        let r = sim.post("/api/sim/clock", body);
+        assert_eq!(r.status, 409, "{body}: {}", r.text());
+        assert_eq!(r.error().1, "--vision-out sends at real time");
+    }
+    let r = sim.post("/api/sim/clock", r#"{"paused": false, "speed": 1}"#);
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json(), json!({"paused": false, "speed": 1.0}));
+    assert_eq!(sim.state()["sim"]["paused"], false);
+}
+
+#[test]
+fn a_body_moved_by_hand_is_seen_there_and_bad_moves_are_refused() {
+    let sim = Sim::of(SIM);
+    let r = sim.post(
+        "/api/sim/entities/ball/pose",
+        r#"{"pose": [-2.5, 1.25, 0.5]}"#,
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        r.json(),
+        json!({"entity": "ball", "pose": [-2.5, 1.25, 0.5]})
+    );
+    // Vision measures the new truth, as it measures any motion.
+    let s = sim.until("the ball is seen where it was put", |s| {
+        let p = &entity(s, "ball")["pose"];
+        p.is_array() && (f(&p[0]) + 2.5).abs() < 1e-6 && (f(&p[1]) - 1.25).abs() < 1e-6
+    });
+    let d = s["sensors"][0]["detections"].as_array().unwrap();
+    let seen = d.iter().find(|d| d["entity"] == "ball").unwrap();
+    assert!((f(&seen["pose"][0]) + 2.5).abs() < 1e-6, "{seen}");
+
+    let r = sim.post("/api/sim/entities/bal/pose", r#"{"pose": [0, 0, 0]}"#);
+    assert_eq!(r.status, 404, "{}", r.text());
+    assert!(
+        r.json()["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("did you mean `ball`?"),
+        "{}",
+        r.text()
+    );
+    // The field is 8 × 6 m: a ball of radius 0.03 fits within x ±3.97, y ±2.97.
+    for pose in ["[3.98, 0, 0]", "[0, -2.98, 0]", "[100, 0, 0]"] {
+        let r = sim.post(
+            "/api/sim/entities/ball/pose",
+            &format!(r#"{{"pose": {pose}}}"#),
+        );
+        assert_eq!(r.status, 422, "{pose}: {}", r.text());
+        let (kind, message) = r.error();
+        assert_eq!(kind, "invalid");
+        assert!(
+            message.contains("outside the walls") && message.contains("x ±3.9700"),
+            "{message}"
+        );
+    }
+    assert_eq!(
+        sim.post("/api/sim/entities/ball/pose", r#"{"pose": [3.96, 0, 0]}"#)
+            .status,
+        200
+    );
+    for body in [
+        r#"{"pose": [1, 2]}"#,
+        r#"{"pose": "here"}"#,
+        "{}",
+        r#"{"pose": [0,0,0], "x": 1}"#,
+    ] {
+        let r = sim.post("/api/sim/entities/ball/pose", body);
+        assert_eq!(r.status, 400, "{body}: {}", r.text());
+    }
+    let session = sim.finish();
+    // The truth is where the last good move put it, at rest, and the move was counted.
+    let ball = session.runtime().app().entities.find("ball").unwrap();
+    let p = session.world().pose(ball);
+    assert!((p.x - 3.96).abs() < 1e-6 && p.y.abs() < 1e-6, "{p:?}");
+    assert_eq!(session.world().twist(ball).vx, 0.0);
+    assert_eq!(session.world().teleports(ball), 2);
+}
+
+#[test]
+fn a_field_sampled_on_a_grid_points_at_the_ball_with_the_declared_strength() {
+    let sim = Sim::of(SIM);
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    // Not active yet: nothing to sample.
+    let r = sim.get("/api/strategies/chase/field");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not active"), "{}", r.text());
+    assert_eq!(sim.post("/api/strategies/chase/activate", "").status, 200);
+    // The camera saw the ball at its place (1, 0.5) at t = 0, before the pause.
+    sim.until("the ball is seen", |s| entity(s, "ball")["pose"].is_array());
+    let ball = {
+        let s = sim.state();
+        let p = &entity(&s, "ball")["pose"];
+        (f(&p[0]), f(&p[1]))
+    };
+    let r = sim.get("/api/strategies/chase/field?step=0.5");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let v = r.json();
+    assert_eq!(v["robot"], "rover");
+    assert_eq!(v["step"], 0.5);
+    let points = v["points"].as_array().unwrap();
+    // 8 × 6 m at 0.5 m: x from -4 to 4 (17), y from -3 to 3 (13).
+    assert_eq!(points.len(), 17 * 13);
+    assert_eq!(points[0], json!([-4.0, -3.0, points[0][2], points[0][3]]));
+    assert_eq!((f(&points[16][0]), f(&points[16][1])), (4.0, -3.0));
+    assert_eq!((f(&points[17][0]), f(&points[17][1])), (-4.0, -2.5));
+    // One circle, powStart = powEnd = -1.2 out to 20 m: 1.2 m/s straight at the ball, from
+    // everywhere but the ball itself.
+    for p in points {
+        let (x, y, vx, vy) = (f(&p[0]), f(&p[1]), f(&p[2]), f(&p[3]));
+        let (dx, dy) = (ball.0 - x, ball.1 - y);
+        let r = dx.hypot(dy);
+        if r == 0.0 {
+            assert_eq!((vx, vy), (0.0, 0.0));
+            continue;
+        }
+        assert!(
+            (vx - 1.2 * dx / r).abs() < 1e-9 && (vy - 1.2 * dy / r).abs() < 1e-9,
+            "{p}"
+        );
+    }
+    // The default step is 0.25 m: 33 × 25 points.
+    let r = sim.get("/api/strategies/chase/field");
+    assert_eq!(r.json()["points"].as_array().unwrap().len(), 33 * 25);
+
+    for (path, status, words) in [
+        ("/api/strategies/chase/field?step=0.05", 422, "19481 points"),
+        ("/api/strategies/chase/field?step=0.01", 422, "out of range"),
+        ("/api/strategies/chase/field?step=3", 422, "out of range"),
+        (
+            "/api/strategies/chase/field?step=big",
+            400,
+            "must be a number",
+        ),
+        (
+            "/api/strategies/chase/field?stp=1",
+            400,
+            "unknown query parameter",
+        ),
+        (
+            "/api/strategies/sweep/field",
+            409,
+            "not a PotentialFieldsStrategy",
+        ),
+        ("/api/strategies/chace/field", 404, "did you mean `chase`?"),
+    ] {
+        let r = sim.get(path);
+        assert_eq!(r.status, status, "{path}: {}", r.text());
+        assert!(
+            r.json()["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains(words),
+            "{path}: {}",
+            r.text()
+        );
+    }
+    // A real run knows no field size.
+    let run = Run::start(XML, |_| {});
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let r = run.get("/api/strategies/chaseBall/field");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not known"), "{}", r.text());
+}
+
+#[test]
+fn the_scene_is_saved_into_the_file_keeping_every_other_byte() {
+    let root = TempDir::new("scene");
+    let file = root.0.join("scene.xml");
+    std::fs::write(&file, SIM).unwrap();
+    let loaded = easyrobots_config::load(&file).unwrap();
+    let sim = Sim::start(loaded.app, |_| {});
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let r = sim.post(
+        "/api/sim/entities/ball/pose",
+        r#"{"pose": [0.5, -0.75, 0.25]}"#,
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(
+        r.json(),
+        json!({"path": file.display().to_string(), "placed": 3})
+    );
+    // The file before, byte for byte, in FILE.bak.
+    assert_eq!(
+        std::fs::read_to_string(root.0.join("scene.xml.bak")).unwrap(),
+        SIM
+    );
+    // Only the places' x, y and theta changed (theta added where it was missing); the
+    // comment, the spacing, the quoting and the order are as they were.
+    let expected = SIM
+        .replace(
+            r#"<place entity="rover" x="-1" y="0" />"#,
+            r#"<place entity="rover" x="-1" y="0" theta="0" />"#,
+        )
+        .replace(
+            r#"<place entity="ball"  x="1" y="0.5" radius="0.03" />"#,
+            r#"<place entity="ball"  x="0.5" y="-0.75" radius="0.03" theta="0.25" />"#,
+        )
+        .replace(
+            r#"<place entity="crate" body="obstacle" x="0" y="-1" radius="0.2"/>"#,
+            r#"<place entity="crate" body="obstacle" x="0" y="-1" radius="0.2" theta="0"/>"#,
+        );
+    assert_ne!(expected, SIM);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), expected);
+    // It loads, and a new simulation of it starts where the scene was.
+    let again = easyrobots_config::load(&file)
+        .expect("the saved file loads")
+        .app;
+    let session = easyrobots_sim::Session::new(again, None);
+    let app = session.runtime().app().clone();
+    for (id, x, y, theta) in [
+        ("rover", -1.0, 0.0, 0.0),
+        ("ball", 0.5, -0.75, 0.25),
+        ("crate", 0.0, -1.0, 0.0),
+    ] {
+        let p = session.world().pose(app.entities.find(id).unwrap());
+        assert!(
+            (p.x - x).abs() < 1e-6 && (p.y - y).abs() < 1e-6 && (p.theta - theta).abs() < 1e-6,
+            "{id}: {p:?}"
+        );
+    }
+
+    // A file that cannot be read or written any more is a JSON error, and the run goes on.
+    std::fs::remove_file(&file).unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    let (kind, message) = r.error();
+    assert_eq!(kind, "io");
+    assert!(
+        message.starts_with(&format!("cannot read {}", file.display())),
+        "{message}"
+    );
+    std::fs::create_dir(&file).unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    assert_eq!(r.error().0, "io");
+    assert_eq!(sim.state()["sim"]["paused"], true);
+    // A file that is not XML any more is not overwritten.
+    std::fs::remove_dir(&file).unwrap();
+    std::fs::write(&file, "<application>").unwrap();
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(r.error().1.contains("not well-formed"), "{}", r.text());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "<application>");
+}
+
+#[test]
+fn an_application_that_came_from_no_file_has_no_scene_to_save() {
+    let sim = Sim::of(SIM);
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 409, "{}", r.text());
+    assert!(
+        r.error().1.contains("did not come from a file"),
+        "{}",
+        r.text()
+    );
+}
+
+#[test]
+fn the_websocket_takes_the_token_from_the_query_and_nothing_else_does() {
+    let run = Run::start(XML, |c| c.token = Some("t0ken".into()));
+    assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ken").0, 101);
+    assert_eq!(
+        Ws::handshake(run.addr(), "/api/events?x=1&token=t0ken").0,
+        101
+    );
+    assert_eq!(Ws::handshake(run.addr(), "/api/events?token=t0ke").0, 401);
+    // Other routes take only the header: a token in a URL ends up in logs and histories.
+    let r = request(run.addr(), "GET", "/api/state?token=t0ken", &[], None);
+    assert_eq!(r.status, 401, "{}", r.text());
+    let r = request(
+        run.addr(),
+        "GET",
+        "/api/state",
+        &[("Authorization", "Bearer t0ken")],
+        None,
+    );
+    assert_eq!(r.status, 200);
+}
+
+/// Makes a file unwritable: read-only permissions, and for a user they do not bind (root),
+/// the immutable attribute (`chattr +i`). Undone when dropped.
+struct Unwritable(PathBuf);
+
+impl Unwritable {
+    fn new(file: &std::path::Path) -> Unwritable {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(file, std::fs::Permissions::from_mode(0o444)).unwrap();
+        if std::fs::OpenOptions::new().write(true).open(file).is_ok() {
+            let done = std::process::Command::new("chattr")
+                .arg("+i")
+                .arg(file)
+                .status();
+            assert!(
+                done.is_ok_and(|s| s.success()),
+                "cannot make {} unwritable for this user (root without chattr)",
+                file.display()
+            );
+        }
+        Unwritable(file.to_owned())
+    }
+}
+
+impl Drop for Unwritable {
+    fn drop(&mut self) {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::process::Command::new("chattr")
+            .arg("-i")
+            .arg(&self.0)
+            .status();
+        let _ = std::fs::set_permissions(&self.0, std::fs::Permissions::from_mode(0o644));
+    }
+}
+
+#[test]
+fn a_read_only_application_file_is_a_json_error_and_stays_as_it_was() {
+    let root = TempDir::new("scene-ro");
+    let file = root.0.join("ro.xml");
+    std::fs::write(&file, SIM).unwrap();
+    let sim = Sim::start(easyrobots_config::load(&file).unwrap().app, |_| {});
+    let guard = Unwritable::new(&file);
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.status, 500, "{}", r.text());
+    let (kind, message) = r.error();
+    assert_eq!(kind, "io");
+    assert!(
+        message.starts_with(&format!("cannot write {}", file.display())),
+        "{message}"
+    );
+    drop(guard);
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), SIM);
+    // Nothing was backed up for a write that could not happen.
+    assert!(!root.0.join("ro.xml.bak").exists());
+    // The run goes on.
+    let t = sim.t();
+    sim.until("time moves", |s| f(&s["t"]) > t);
+}
+
+#[test]
+fn a_real_run_shows_the_field_a_source_reported_and_samples_over_it() {
+    let run = Run::start(XML, |_| {});
+    let field = |size| Input::Field {
+        generation: run.generation,
+        size,
+    };
+    // Nonsense is not taken.
+    run.inbox.send(field((f64::NAN, 2.0)));
+    run.inbox.send(field((0.0, 2.0)));
+    run.inbox.send(field((4.0, 2.0)));
+    let s = run.until("the field is known", |s| !s["field"].is_null());
+    assert_eq!(s["field"], json!({"length": 4.0, "width": 2.0}));
+    push(&run, "ball", [1.0, 0.0, 0.0]);
+    push(&run, "striker", [-1.0, 0.0, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let s = run.until("active", |s| behaviour(s, "chaseBall")["field"] == true);
+    assert_eq!(s["mode"], "run");
+    let r = run.get("/api/strategies/chaseBall/field?step=1");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let points = r.json()["points"].as_array().unwrap().clone();
+    // 4 × 2 m at 1 m: x −2 … 2, y −1 … 1.
+    assert_eq!(points.len(), 5 * 3);
+    // At (−1, −1): 1.2 m/s towards the ball at (1, 0), along (2, 1)/√5.
+    let at = points
+        .iter()
+        .find(|p| p[0] == -1.0 && p[1] == -1.0)
+        .unwrap();
+    let n = 5f64.sqrt();
+    assert!(
+        (f(&at[2]) - 2.4 / n).abs() < 1e-9 && (f(&at[3]) - 1.2 / n).abs() < 1e-9,
+        "{at:?}"
+    );
+    // Another application's report is not this one's.
+    let other = Run::start(XML, |_| {});
+    other.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (9.0, 6.0),
+    });
+    assert_eq!(other.state()["field"], Value::Null);
+}
+
+#[test]
+fn a_step_past_the_end_of_the_run_is_answered_where_the_run_ended() {
+    let app = parse_str(SIM, &Origin::named("sim.xml")).unwrap().app;
+    let mut session = easyrobots_sim::Session::new(app, None);
+    let events = session.runtime_mut().subscribe(16);
+    let inbox = session.inbox();
+    // Paused before anything moves: the first turn takes this in before the world steps.
+    inbox.send(Input::Command(easyrobots_runtime::driver::Command::Clock {
+        paused: Some(true),
+        speed: None,
+        reply: None,
+    }));
+    let driver = std::thread::spawn(move || {
+        session.run_until(Duration::from_secs(1), |_| {});
+        session.halt();
+        session
+    });
+    let server = serve(
+        Config::new("127.0.0.1:0".parse().unwrap()),
+        inbox.clone(),
+        events,
+    )
+    .unwrap();
+    let addr = server.addr();
+    let state = request(addr, "GET", "/api/state", &[], None).json();
+    assert_eq!(
+        (state["t"].as_f64(), state["sim"]["paused"].as_bool()),
+        (Some(0.0), Some(true))
+    );
+    // `--for 1s` ends the run half way through a 2 s step: the step says where.
+    let r = request(
+        addr,
+        "POST",
+        "/api/sim/step",
+        &[],
+        Some(br#"{"seconds": 2}"#),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["t"], 1.0);
+    let session = driver.join().unwrap();
+    assert_eq!(session.now(), Duration::from_secs(1));
+    server.shutdown();
+}
+
+#[test]
+fn a_file_without_a_simulation_gets_one_with_every_entity_placed() {
+    let root = TempDir::new("scene-new");
+    let file = root.0.join("bare.xml");
+    std::fs::write(&file, XML).unwrap();
+    let sim = Sim::start(easyrobots_config::load(&file).unwrap().app, |_| {});
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let r = sim.post(
+        "/api/sim/entities/striker/pose",
+        r#"{"pose": [1.25, -0.5, 3]}"#,
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.json()["placed"], 2);
+    let saved = std::fs::read_to_string(&file).unwrap();
+    // Everything before the new element is the file as it was; it ends the application.
+    let (head, tail) = saved.split_at(XML.rfind("</application>").unwrap());
+    assert!(XML.starts_with(head), "{saved}");
+    assert!(
+        tail.starts_with("  <simulation>\n    <place entity=\"ball\" x=\""),
+        "{tail}"
+    );
+    assert!(
+        tail.contains("<place entity=\"striker\" x=\"1.25\" y=\"-0.5\" theta=\"3\" />"),
+        "{tail}"
+    );
+    assert!(
+        tail.ends_with("  </simulation>\n</application>\n"),
+        "{tail}"
+    );
+    let again = easyrobots_config::load(&file).expect("loads").app;
+    let session = easyrobots_sim::Session::new(again, None);
+    let striker = session.runtime().app().entities.find("striker").unwrap();
+    let p = session.world().pose(striker);
+    assert!(
+        (p.x - 1.25).abs() < 1e-6 && (p.y + 0.5).abs() < 1e-6 && (p.theta - 3.0).abs() < 1e-6,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn a_field_around_the_robot_itself_moves_with_it() {
+    // The striker's own circle: wherever it stands it is at the centre, where a circle is zero.
+    let own = XML.replace("<dot><id>ball</id></dot>", "<dot><id>striker</id></dot>");
+    let run = Run::start(&own, |_| {});
+    run.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (2.0, 2.0),
+    });
+    push(&run, "striker", [0.3, 0.3, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    run.until("sampleable", |s| behaviour(s, "chaseBall")["field"] == true);
+    let r = run.get("/api/strategies/chaseBall/field?step=0.5");
+    let points = r.json()["points"].as_array().unwrap().clone();
+    assert_eq!(points.len(), 25);
+    assert!(
+        points.iter().all(|p| p[2] == 0.0 && p[3] == 0.0),
+        "{points:?}"
+    );
 }
