@@ -189,6 +189,13 @@ impl ControllerThread {
     }
 }
 
+impl ControllerThread {
+    /// Whether the thread has ended (the driver went away, or the slots were closed).
+    pub fn is_finished(&self) -> bool {
+        self.thread.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+}
+
 impl Drop for ControllerThread {
     fn drop(&mut self) {
         self.slots.close();

@@ -544,9 +544,18 @@ fn a_driver_that_is_gone_ends_the_thread() {
         }),
     )
     .unwrap();
-    // The first report (made at once, before any batch) is refused: the thread returns
-    // without looking at the slots again, so what is put after it goes nowhere.
+    // The first report (made before any batch) is refused: the thread returns without
+    // looking at the slots again, and the fast path with it, so what is put after it goes
+    // nowhere.
     called.recv_timeout(WAIT).expect("a first report");
+    let deadline = std::time::Instant::now() + WAIT;
+    while !thread.is_finished() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the thread did not end"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
     slots.put(0, &command((1.0, 0.0, 0.0), &[]), Duration::ZERO);
     slots.wake();
     drop(thread);
