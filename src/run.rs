@@ -16,6 +16,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots::{report, trace};
+use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
     Application, ControllerKind, EntityHandle, GlobalSource, PhysicalRobot, SensorKind,
 };
@@ -25,7 +26,7 @@ use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
 use easyrobots_runtime::registry::Registry;
-use easyrobots_runtime::{BehaviourState, Runtime};
+use easyrobots_runtime::{BehaviourState, Generation, Runtime, WheelSink};
 use easyrobots_user::offload::Timing;
 
 use crate::{create_parent, load, start_behaviours, Failure};
@@ -70,28 +71,73 @@ fn notes(app: &Application) -> Vec<String> {
     notes
 }
 
-/// Starts every physical controller's thread, and the router that is the driver's sink.
+/// A run's links to the world, the driver's sink: the receivers that feed the inbox, and the
+/// controllers behind the router. `POST /api/load` rebuilds them for the new file.
+struct Links {
+    router: Router,
+    controllers: Vec<ControllerThread>,
+    receivers: Vec<net::Receiver>,
+    /// The hot-reload watcher of the running file's sources, and its stop flag.
+    watching: Option<(Arc<AtomicBool>, std::thread::JoinHandle<()>)>,
+}
+
+impl WheelSink for Links {
+    fn send(&mut self, robot: EntityHandle, command: &WheelCommand, now: Duration) {
+        self.router.send(robot, command, now);
+    }
+
+    fn flush(&mut self, now: Duration) {
+        self.router.flush(now);
+    }
+}
+
+impl Links {
+    /// Starts the receivers, controllers and watcher of `app`; what cannot start is added to
+    /// `problems` and left out.
+    fn start(
+        app: &Arc<Application>,
+        generation: Generation,
+        clock: LocalClock,
+        inbox: &Inbox,
+        registry: &Arc<Registry>,
+        problems: &mut Vec<String>,
+    ) -> Links {
+        let receivers = receivers(app, generation, clock, inbox, problems);
+        let (router, controllers) = controllers(app, generation, clock, inbox, problems);
+        let watching = watcher(app, registry.clone(), inbox.clone());
+        Links {
+            router,
+            controllers,
+            receivers,
+            watching,
+        }
+    }
+
+    /// Stops the watcher (it ends within one poll; nobody waits for it).
+    fn stop_watching(&mut self) -> Option<std::thread::JoinHandle<()>> {
+        let (done, thread) = self.watching.take()?;
+        done.store(true, Ordering::Relaxed);
+        Some(thread)
+    }
+}
+
+/// Starts every physical controller's thread, and the router that sends to them. A
+/// controller that cannot start is added to `problems`; its robots' commands go nowhere.
 fn controllers(
-    runtime: &Runtime,
+    app: &Application,
+    generation: Generation,
     clock: LocalClock,
     inbox: &Inbox,
-) -> Result<(Router, Vec<ControllerThread>), Failure> {
-    let app = runtime.app();
-    let generation = runtime.generation();
+    problems: &mut Vec<String>,
+) -> (Router, Vec<ControllerThread>) {
     let mut routes = vec![None; app.entities.len()];
     let (mut all_slots, mut threads) = (Vec::new(), Vec::new());
-    for (i, (h, c)) in app.controllers.iter().enumerate() {
+    for (h, c) in app.controllers.iter() {
         let mine: Vec<EntityHandle> = app
             .robots()
             .filter(|(_, _, r)| r.physical.as_ref().is_some_and(|p| p.controller() == h))
             .map(|(e, _, _)| e)
             .collect();
-        for (index, e) in mine.iter().enumerate() {
-            routes[e.index()] = Some(Route {
-                controller: i,
-                index,
-            });
-        }
         let slots = Slots::new(mine.len());
         let to_driver = inbox.clone();
         let report = Box::new(move |health| {
@@ -120,27 +166,37 @@ fn controllers(
                 easyrobots_io::grsim::spawn(c, robots, slots.clone(), clock, report)
             }
         };
-        let thread = started.map_err(|e| {
-            Failure::io(format!(
+        match started {
+            Ok(thread) => {
+                for (index, e) in mine.iter().enumerate() {
+                    routes[e.index()] = Some(Route {
+                        controller: all_slots.len(),
+                        index,
+                    });
+                }
+                all_slots.push(slots);
+                threads.push(thread);
+            }
+            Err(e) => problems.push(format!(
                 "controller {:?} cannot start: {e}",
                 report::short(&c.id)
-            ))
-        })?;
-        all_slots.push(slots);
-        threads.push(thread);
+            )),
+        }
     }
-    Ok((Router::new(all_slots, routes), threads))
+    (Router::new(all_slots, routes), threads)
 }
 
-/// Starts one receiver per network sensor, each putting what it decodes on the inbox.
+/// Starts one receiver per network sensor, each putting what it decodes on the inbox. A
+/// sensor that cannot listen is added to `problems`; nothing feeds it.
 fn receivers(
-    runtime: &Runtime,
+    app: &Application,
+    generation: Generation,
     clock: LocalClock,
     inbox: &Inbox,
-) -> Result<Vec<net::Receiver>, Failure> {
-    let generation = runtime.generation();
+    problems: &mut Vec<String>,
+) -> Vec<net::Receiver> {
     let mut out = Vec::new();
-    for (h, s) in runtime.app().sensors.iter() {
+    for (h, s) in app.sensors.iter() {
         let SensorKind::Global(source) = &s.kind else {
             continue;
         };
@@ -181,12 +237,16 @@ fn receivers(
                 counts,
             })
         });
-        let r = net::spawn(h, source, clock, deliver).map_err(|e| {
-            Failure::io(format!(
-                "sensor {:?} cannot listen: {e}",
-                report::short(&s.id)
-            ))
-        })?;
+        let r = match net::spawn(h, source, clock, deliver) {
+            Ok(r) => r,
+            Err(e) => {
+                problems.push(format!(
+                    "sensor {:?} cannot listen: {e}",
+                    report::short(&s.id)
+                ));
+                continue;
+            }
+        };
         // Counters from the start, so a source that never hears anything says "0 datagrams".
         inbox.send(Input::Source {
             generation,
@@ -211,7 +271,7 @@ fn receivers(
         }
         out.push(r);
     }
-    Ok(out)
+    out
 }
 
 /// Redraws the status line until `done`, asking the driver for a snapshot each time.
@@ -246,8 +306,7 @@ fn watcher(
     app: &Arc<Application>,
     registry: Arc<Registry>,
     inbox: Inbox,
-    done: Arc<AtomicBool>,
-) -> Option<std::thread::JoinHandle<()>> {
+) -> Option<(Arc<AtomicBool>, std::thread::JoinHandle<()>)> {
     let files: Vec<(easyrobots_core::model::BehaviourHandle, std::path::PathBuf)> = app
         .behaviours
         .iter()
@@ -257,12 +316,14 @@ fn watcher(
         return None;
     }
     let app = app.clone();
+    let done = Arc::new(AtomicBool::new(false));
+    let stop = done.clone();
     let stamp = |p: &Path| {
         std::fs::metadata(p)
             .ok()
             .map(|m| (m.modified().ok(), m.len()))
     };
-    Some(std::thread::spawn(move || {
+    let thread = std::thread::spawn(move || {
         let mut seen: Vec<_> = files.iter().map(|(_, p)| stamp(p)).collect();
         while !done.load(Ordering::Relaxed) {
             std::thread::sleep(WATCH_EVERY);
@@ -297,7 +358,37 @@ fn watcher(
                 }
             }
         }
-    }))
+    });
+    Some((stop, thread))
+}
+
+/// `POST /api/load` in a run: after the old application's robots were sent zero, its links
+/// are taken down and the new file's started. The old controllers send their zeros once more
+/// and end on a thread of their own (a stuck link must not hold the control loop); the old
+/// receivers are stopped here, which takes up to their 50 ms read timeout, so that the new
+/// ones can bind the same ports. What cannot start is said on stderr and in the answer.
+fn loader(
+    clock: LocalClock,
+    inbox: Inbox,
+    registry: Arc<Registry>,
+) -> easyrobots_io::realtime::Loader<Links> {
+    Box::new(move |links: &mut Links, app: &Application, generation| {
+        let old = std::mem::take(&mut links.controllers);
+        std::thread::spawn(move || drop(old));
+        let _ = links.stop_watching();
+        links.receivers.clear();
+        eprintln!("loaded {:?}", app.name.as_deref().unwrap_or("(unnamed)"));
+        for n in notes(app) {
+            eprintln!("note: {n}");
+        }
+        let mut problems = Vec::new();
+        let app = Arc::new(app.clone());
+        *links = Links::start(&app, generation, clock, &inbox, &registry, &mut problems);
+        for p in &problems {
+            eprintln!("error: {p}");
+        }
+        problems
+    })
 }
 
 /// The terminal's width from `COLUMNS`, or 100.
@@ -338,8 +429,18 @@ pub fn run(
     runtime.set_registry(registry.clone());
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
-    let receivers = receivers(&runtime, clock, &inbox)?;
-    let (router, controllers) = controllers(&runtime, clock, &inbox)?;
+    let mut problems = Vec::new();
+    let links = Links::start(
+        &app,
+        runtime.generation(),
+        clock,
+        &inbox,
+        &registry,
+        &mut problems,
+    );
+    if !problems.is_empty() {
+        return Err(Failure::io(problems.join("\n")));
+    }
     {
         let inbox = inbox.clone();
         ctrlc::set_handler(move || {
@@ -348,7 +449,10 @@ pub fn run(
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
     }
     let api = crate::ui::start(ui_args, file, &mut runtime, inbox.clone())?;
-    let plant = RealTime::new(clock.instant(Duration::ZERO), inbox.clone(), rx, router);
+    let mut plant = RealTime::new(clock.instant(Duration::ZERO), inbox.clone(), rx, links);
+    if api.is_some() {
+        plant = plant.with_loader(loader(clock, inbox.clone(), registry.clone()));
+    }
     let mut driver = Driver::new(runtime, plant);
     start_behaviours(&app, activate, |id| driver.runtime_mut().activate(id))?;
     driver.settle();
@@ -363,7 +467,6 @@ pub fn run(
     let status_thread = std::io::stderr()
         .is_terminal()
         .then(|| status_thread(inbox.clone(), done.clone()));
-    let watching = watcher(&app, registry.clone(), inbox.clone(), done.clone());
     let end = duration.unwrap_or(Duration::MAX);
     // The trace is flushed after every line: a real run's trace can be followed as it grows.
     let mut frame = |runtime: &Runtime, io_error: &mut Option<std::io::Error>| {
@@ -382,15 +485,20 @@ pub fn run(
     // first: each sends its latest commands, the zeros, once more, reports, and ends. Then the
     // reports are taken in for the summary. Dropping the driver drops its inbox, so a status
     // request still queued there is answered with `None`.
-    drop(controllers);
+    let links = driver.plant_mut().sink_mut();
+    drop(std::mem::take(&mut links.controllers));
+    let watching = links.stop_watching();
     for input in driver.plant_mut().pending() {
         if !matches!(input, Input::Shutdown | Input::Command(_)) {
             driver.handle(input);
         }
     }
-    let unrouted = driver.plant().sink_ref().unrouted();
+    let unrouted = driver.plant().sink_ref().router.unrouted();
     let status = driver.status();
+    // The application running at the end (another one if the API loaded it).
+    let app = driver.runtime().app().clone();
     done.store(true, Ordering::Relaxed);
+    let receivers = std::mem::take(&mut driver.plant_mut().sink_mut().receivers);
     let fields: Vec<String> = receivers
         .iter()
         .filter_map(|r| {

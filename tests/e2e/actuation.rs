@@ -196,6 +196,27 @@ type Commands = Vec<(u64, [f32; 3])>;
 /// What grSim received: each datagram's arrival and its commands.
 type Log = Arc<Mutex<Vec<(Instant, Commands)>>>;
 
+/// A grSim on `port`: what it receives, logged by a thread of its own.
+fn grsim_log(port: u16) -> Log {
+    let grsim = UdpSocket::bind(("127.0.0.1", port)).unwrap();
+    grsim
+        .set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    let log: Log = Arc::default();
+    let to = log.clone();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 2048];
+        // Ends with the test process; bounded by it.
+        loop {
+            if let Ok(n) = grsim.recv(&mut buf) {
+                let at = Instant::now();
+                to.lock().unwrap().push((at, commands(&buf[..n])));
+            }
+        }
+    });
+    log
+}
+
 struct Rig {
     child: Child,
     log: Log,
@@ -213,24 +234,7 @@ impl Rig {
 
     fn start_with(name: &str, safety: &str, period: &str, extra: &[&str], xml: &str) -> Rig {
         let (vision, grsim_port) = (free_port(), free_port());
-        let grsim = UdpSocket::bind(("127.0.0.1", grsim_port)).unwrap();
-        grsim
-            .set_read_timeout(Some(Duration::from_millis(20)))
-            .unwrap();
-        let log: Log = Arc::default();
-        {
-            let log = log.clone();
-            std::thread::spawn(move || {
-                let mut buf = [0u8; 2048];
-                // Ends with the test process; bounded by it.
-                loop {
-                    if let Ok(n) = grsim.recv(&mut buf) {
-                        let at = Instant::now();
-                        log.lock().unwrap().push((at, commands(&buf[..n])));
-                    }
-                }
-            });
-        }
+        let log = grsim_log(grsim_port);
         let file = TempFile::with(
             &format!("{name}.xml"),
             &app_with(vision, grsim_port, safety, period, xml),
@@ -633,4 +637,131 @@ fn a_stuck_controller_delays_neither_the_ticks_nor_another_controller() {
         .unwrap_or_else(|| panic!("no nxt line in {stdout}"));
     assert!(nxt.contains("not connected"), "{nxt}");
     assert!(nxt.contains("last error"), "{nxt}");
+}
+
+/// `run --ui` and `POST /api/load`: the old file's robots are sent zero through its grSim,
+/// the new file's receiver listens on the same port (the old one let it go) and its robots are
+/// driven through its own grSim; a file whose sensor cannot listen loads with that problem
+/// said in the answer.
+#[test]
+fn a_run_loads_another_file_through_the_api_and_its_links_follow() {
+    use crate::api::http_with;
+    let (vision, g1, g2) = (free_port(), free_port(), free_port());
+    let (log1, log2) = (grsim_log(g1), grsim_log(g2));
+    let a = TempFile::with("load-a.xml", &app(vision, g1, "", "10ms"));
+    let b = TempFile::with("load-b.xml", &app(vision, g2, "", "10ms"));
+    // A port this test holds: the third file's sensor cannot listen there.
+    let taken = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let c = TempFile::with(
+        "load-c.xml",
+        &app(taken.local_addr().unwrap().port(), g2, "", "10ms"),
+    );
+    let name = |f: &TempFile| f.path().file_name().unwrap().to_str().unwrap().to_owned();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args(["run".as_ref(), a.path().as_os_str()])
+        .args(["--activate", "drive", "--ui", "--listen", "127.0.0.1:0"])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut addr = None;
+    for _ in 0..50 {
+        let mut line = String::new();
+        if std::io::BufRead::read_line(&mut err, &mut line).unwrap() == 0 {
+            break;
+        }
+        if let Some(x) = line.trim().strip_prefix("API on http://") {
+            addr = Some(x.to_owned());
+            break;
+        }
+    }
+    let Some(addr) = addr else {
+        let _ = child.kill();
+        panic!("no API address printed");
+    };
+    let stderr = std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut err, &mut rest);
+        rest
+    });
+    let out = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let start = Instant::now();
+    let mut n = 0;
+    // Frames at 60 Hz until `log` has a driving datagram after `after`.
+    let mut drive_until = |log: &Log, after: Instant| {
+        let deadline = Instant::now() + PATIENCE;
+        loop {
+            assert!(Instant::now() < deadline, "never driven");
+            n += 1;
+            let t = 40_000.0 + start.elapsed().as_secs_f64();
+            out.send_to(&frame(n, t, 100.0), ("127.0.0.1", vision))
+                .unwrap();
+            std::thread::sleep(Duration::from_millis(16));
+            let l = log.lock().unwrap();
+            if l.iter().any(|(at, c)| *at > after && moving(c)) {
+                return;
+            }
+        }
+    };
+    drive_until(&log1, start);
+
+    let (status, body) = http_with(
+        &addr,
+        "POST",
+        "/api/load",
+        &format!(r#"{{"path": "{}"}}"#, name(&b)),
+    );
+    assert_eq!(status, 200, "{body}");
+    let answer: serde_json::Value = serde_json::from_str(&body).unwrap();
+    assert_eq!(answer["problems"], serde_json::json!([]), "{body}");
+    let loaded = Instant::now();
+    // The old robots were sent zero before their controller went (which sends its latest,
+    // the zeros, once more on a thread of its own, maybe just after the answer): whatever
+    // grSim 1 heard after the load's answer stops both robots.
+    let stops_only_after = |at: Instant| {
+        let l = log1.lock().unwrap();
+        assert!(stopped(&l.last().unwrap().1), "{:?}", l.last());
+        let late: Vec<_> = l.iter().filter(|(t, _)| *t > at).collect();
+        assert!(late.iter().all(|(_, c)| stopped(c)), "{late:?}");
+    };
+    stops_only_after(loaded);
+    // Every behaviour stopped at the load; started again, the new file's robots are driven
+    // through grSim 2 from the same vision port.
+    let (status, body) = http_with(&addr, "POST", "/api/strategies/drive/activate", "");
+    assert_eq!(status, 200, "{body}");
+    drive_until(&log2, loaded);
+    stops_only_after(loaded);
+
+    let (status, body) = http_with(
+        &addr,
+        "POST",
+        "/api/load",
+        &format!(r#"{{"path": "{}"}}"#, name(&c)),
+    );
+    assert_eq!(status, 200, "{body}");
+    let answer: serde_json::Value = serde_json::from_str(&body).unwrap();
+    let problems = answer["problems"].as_array().unwrap();
+    assert_eq!(problems.len(), 1, "{body}");
+    let p = problems[0].as_str().unwrap();
+    assert!(p.starts_with("sensor \"ssl\" cannot listen: "), "{p}");
+    assert!(p.contains("in use"), "{p}");
+    let port = taken.local_addr().unwrap().port();
+    assert!(p.contains(&format!("127.0.0.1:{port}")), "{p}");
+
+    assert!(std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let status = child.wait().unwrap();
+    let stderr = stderr.join().unwrap();
+    assert!(status.success(), "{status:?}\n{stderr}");
+    assert!(
+        stderr.contains("error: sensor \"ssl\" cannot listen"),
+        "{stderr}"
+    );
+    drop(taken);
 }

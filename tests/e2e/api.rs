@@ -12,7 +12,8 @@ fn http(addr: &str, method: &str, path: &str) -> (u16, String) {
     http_with(addr, method, path, "")
 }
 
-fn http_with(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
+/// One request with a body on its own connection; the status and the body.
+pub(crate) fn http_with(addr: &str, method: &str, path: &str, body: &str) -> (u16, String) {
     let mut s = TcpStream::connect(addr).expect("connects");
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     write!(

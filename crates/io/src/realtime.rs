@@ -3,13 +3,20 @@
 //! [`RealTime`] waits by blocking on the driver's inbox until the next due instant, so the
 //! control thread sleeps while nothing is due and wakes the moment an input arrives: a
 //! receiver thread's measurements, a command, a shutdown. Its clock is the time since it was
-//! made, the same [`Instant`] the receivers stamp arrivals with.
+//! made, the same [`Instant`] the receivers stamp arrivals with. Given a [`Loader`], it can
+//! also take another application (`POST /api/load`): the loader rebuilds the sink's links —
+//! receivers, controllers — for the new file.
 
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
+use easyrobots_core::model::Application;
 use easyrobots_runtime::driver::{Inbox, Input, Plant};
-use easyrobots_runtime::WheelSink;
+use easyrobots_runtime::{Generation, WheelSink};
+
+/// Rebuilds a run's sink for another application of the given generation, after the old
+/// application's robots were sent zero; returns, in words, what could not be started.
+pub type Loader<S> = Box<dyn FnMut(&mut S, &Application, Generation) -> Vec<String> + Send>;
 
 /// The wall-clock plant: the inbox, a clock, and the sink that wheel speeds go to.
 pub struct RealTime<S: WheelSink> {
@@ -18,6 +25,7 @@ pub struct RealTime<S: WheelSink> {
     /// A sender of our own, so the inbox never reads as closed while we wait on it.
     _keep: Inbox,
     sink: S,
+    loader: Option<Loader<S>>,
 }
 
 impl<S: WheelSink> RealTime<S> {
@@ -29,12 +37,24 @@ impl<S: WheelSink> RealTime<S> {
             inbox,
             _keep: sender,
             sink,
+            loader: None,
         }
+    }
+
+    /// The same plant, able to take another application through `loader`.
+    pub fn with_loader(mut self, loader: Loader<S>) -> RealTime<S> {
+        self.loader = Some(loader);
+        self
     }
 
     /// The sink.
     pub fn sink_ref(&self) -> &S {
         &self.sink
+    }
+
+    /// The sink, mutably.
+    pub fn sink_mut(&mut self) -> &mut S {
+        &mut self.sink
     }
 
     /// What is waiting on the inbox, taken without waiting (the reports that come in after a
@@ -67,5 +87,16 @@ impl<S: WheelSink> Plant for RealTime<S> {
 
     fn sink(&mut self) -> &mut dyn WheelSink {
         &mut self.sink
+    }
+
+    fn can_load(&self) -> bool {
+        self.loader.is_some()
+    }
+
+    fn load(&mut self, app: &Application, generation: Generation) -> Vec<String> {
+        match self.loader.as_mut() {
+            Some(load) => load(&mut self.sink, app, generation),
+            None => Vec::new(),
+        }
     }
 }

@@ -130,8 +130,8 @@ pub enum Command {
     Load {
         /// The new application.
         app: Box<easyrobots_core::model::Application>,
-        /// Its result.
-        reply: Option<Reply<Result<(), RuntimeError>>>,
+        /// Its result: what of the new application could not be started ([`Plant::load`]).
+        reply: Option<Reply<Result<Vec<String>, RuntimeError>>>,
     },
     /// A snapshot of sensors and behaviours, for status lines and the API.
     Status {
@@ -403,8 +403,16 @@ pub trait Plant {
 
     /// Takes the application the runtime now runs, of `generation`: what it simulates or
     /// drives from now on. Called only when [`can_load`](Plant::can_load) said yes, after every
-    /// robot of the old one was sent zero.
-    fn load(&mut self, _app: &easyrobots_core::model::Application, _generation: Generation) {}
+    /// robot of the old one was sent zero. Returns what of the new application could not be
+    /// started (a sensor whose port is taken, a controller that cannot start), in words: the
+    /// application runs without those parts, and the load's answer lists them.
+    fn load(
+        &mut self,
+        _app: &easyrobots_core::model::Application,
+        _generation: Generation,
+    ) -> Vec<String> {
+        Vec::new()
+    }
 
     /// The simulated world, if this plant is a simulator's.
     fn sim(&self) -> Option<&dyn SimControl> {
@@ -749,11 +757,11 @@ impl<P: Plant> Driver<P> {
                 }
                 self.runtime.replace_application(*app, self.plant.sink());
                 let (app, generation) = (self.runtime.app().clone(), self.runtime.generation());
-                self.plant.load(&app, generation);
+                let problems = self.plant.load(&app, generation);
                 self.sources = vec![None; app.sensors.len()];
                 self.controllers = vec![None; app.controllers.len()];
                 self.field_seen = None;
-                answer(reply, Ok(()));
+                answer(reply, Ok(problems));
             }
             Command::Status { reply } => {
                 let _ = reply.send(self.status());

@@ -133,7 +133,7 @@ impl Plant for Simulated {
 
     /// A new world and new cameras from the new file's `<simulation>` (or the defaults, with
     /// the seed in force); time goes on.
-    fn load(&mut self, app: &Application, generation: Generation) {
+    fn load(&mut self, app: &Application, generation: Generation) -> Vec<String> {
         let seed = self.settings.seed;
         let mut settings = app.simulation.clone().unwrap_or_default();
         if app.simulation.is_none() {
@@ -144,6 +144,7 @@ impl Plant for Simulated {
         self.vision.start_at(self.now);
         self.settings = settings;
         self.generation = generation;
+        Vec::new()
     }
 }
 

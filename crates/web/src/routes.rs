@@ -473,7 +473,11 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
     })
     .await;
     match r {
-        Some(Ok(())) => ok(json!({"loaded": resolved.display().to_string(), "name": name})),
+        Some(Ok(problems)) => ok(json!({
+            "loaded": resolved.display().to_string(),
+            "name": name,
+            "problems": problems,
+        })),
         Some(Err(e)) => runtime_error(&e),
         None => unavailable(),
     }

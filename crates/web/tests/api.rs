@@ -672,7 +672,8 @@ fn load_only_takes_files_under_the_applications_directory() {
     }
     let r = load("sub/missing.xml");
     assert_eq!(r.status, 404, "{}", r.text());
-    // Inside: allowed, but a real run's plant cannot take another application.
+    // Inside: allowed, but a real-time plant without a loader cannot take another
+    // application (`run` gives it one; tests/e2e/actuation.rs).
     let r = load("sub/other.xml");
     assert_eq!(r.status, 501, "{}", r.text());
     let (kind, message) = r.error();
