@@ -28,7 +28,7 @@ use easyrobots_runtime::driver::{Command, Inbox};
 use easyrobots_runtime::events::Events;
 
 pub use json::streamed;
-pub use routes::{OPENAPI, ROUTES};
+pub use routes::{ASSETS, OPENAPI, PAGES, ROUTES};
 
 /// The largest request body accepted; bigger ones get 413.
 pub const BODY_LIMIT: usize = 64 * 1024;

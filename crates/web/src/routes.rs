@@ -44,6 +44,9 @@ pub const ROUTES: &[(&str, &str)] = &[
     ("get", "/api/openapi.json"),
 ];
 
+/// The dashboard's routes: pages, not API, so not in the OpenAPI document nor behind the token.
+pub const PAGES: &[(&str, &str)] = &[("get", "/"), ("get", "/assets/{name}")];
+
 /// The hand-written OpenAPI 3 document (docs/api.md is its prose).
 pub const OPENAPI: &str = include_str!("openapi.json");
 
@@ -58,6 +61,8 @@ pub(crate) fn router(shared: Arc<Shared>) -> Router {
         .route("/api/sensors/{id}/pose", post(push_pose))
         .route("/api/events", get(events))
         .route("/api/openapi.json", get(openapi))
+        .route("/", get(dashboard))
+        .route("/assets/{name}", get(asset))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(crate::BODY_LIMIT))
@@ -141,7 +146,10 @@ fn presented<'a>(headers: &'a HeaderMap, uri: &'a Uri) -> Option<&'a str> {
 }
 
 async fn auth(State(s): S, req: Request, next: Next) -> Response {
-    if let Some(token) = &s.token {
+    // The dashboard's page and assets hold no data: served to anyone, so that the page can
+    // ask for the token it then sends on every API request.
+    let public = !req.uri().path().starts_with("/api/");
+    if let (Some(token), false) = (&s.token, public) {
         let given = presented(req.headers(), req.uri());
         if !given.is_some_and(|g| same(g.as_bytes(), token.as_bytes())) {
             let message = if given.is_some() {
@@ -176,6 +184,7 @@ async fn method_not_allowed(method: Method, uri: Uri) -> Response {
     let path = uri.path();
     let allowed: Vec<String> = ROUTES
         .iter()
+        .chain(PAGES)
         .filter(|(_, p)| matches(p, path))
         .map(|(m, _)| m.to_uppercase())
         .collect();
@@ -456,6 +465,53 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
         Some(Ok(())) => ok(json!({"loaded": resolved.display().to_string(), "name": name})),
         Some(Err(e)) => runtime_error(&e),
         None => unavailable(),
+    }
+}
+
+/// The dashboard's files, compiled in: (name, content type, text).
+pub const ASSETS: &[(&str, &str, &str)] = &[
+    (
+        "app.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../assets/app.js"),
+    ),
+    (
+        "style.css",
+        "text/css; charset=utf-8",
+        include_str!("../assets/style.css"),
+    ),
+];
+
+const INDEX: &str = include_str!("../assets/index.html");
+
+async fn dashboard() -> Response {
+    (
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        INDEX,
+    )
+        .into_response()
+}
+
+async fn asset(Path(name): Path<String>) -> Response {
+    match ASSETS.iter().find(|(n, _, _)| *n == name) {
+        Some((_, mime, text)) => (
+            [(header::CONTENT_TYPE, *mime), (header::CACHE_CONTROL, "no-cache")],
+            *text,
+        )
+            .into_response(),
+        None => {
+            let names: Vec<&str> = ASSETS.iter().map(|(n, _, _)| *n).collect();
+            let help = easyrobots_core::text::did_you_mean(&name, names.iter().copied(), "asset");
+            error(
+                StatusCode::NOT_FOUND,
+                "not_found",
+                &format!("there is no asset {name:?}"),
+                Some(&help),
+            )
+        }
     }
 }
 
