@@ -9,6 +9,7 @@ mod bridge;
 mod chase;
 mod cli;
 mod conflict;
+mod dashboard;
 mod determinism;
 mod differential;
 mod examples;

@@ -289,6 +289,7 @@ function onState(s) {
   diffStates(latest, s);
   latest = s;
   dash.states++;
+  dash.state = s;
   record(s);
   updateHeader(s);
 }
@@ -843,7 +844,7 @@ function drawDetections(f) {
 }
 
 // Frames drawn, for the fps figure and for the browser test (window.dash).
-const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false };
+const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false, state: null };
 window.dash = dash;
 let fpsSince = performance.now();
 let fpsFrames = 0;

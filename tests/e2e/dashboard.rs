@@ -1,0 +1,534 @@
+//! The dashboard in a real headless browser: Debian's `chromium`, driven over WebDriver by
+//! `chromedriver` (chromium-driver) with the small client below, against the real binary's
+//! `sim --ui`. What is checked is what a user sees: the page's own state and its DOM.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use serde_json::{json, Value};
+
+use crate::util::{root, TempFile};
+
+/// Twelve robots on a 9 m × 6 m field: `tour` drives r1 round a square, `swarm` takes r2…r6
+/// to the ball, `guard` walks r7…r12 along a line.
+fn twelve() -> String {
+    let wheels = r#"<wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />"#;
+    let mut robots = String::new();
+    let mut places = String::new();
+    for i in 1..=12 {
+        robots.push_str(&format!(
+            r#"<entity xsi:type="OmnidirectionalRobot" id="r{i}" positionId="vision" maxwheelrotation="2.0">{wheels}</entity>
+"#
+        ));
+        let (x, y) = if i <= 6 {
+            (-3.5 + 0.6 * i as f64, -2.0)
+        } else {
+            (-3.5 + 0.6 * (i - 6) as f64, 2.0)
+        };
+        places.push_str(&format!(r#"<place entity="r{i}" x="{x}" y="{y}" />"#));
+    }
+    let ids = |r: std::ops::RangeInclusive<i32>| {
+        r.map(|i| format!("<controlledRobot>r{i}</controlledRobot>"))
+            .collect::<String>()
+    };
+    format!(
+        r#"<application name="twelve" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  {robots}
+  <strategy xsi:type="WaypointsStrategy" id="tour" epsilon="0.1" loop="true" speed="0.8">
+    {r1}
+    <waypoint><position>-2</position><position>-1</position></waypoint>
+    <waypoint><position>-2</position><position>1</position></waypoint>
+    <waypoint><position>-4</position><position>1</position></waypoint>
+    <waypoint><position>-4</position><position>-1</position></waypoint>
+  </strategy>
+  <strategy xsi:type="PotentialFieldsStrategy" id="swarm">
+    {swarm}
+    <field xsi:type="FieldCircle" minWidth="0.3" maxWidth="20" powStart="-1.0" powEnd="-1.0">
+      <dot><id>ball</id></dot>
+    </field>
+  </strategy>
+  <strategy xsi:type="WaypointsStrategy" id="guard" epsilon="0.1" loop="true" speed="0.5">
+    {guard}
+    <waypoint><position>1</position><position>2</position></waypoint>
+    <waypoint><position>3.5</position><position>2</position></waypoint>
+  </strategy>
+  <simulation seed="3" fieldLength="9" fieldWidth="6">
+    <place entity="ball" x="2.5" y="-0.5" vx="0.4" vy="0.3" />
+    {places}
+    <vision sensor="vision" noise="0.002" angleNoise="0.005" latency="10" dropRate="0.01" />
+  </simulation>
+</application>
+"#,
+        r1 = ids(1..=1),
+        swarm = ids(2..=6),
+        guard = ids(7..=12),
+    )
+}
+
+// ------------------------------------------------------------------ processes
+
+/// A child process killed (and reaped) when dropped, so a failing test leaves none behind.
+struct Reaped(Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// `easyrobots sim FILE --ui` on a free loopback port: the process and its address.
+fn serve(file: &Path) -> (Reaped, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .arg("sim")
+        .arg(file)
+        .args(["--ui", "--listen", "127.0.0.1:0", "--for", "10min"])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start easyrobots");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut addr = None;
+    let mut seen = String::new();
+    for _ in 0..100 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        seen.push_str(&line);
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            addr = Some(a.to_owned());
+            break;
+        }
+    }
+    let addr = addr.unwrap_or_else(|| panic!("no `API on` line; stderr:\n{seen}"));
+    // Keep reading stderr so the child never blocks on a full pipe.
+    std::thread::spawn(move || {
+        let mut sink = String::new();
+        let _ = stderr.read_to_string(&mut sink);
+    });
+    (Reaped(child), addr)
+}
+
+/// A program on the PATH (or in /usr/bin), or a failure that says how to get it.
+fn program(name: &str) -> PathBuf {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    std::env::split_paths(&path)
+        .chain([PathBuf::from("/usr/bin")])
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| {
+            panic!(
+                "`{name}` is not installed: the dashboard test needs Debian's chromium and \
+                 chromium-driver. Run scripts/test, which installs them \
+                 (apt-get install chromium chromium-driver)"
+            )
+        })
+}
+
+// ------------------------------------------------------------------ HTTP and WebDriver
+
+/// One HTTP/1.1 request with a JSON body on its own connection: the status and the body.
+fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap_or_else(|e| panic!("connect {addr}: {e}"));
+    s.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let body = body.map(Value::to_string).unwrap_or_default();
+    write!(
+        s,
+        "{method} {path} HTTP/1.1\r\nHost: {addr}\r\nContent-Type: application/json\r\n\
+         Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
+    )
+    .unwrap();
+    // chromedriver keeps the connection open whatever we ask: read exactly Content-Length.
+    let mut reader = BufReader::new(s);
+    let mut status_line = String::new();
+    reader.read_line(&mut status_line).unwrap();
+    let status = status_line.split(' ').nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let mut length = None;
+    for _ in 0..100 {
+        let mut line = String::new();
+        if reader.read_line(&mut line).unwrap() == 0 || line.trim().is_empty() {
+            break;
+        }
+        if let Some((k, v)) = line.split_once(':') {
+            if k.eq_ignore_ascii_case("content-length") {
+                length = v.trim().parse::<usize>().ok();
+            }
+        }
+    }
+    let mut raw = Vec::new();
+    match length {
+        Some(n) => {
+            raw.resize(n, 0);
+            reader.read_exact(&mut raw).unwrap();
+        }
+        None => {
+            reader.read_to_end(&mut raw).unwrap();
+        }
+    }
+    (status, String::from_utf8_lossy(&raw).into_owned())
+}
+
+/// A WebDriver session on a headless chromium of its own.
+struct Browser {
+    driver: String,
+    session: String,
+    _chromedriver: Reaped,
+}
+
+const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
+
+impl Browser {
+    fn start() -> Browser {
+        let chromedriver = program("chromedriver");
+        let chromium = program("chromium");
+        let port = TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port();
+        let child = Command::new(chromedriver)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start chromedriver");
+        let child = Reaped(child);
+        let driver = format!("127.0.0.1:{port}");
+        let mut ready = false;
+        for _ in 0..200 {
+            if TcpStream::connect(&driver).is_ok() {
+                ready = http(&driver, "GET", "/status", None).1.contains("\"ready\":true");
+                if ready {
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(ready, "chromedriver did not become ready on {driver}");
+        let caps = json!({"capabilities": {"alwaysMatch": {
+            "browserName": "chrome",
+            "goog:chromeOptions": {
+                "binary": chromium,
+                "args": ["--headless=new", "--no-sandbox", "--disable-gpu",
+                         "--disable-dev-shm-usage", "--window-size=1600,1000",
+                         "--hide-scrollbars", "--force-device-scale-factor=1"]
+            }
+        }}});
+        let (status, body) = http(&driver, "POST", "/session", Some(&caps));
+        assert_eq!(status, 200, "new session: {body}");
+        let v: Value = serde_json::from_str(&body).unwrap();
+        let session = v["value"]["sessionId"].as_str().unwrap().to_owned();
+        Browser {
+            driver,
+            session,
+            _chromedriver: child,
+        }
+    }
+
+    /// A WebDriver command; its `value`, or a failure with WebDriver's message.
+    fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
+        let path = format!("/session/{}{path}", self.session);
+        let (status, text) = http(&self.driver, method, &path, body.as_ref());
+        let v: Value = serde_json::from_str(&text)
+            .unwrap_or_else(|e| panic!("{method} {path}: {e}: {text}"));
+        assert_eq!(status, 200, "{method} {path}: {}", v["value"]);
+        v["value"].clone()
+    }
+
+    fn open(&self, url: &str) {
+        self.call("POST", "/url", Some(json!({ "url": url })));
+    }
+
+    /// Runs `script` (a function body) in the page and gives its return value.
+    fn js(&self, script: &str) -> Value {
+        self.call(
+            "POST",
+            "/execute/sync",
+            Some(json!({"script": script, "args": []})),
+        )
+    }
+
+    fn element(&self, css: &str) -> String {
+        let v = self.call(
+            "POST",
+            "/element",
+            Some(json!({"using": "css selector", "value": css})),
+        );
+        v[ELEMENT]
+            .as_str()
+            .unwrap_or_else(|| panic!("no element {css}: {v}"))
+            .to_owned()
+    }
+
+    fn click(&self, css: &str) {
+        let e = self.element(css);
+        self.call("POST", &format!("/element/{e}/click"), Some(json!({})));
+    }
+
+    /// Presses and releases one key (a WebDriver key code such as `\u{E00C}`, Escape).
+    fn key(&self, key: &str) {
+        self.call(
+            "POST",
+            "/actions",
+            Some(json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
+                {"type": "keyDown", "value": key}, {"type": "keyUp", "value": key}]}]})),
+        );
+    }
+
+    /// Drags with the mouse from one point to another, in pixels from `css`'s top left.
+    fn drag(&self, css: &str, from: (f64, f64), to: (f64, f64)) {
+        let e = self.element(css);
+        let rect = self.call("GET", &format!("/element/{e}/rect"), None);
+        let (w, h) = (rect["width"].as_f64().unwrap(), rect["height"].as_f64().unwrap());
+        // Pointer offsets are from the element's centre.
+        let at = |(x, y): (f64, f64)| ((x - w / 2.0).round() as i64, (y - h / 2.0).round() as i64);
+        let (a, b) = (at(from), at(to));
+        let origin = json!({ ELEMENT: e });
+        let mut steps = vec![
+            json!({"type": "pointerMove", "origin": origin, "x": a.0, "y": a.1}),
+            json!({"type": "pointerDown", "button": 0}),
+        ];
+        for k in 1..=10 {
+            let x = a.0 + (b.0 - a.0) * k / 10;
+            let y = a.1 + (b.1 - a.1) * k / 10;
+            steps.push(json!({"type": "pointerMove", "duration": 30, "origin": origin, "x": x, "y": y}));
+        }
+        steps.push(json!({"type": "pointerUp", "button": 0}));
+        self.call(
+            "POST",
+            "/actions",
+            Some(json!({"actions": [{"type": "pointer", "id": "mouse",
+                "parameters": {"pointerType": "mouse"}, "actions": steps}]})),
+        );
+    }
+
+    /// A PNG of the window, saved under target/dashboard/.
+    fn screenshot(&self, name: &str) -> PathBuf {
+        let b64 = self.call("GET", "/screenshot", None);
+        let png = base64(b64.as_str().unwrap());
+        assert_eq!(&png[1..4], b"PNG", "a PNG");
+        let dir = root().join("target").join("dashboard");
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, png).unwrap();
+        path
+    }
+
+    /// Polls `script` (returning a boolean) until it is true; fails with `what` after `tries`.
+    fn wait(&self, what: &str, tries: u32, script: &str) {
+        for _ in 0..tries {
+            if self.js(script) == json!(true) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        panic!("{what}: still not so after {tries} tries; the page's state: {}", self.js("return dash.state"));
+    }
+}
+
+impl Drop for Browser {
+    fn drop(&mut self) {
+        let _ = http(&self.driver, "DELETE", &format!("/session/{}", self.session), None);
+    }
+}
+
+/// Standard base64 (the screenshots WebDriver sends).
+fn base64(text: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    let bytes: Vec<u8> = text.bytes().filter(|c| !c.is_ascii_whitespace() && *c != b'=').collect();
+    let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
+    for chunk in bytes.chunks(4) {
+        let mut n = 0u32;
+        for (i, c) in chunk.iter().enumerate() {
+            n |= u32::from(value(*c)) << (18 - 6 * i);
+        }
+        let full = [(n >> 16) as u8, (n >> 8) as u8, n as u8];
+        out.extend_from_slice(&full[..chunk.len() - 1]);
+    }
+    out
+}
+
+#[test]
+fn base64_decodes_what_the_rfc_says() {
+    // RFC 4648 §10.
+    assert_eq!(base64("Zm9vYmFy"), b"foobar");
+    assert_eq!(base64("Zm9vYg=="), b"foob");
+    assert_eq!(base64("Zm9vYmE="), b"fooba");
+}
+
+// ------------------------------------------------------------------ the tests
+
+/// The page's latest state of robot `id`: x, y, whether its wheels are all at zero, and t.
+fn robot(b: &Browser, id: &str) -> (f64, f64, bool, f64) {
+    let v = b.js(&format!(
+        "const s = dash.state; const e = s.entities.find(e => e.id === '{id}');
+         const r = s.robots.find(r => r.id === '{id}');
+         return [e.pose[0], e.pose[1], (r.limited || []).every(w => w === 0), s.t];"
+    ));
+    let n = |i: usize| v[i].as_f64().unwrap();
+    (n(0), n(1), v[2].as_bool().unwrap(), n(3))
+}
+
+/// Driver time in the page's latest state.
+fn page_t(b: &Browser) -> f64 {
+    b.js("return dash.state.t").as_f64().unwrap()
+}
+
+/// Waits until the page's driver time is `dt` past `t0` (bounded).
+fn wait_sim(b: &Browser, t0: f64, dt: f64) {
+    b.wait(
+        &format!("simulated time past {}", t0 + dt),
+        300,
+        &format!("return dash.state.t >= {}", t0 + dt),
+    );
+}
+
+#[test]
+fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everything() {
+    let file = TempFile::with("twelve.xml", &twelve());
+    let (mut sim, addr) = serve(file.path());
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+
+    // Smoothness: rAF frames counted over a few seconds of twelve robots moving. Recorded
+    // (docs/PERFORMANCE.md), not asserted against a threshold: a busy machine is slower.
+    let before = b.js("return [dash.frames, performance.now(), dash.states]");
+    std::thread::sleep(Duration::from_secs(4));
+    let after = b.js("return [dash.frames, performance.now(), dash.states]");
+    let frames = after[0].as_f64().unwrap() - before[0].as_f64().unwrap();
+    let seconds = (after[1].as_f64().unwrap() - before[1].as_f64().unwrap()) / 1000.0;
+    let states = after[2].as_f64().unwrap() - before[2].as_f64().unwrap();
+    let fps = frames / seconds;
+    assert!(frames > 0.0, "the page drew no frame in {seconds} s");
+    let figure = format!(
+        "dashboard, 12 robots: {fps:.1} frames/s drawn, {:.1} states/s received, over {seconds:.1} s\n",
+        states / seconds
+    );
+    eprint!("{figure}");
+    std::fs::create_dir_all(root().join("target/dashboard")).unwrap();
+    std::fs::write(root().join("target/dashboard/fps.txt"), &figure).unwrap();
+    let n = b.js("return document.querySelectorAll('#robots [data-robot]').length");
+    assert_eq!(n, json!(12), "a row per robot");
+    b.screenshot("twelve.png");
+
+    // The toggle: tour is active at start; off, r1 is sent zero and the page says inactive.
+    let state = "document.querySelector('[data-behaviour=tour] .state').textContent";
+    b.wait("tour active at start", 50, &format!("return {state} === 'active'"));
+    b.click("[data-behaviour=tour] .switch");
+    b.wait("tour shown inactive", 100, &format!("return {state} === 'inactive'"));
+    b.wait(
+        "r1's wheels at zero",
+        100,
+        "const r = dash.state.robots.find(r => r.id === 'r1'); return r.owner === null && r.limited.every(w => w === 0)",
+    );
+    let t0 = page_t(&b);
+    let (x0, y0, _, _) = robot(&b, "r1");
+    wait_sim(&b, t0, 0.5);
+    let (x1, y1, _, t1) = robot(&b, "r1");
+    assert!(
+        (x1 - x0).hypot(y1 - y0) < 0.02,
+        "r1 moved while its behaviour was off: ({x0}, {y0}) → ({x1}, {y1})"
+    );
+
+    // On again: r1 drives towards its first waypoint (-2, -1) at 0.8 m/s.
+    b.click("[data-behaviour=tour] .switch");
+    b.wait("tour shown active", 100, &format!("return {state} === 'active'"));
+    let t0 = page_t(&b);
+    wait_sim(&b, t0, 1.0);
+    let (x2, y2, still, t2) = robot(&b, "r1");
+    let moved = (x2 - x1).hypot(y2 - y1);
+    assert!(!still, "r1's wheels turn");
+    // At rest since t1, then at most 0.8 m/s: well over 0.2 m in the second after activation,
+    // and no more than 0.8 m/s × (t2 − t1) plus the vision noise.
+    assert!(
+        moved > 0.2 && moved < 0.8 * (t2 - t1) + 0.02,
+        "r1 moved {moved} m from t = {t1} to {t2}"
+    );
+    let before_d = (x1 + 2.0).hypot(y1 + 1.0);
+    let after_d = (x2 + 2.0).hypot(y2 + 1.0);
+    assert!(after_d < before_d, "r1 went towards (-2, -1): {before_d} → {after_d}");
+    b.screenshot("moving.png");
+
+    // The big button: every behaviour inactive, every robot's wheels at zero, nothing moves.
+    b.click("#stop-all");
+    b.wait(
+        "every behaviour shown inactive",
+        100,
+        "return [...document.querySelectorAll('#behaviours .state')].every(e => e.textContent === 'inactive')",
+    );
+    b.wait(
+        "every robot's wheels at zero",
+        100,
+        "return dash.state.robots.every(r => r.owner === null && (r.limited || []).every(w => w === 0))",
+    );
+    let toast = b.js("return document.getElementById('toasts').textContent");
+    assert!(toast.as_str().unwrap().contains("stopped"), "{toast}");
+    let t0 = page_t(&b);
+    let (x3, y3, _, _) = robot(&b, "r1");
+    wait_sim(&b, t0, 0.5);
+    let (x4, y4, _, _) = robot(&b, "r1");
+    assert!((x4 - x3).hypot(y4 - y3) < 0.02, "r1 still moves after stop-all");
+    b.screenshot("stopped.png");
+
+    // The shortcut: Esc on the page stops as the button does.
+    b.click("[data-behaviour=guard] .switch");
+    b.wait(
+        "guard active",
+        100,
+        "return dash.state.behaviours.find(b => b.id === 'guard').state === 'active'",
+    );
+    b.key("\u{E00C}");
+    b.wait(
+        "Esc stopped guard",
+        100,
+        "return dash.state.behaviours.every(b => b.state === 'inactive')",
+    );
+
+    // Layers persist: ids off, reload, still off (and the canvas says so by drawing none).
+    let ids = "document.querySelector('[data-layer=ids]').checked";
+    assert_eq!(b.js(&format!("return {ids}")), json!(true), "ids on by default");
+    b.click("label:has([data-layer=ids])");
+    assert_eq!(b.js(&format!("return {ids}")), json!(false));
+    b.open(&format!("http://{addr}/"));
+    b.wait("the page got states again", 200, "return !!window.dash && dash.states > 3");
+    assert_eq!(b.js(&format!("return {ids}")), json!(false), "the layer stays off after a reload");
+    b.click("label:has([data-layer=ids])");
+
+    // The timeline: a click on its left half replays the past; "live" returns.
+    let t0 = page_t(&b);
+    wait_sim(&b, t0, 1.0);
+    b.drag("#timeline", (200.0, 20.0), (220.0, 20.0));
+    b.wait("replaying", 20, "return dash.replaying");
+    let label = b.js("return document.getElementById('replay-label').textContent");
+    assert!(label.as_str().unwrap().starts_with("replay: t ="), "{label}");
+    b.click("#live");
+    b.wait("live again", 20, "return !dash.replaying");
+
+    // The run ends: the page says the connection is lost and keeps trying.
+    let _ = sim.0.kill();
+    let _ = sim.0.wait();
+    b.wait(
+        "a lost-connection banner",
+        100,
+        "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('connection to the run lost')",
+    );
+    b.screenshot("disconnected.png");
+}
