@@ -532,3 +532,212 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.screenshot("disconnected.png");
 }
+
+/// A directory of its own in the temporary directory, removed when dropped.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> TempDir {
+        let d = crate::util::temp_path(name);
+        std::fs::create_dir_all(&d).unwrap();
+        TempDir(d)
+    }
+
+    fn file(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// One robot and `behaviours` (XML), for the smaller tests.
+fn one_robot(name: &str, behaviours: &str) -> String {
+    format!(
+        r#"<application name="{name}" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="0.9" period="16ms" />
+  <entity xsi:type="Entity" id="ball" positionId="vision" />
+  <entity xsi:type="OmnidirectionalRobot" id="rover" positionId="vision" maxwheelrotation="2.0">
+    <wheel gamma="0.0" beta="0.0" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="2.0943951" beta="2.0943951" alpha="1.5707963" d="0.08" radius="0.03" />
+    <wheel gamma="4.1887902" beta="4.1887902" alpha="1.5707963" d="0.08" radius="0.03" />
+  </entity>
+  {behaviours}
+  <simulation seed="1" fieldLength="6" fieldWidth="4">
+    <place entity="rover" x="-1" y="0" />
+    <place entity="ball" x="1" y="0.5" />
+    <vision sensor="vision" />
+  </simulation>
+</application>
+"#
+    )
+}
+
+#[test]
+fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_why_not() {
+    let dir = TempDir::new("apps");
+    dir.file(
+        "boom.lua",
+        "function speeds(positions, speeds) error('boom: the script gave up') end\n",
+    );
+    let main = dir.file(
+        "main.xml",
+        &one_robot(
+            "main",
+            r#"<strategy xsi:type="ScriptStrategy" id="boom" filePath="boom.lua" period="16ms">
+    <controlledRobot>rover</controlledRobot></strategy>"#,
+        ),
+    );
+    dir.file(
+        "other.xml",
+        &one_robot(
+            "other",
+            r#"<strategy xsi:type="WaypointsStrategy" id="square" epsilon="0.1" loop="true" speed="0.5">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>0</position><position>0</position></waypoint></strategy>"#,
+        ),
+    );
+    dir.file(
+        "broken.xml",
+        &one_robot(
+            "broken",
+            r#"<strategy xsi:type="WaypointsStrategy" id="square" speed="0.5">
+    <controlledRobot>rovr</controlledRobot>
+    <waypoint><position>0</position><position>0</position></waypoint></strategy>"#,
+        ),
+    );
+    let (_sim, addr) = serve(&main);
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+
+    // The script fails at its first tick: its row says failed, and why.
+    let row = "document.querySelector('[data-behaviour=boom]')";
+    b.wait(
+        "boom shown failed with its error",
+        100,
+        &format!("const r = {row}; return r.querySelector('.state').textContent === 'failed' && r.querySelector('.err').textContent.includes('boom: the script gave up')"),
+    );
+    // Switched on again it fails again, and this time the page was there to be told.
+    b.click("[data-behaviour=boom] .switch");
+    b.wait(
+        "a notification that boom failed",
+        100,
+        "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('behaviour boom failed') && t.textContent.includes('boom: the script gave up'))",
+    );
+    b.screenshot("failed.png");
+
+    // Loading: a file that is not there, one that does not load, then one that does.
+    let load = |path: &str| {
+        b.js(&format!(
+            "document.getElementById('load-path').value = {}; return true",
+            json!(path)
+        ));
+        b.click("#load-form button");
+    };
+    load("missing.xml");
+    b.wait(
+        "a notification that missing.xml is not there",
+        50,
+        "return document.getElementById('toasts').textContent.includes('cannot load missing.xml')",
+    );
+    load("../../etc/passwd");
+    b.wait(
+        "a notification that the path is outside",
+        50,
+        "return document.getElementById('toasts').textContent.includes('outside the applications directory')",
+    );
+    load("broken.xml");
+    b.wait(
+        "the diagnostics of broken.xml, with the did-you-mean",
+        50,
+        "return [...document.querySelectorAll('.toast pre')].some(p => p.textContent.includes('did you mean `rover`?'))",
+    );
+    b.screenshot("load-error.png");
+    assert_eq!(
+        b.js("return dash.state.behaviours.map(b => b.id)"),
+        json!(["boom"]),
+        "a file that does not load leaves the run alone"
+    );
+    load("other.xml");
+    b.wait(
+        "other's behaviour in the panel",
+        100,
+        "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square'",
+    );
+    let toasts = b.js("return document.getElementById('toasts').textContent");
+    assert!(toasts.as_str().unwrap().contains("loaded other"), "{toasts}");
+}
+
+#[test]
+fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_its_url() {
+    let dir = TempDir::new("token");
+    let main = dir.file(
+        "main.xml",
+        &one_robot(
+            "main",
+            r#"<strategy xsi:type="WaypointsStrategy" id="square" epsilon="0.1" loop="true" speed="0.5">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>0</position><position>0</position></waypoint></strategy>"#,
+        ),
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .arg("sim")
+        .arg(&main)
+        .args(["--ui", "--listen", "0.0.0.0:0", "--token", "s3cret", "--for", "10min"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start easyrobots");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let _sim = Reaped(child);
+    let mut line = String::new();
+    for _ in 0..100 {
+        line.clear();
+        if stderr.read_line(&mut line).unwrap_or(0) == 0 || line.starts_with("API on") {
+            break;
+        }
+    }
+    let port = line
+        .split_whitespace()
+        .nth(2)
+        .and_then(|a| a.rsplit(':').next())
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_owned();
+    let addr = format!("127.0.0.1:{port}");
+
+    // The page and its assets hold no data: no token needed. The API does need it.
+    let (status, page) = http(&addr, "GET", "/", None);
+    assert_eq!(status, 200);
+    assert!(page.contains(r#"<canvas id="field""#), "{page}");
+    assert_eq!(http(&addr, "GET", "/assets/app.js", None).0, 200);
+    assert_eq!(http(&addr, "GET", "/assets/style.css", None).0, 200);
+    let (status, body) = http(&addr, "GET", "/assets/app.jss", None);
+    assert_eq!(status, 404);
+    assert!(body.contains("did you mean `app.js`?"), "{body}");
+    assert_eq!(http(&addr, "GET", "/api/state", None).0, 401);
+
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait(
+        "a banner that asks for the token",
+        100,
+        "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('?token=')",
+    );
+    b.open(&format!("http://{addr}/?token=s3cret"));
+    b.wait("states with the token", 200, "return !!window.dash && dash.states > 3");
+    // Kept for the tab: the bare URL works now, and a toggle (a POST) carries the token too.
+    b.open(&format!("http://{addr}/"));
+    b.wait("states after a reload", 200, "return !!window.dash && dash.states > 3");
+    b.click("[data-behaviour=square] .switch");
+    b.wait(
+        "square deactivated through the token",
+        100,
+        "return dash.state.behaviours[0].state === 'inactive'",
+    );
+}

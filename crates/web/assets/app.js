@@ -23,6 +23,9 @@ const token = (() => {
   return sessionStorage.getItem("easyrobots.token");
 })();
 
+// Set (to the server's message) when the API answered 401: the banner then says what to do.
+let needToken = null;
+
 /** A request to the API: resolves to {ok, status, body}; never throws. */
 async function api(method, path, body) {
   const headers = {};
@@ -40,6 +43,7 @@ async function api(method, path, body) {
     } catch (_) {
       parsed = null;
     }
+    needToken = r.status === 401 ? why({ status: 401, body: parsed }) : needToken && !r.ok ? needToken : null;
     return { ok: r.ok, status: r.status, body: parsed };
   } catch (e) {
     return { ok: false, status: 0, body: { error: { message: `no answer from the API: ${e.message}` } } };
@@ -275,10 +279,15 @@ function connect() {
   };
 }
 
-function retry(text) {
+const TOKEN_HELP = "open the page as /?token=TOKEN, with the token printed at start-up or given with --token";
+
+async function retry(text) {
   const wait = backoff;
   backoff = Math.min(backoff * 2, 8000);
-  banner(`${text} — reconnecting in ${(wait / 1000).toFixed(1)} s …`);
+  // A WebSocket refused for its token looks like any other failure: the API tells which.
+  await api("GET", "/api/health");
+  if (needToken) banner(`${needToken} — ${TOKEN_HELP}; trying again in ${(wait / 1000).toFixed(1)} s …`);
+  else banner(`${text} — reconnecting in ${(wait / 1000).toFixed(1)} s …`);
   $("mode").textContent = "offline";
   $("mode").className = "badge";
   setTimeout(connect, wait);
@@ -641,7 +650,7 @@ function drawField() {
   for (let x = Math.ceil(b.x0); x < b.x1; x++) {
     if (x % 2 === 0) continue;
     g.fillStyle = "rgba(255,255,255,0.035)";
-    g.fillRect(px(x), py(b.y1), view.scale, (b.y1 - b.y0) * view.scale);
+    g.fillRect(px(x), py(b.y1), (Math.min(x + 1, b.x1) - x) * view.scale, (b.y1 - b.y0) * view.scale);
   }
   g.strokeStyle = "rgba(255,255,255,0.08)";
   g.lineWidth = 1;
@@ -1044,6 +1053,6 @@ $("live").addEventListener("click", goLive);
 connect();
 api("GET", "/api/state").then((r) => {
   if (r.ok) onState(r.body);
-  else if (r.status === 401) banner("this API needs a token: open the page as /?token=TOKEN (the token printed at start-up)");
+  else if (needToken) banner(`${needToken} — ${TOKEN_HELP}`);
 });
 requestAnimationFrame(draw);
