@@ -258,7 +258,10 @@ impl Browser {
         )
     }
 
+    /// The element `css` selects, waited for (panels are built a moment after the states).
     fn element(&self, css: &str) -> String {
+        let query = format!("return !!document.querySelector({})", json!(css));
+        self.wait(&format!("an element {css}"), 50, &query);
         let v = self.call(
             "POST",
             "/element",
@@ -428,6 +431,23 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     let n = b.js("return document.querySelectorAll('#robots [data-robot]').length");
     assert_eq!(n, json!(12), "a row per robot");
     b.screenshot("twelve.png");
+
+    // The walls are the file's 9 m × 6 m field: the canvas is laid out on them.
+    assert_eq!(
+        b.js("return [bounds.x0, bounds.x1, bounds.y0, bounds.y1, bounds.walls]"),
+        json!([-4.5, 4.5, -3, 3, true])
+    );
+    // Field vectors and raw detections on: the page asks for swarm's field and draws it.
+    b.click("label:has([data-layer=vectors])");
+    b.click("label:has([data-layer=detections])");
+    b.wait(
+        "swarm's field vectors fetched",
+        100,
+        "const f = fieldVectors.get('swarm'); return !!f && f.robot === 'r2' && f.points.length === 37 * 25",
+    );
+    b.screenshot("layers.png");
+    b.click("label:has([data-layer=vectors])");
+    b.click("label:has([data-layer=detections])");
 
     // The toggle: tour is active at start; off, r1 is sent zero and the page says inactive.
     let state = "document.querySelector('[data-behaviour=tour] .state').textContent";
@@ -740,4 +760,88 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
         100,
         "return dash.state.behaviours[0].state === 'inactive'",
     );
+}
+
+#[test]
+fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
+    let dir = TempDir::new("sim");
+    let main = dir.file("main.xml", &one_robot("main", ""));
+    let (_sim, addr) = serve(&main);
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+    assert_eq!(
+        b.js("return document.getElementById('sim-controls').hidden"),
+        json!(false),
+        "sim controls are shown in sim"
+    );
+
+    // Pause: simulated time stands still while states keep coming.
+    b.click("#pause");
+    b.wait("paused", 50, "return dash.state.sim.paused === true");
+    let t0 = page_t(&b);
+    let n = b.js("return dash.states").as_u64().unwrap();
+    b.wait(
+        "ten more states",
+        100,
+        &format!("return dash.states >= {}", n + 10),
+    );
+    assert_eq!(page_t(&b), t0, "time moved while paused");
+    let badge = b.js("return document.getElementById('mode').textContent");
+    assert_eq!(badge, json!("sim · paused"));
+
+    // Step: a little time passes, then none again.
+    b.click("#step");
+    b.wait("a step", 50, &format!("return dash.state.t > {t0}"));
+    let t1 = page_t(&b);
+    assert!(t1 - t0 < 0.1, "a step took {} s", t1 - t0);
+    let n = b.js("return dash.states").as_u64().unwrap();
+    b.wait("ten more states", 100, &format!("return dash.states >= {}", n + 10));
+    assert_eq!(page_t(&b), t1, "time moved after the step");
+
+    // Space resumes (and the button says Pause again).
+    b.key(" ");
+    b.wait("running", 50, "return dash.state.sim.paused === false");
+    assert_eq!(b.js("return document.getElementById('pause').textContent"), json!("Pause"));
+
+    // Speed: the select sets the clock's speed.
+    b.click("#speed option[value='4']");
+    b.wait("speed 4", 50, "return dash.state.sim.speed === 4");
+    b.click("#speed option[value='max']");
+    b.wait("as fast as possible", 50, "return dash.state.sim.speed === null");
+    b.click("#speed option[value='1']");
+    b.wait("speed 1", 50, "return dash.state.sim.speed === 1");
+
+    // Drag the ball from where it lies, (1, 0.5), to (0, -1): the vision then sees it there.
+    let from = b.js("const e = dash.state.entities.find(e => e.id === 'ball'); return [px(e.pose[0]), py(e.pose[1])]");
+    let to = b.js("return [px(0), py(-1)]");
+    let xy = |v: &Value| (v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
+    b.drag("#field", xy(&from), xy(&to));
+    b.wait(
+        "the ball seen at (0, -1)",
+        100,
+        "const p = dash.state.entities.find(e => e.id === 'ball').pose; return Math.hypot(p[0], p[1] + 1) < 0.03",
+    );
+    b.screenshot("dragged.png");
+
+    // Save the scene: the file now starts the ball there, and still loads.
+    b.click("#save-scene");
+    b.wait(
+        "a notification that the scene was saved",
+        50,
+        "return document.getElementById('toasts').textContent.includes('scene saved: 2 poses')",
+    );
+    let text = std::fs::read_to_string(&main).unwrap();
+    let place = text
+        .lines()
+        .find(|l| l.contains(r#"<place entity="ball""#))
+        .unwrap_or_else(|| panic!("no ball place in\n{text}"));
+    let attr = |name: &str| -> f64 {
+        let (_, rest) = place.split_once(&format!(" {name}=\"")).unwrap_or_else(|| panic!("{name} in {place}"));
+        rest.split('"').next().unwrap().parse().unwrap()
+    };
+    assert!(attr("x").abs() < 0.03 && (attr("y") + 1.0).abs() < 0.03, "{place}");
+    assert!(dir.0.join("main.xml.bak").is_file(), "a .bak copy");
+    let out = crate::util::easyrobots([std::ffi::OsStr::new("check"), main.as_os_str()]);
+    assert_eq!(out.status.code(), Some(0), "{}", crate::util::describe(&out));
 }
