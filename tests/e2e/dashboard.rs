@@ -153,7 +153,11 @@ fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Str
     let mut reader = BufReader::new(s);
     let mut status_line = String::new();
     reader.read_line(&mut status_line).unwrap();
-    let status = status_line.split(' ').nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let status = status_line
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
     let mut length = None;
     for _ in 0..100 {
         let mut line = String::new();
@@ -207,7 +211,9 @@ impl Browser {
         let mut ready = false;
         for _ in 0..200 {
             if TcpStream::connect(&driver).is_ok() {
-                ready = http(&driver, "GET", "/status", None).1.contains("\"ready\":true");
+                ready = http(&driver, "GET", "/status", None)
+                    .1
+                    .contains("\"ready\":true");
                 if ready {
                     break;
                 }
@@ -239,8 +245,8 @@ impl Browser {
     fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
         let path = format!("/session/{}{path}", self.session);
         let (status, text) = http(&self.driver, method, &path, body.as_ref());
-        let v: Value = serde_json::from_str(&text)
-            .unwrap_or_else(|e| panic!("{method} {path}: {e}: {text}"));
+        let v: Value =
+            serde_json::from_str(&text).unwrap_or_else(|e| panic!("{method} {path}: {e}: {text}"));
         assert_eq!(status, 200, "{method} {path}: {}", v["value"]);
         v["value"].clone()
     }
@@ -283,8 +289,10 @@ impl Browser {
         self.call(
             "POST",
             "/actions",
-            Some(json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
-                {"type": "keyDown", "value": key}, {"type": "keyUp", "value": key}]}]})),
+            Some(
+                json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
+                {"type": "keyDown", "value": key}, {"type": "keyUp", "value": key}]}]}),
+            ),
         );
     }
 
@@ -292,7 +300,10 @@ impl Browser {
     fn drag(&self, css: &str, from: (f64, f64), to: (f64, f64)) {
         let e = self.element(css);
         let rect = self.call("GET", &format!("/element/{e}/rect"), None);
-        let (w, h) = (rect["width"].as_f64().unwrap(), rect["height"].as_f64().unwrap());
+        let (w, h) = (
+            rect["width"].as_f64().unwrap(),
+            rect["height"].as_f64().unwrap(),
+        );
         // Pointer offsets are from the element's centre.
         let at = |(x, y): (f64, f64)| ((x - w / 2.0).round() as i64, (y - h / 2.0).round() as i64);
         let (a, b) = (at(from), at(to));
@@ -304,7 +315,9 @@ impl Browser {
         for k in 1..=10 {
             let x = a.0 + (b.0 - a.0) * k / 10;
             let y = a.1 + (b.1 - a.1) * k / 10;
-            steps.push(json!({"type": "pointerMove", "duration": 30, "origin": origin, "x": x, "y": y}));
+            steps.push(
+                json!({"type": "pointerMove", "duration": 30, "origin": origin, "x": x, "y": y}),
+            );
         }
         steps.push(json!({"type": "pointerUp", "button": 0}));
         self.call(
@@ -335,13 +348,21 @@ impl Browser {
             }
             std::thread::sleep(Duration::from_millis(100));
         }
-        panic!("{what}: still not so after {tries} tries; the page's state: {}", self.js("return dash.state"));
+        panic!(
+            "{what}: still not so after {tries} tries; the page's state: {}",
+            self.js("return dash.state")
+        );
     }
 }
 
 impl Drop for Browser {
     fn drop(&mut self) {
-        let _ = http(&self.driver, "DELETE", &format!("/session/{}", self.session), None);
+        let _ = http(
+            &self.driver,
+            "DELETE",
+            &format!("/session/{}", self.session),
+            None,
+        );
     }
 }
 
@@ -355,7 +376,10 @@ fn base64(text: &str) -> Vec<u8> {
         b'/' => 63,
         _ => panic!("not base64: {c}"),
     };
-    let bytes: Vec<u8> = text.bytes().filter(|c| !c.is_ascii_whitespace() && *c != b'=').collect();
+    let bytes: Vec<u8> = text
+        .bytes()
+        .filter(|c| !c.is_ascii_whitespace() && *c != b'=')
+        .collect();
     let mut out = Vec::with_capacity(bytes.len() * 3 / 4);
     for chunk in bytes.chunks(4) {
         let mut n = 0u32;
@@ -409,7 +433,11 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     let (mut sim, addr) = serve(file.path());
     let b = Browser::start();
     b.open(&format!("http://{addr}/"));
-    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+    b.wait(
+        "the page got states",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
 
     // Smoothness: rAF frames counted over a few seconds of twelve robots moving. Recorded
     // (docs/PERFORMANCE.md), not asserted against a threshold: a busy machine is slower.
@@ -451,9 +479,17 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
 
     // The toggle: tour is active at start; off, r1 is sent zero and the page says inactive.
     let state = "document.querySelector('[data-behaviour=tour] .state').textContent";
-    b.wait("tour active at start", 50, &format!("return {state} === 'active'"));
+    b.wait(
+        "tour active at start",
+        50,
+        &format!("return {state} === 'active'"),
+    );
     b.click("[data-behaviour=tour] .switch");
-    b.wait("tour shown inactive", 100, &format!("return {state} === 'inactive'"));
+    b.wait(
+        "tour shown inactive",
+        100,
+        &format!("return {state} === 'inactive'"),
+    );
     b.wait(
         "r1's wheels at zero",
         100,
@@ -470,7 +506,11 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
 
     // On again: r1 drives towards its first waypoint (-2, -1) at 0.8 m/s.
     b.click("[data-behaviour=tour] .switch");
-    b.wait("tour shown active", 100, &format!("return {state} === 'active'"));
+    b.wait(
+        "tour shown active",
+        100,
+        &format!("return {state} === 'active'"),
+    );
     let t0 = page_t(&b);
     wait_sim(&b, t0, 1.0);
     let (x2, y2, still, t2) = robot(&b, "r1");
@@ -484,7 +524,10 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     let before_d = (x1 + 2.0).hypot(y1 + 1.0);
     let after_d = (x2 + 2.0).hypot(y2 + 1.0);
-    assert!(after_d < before_d, "r1 went towards (-2, -1): {before_d} → {after_d}");
+    assert!(
+        after_d < before_d,
+        "r1 went towards (-2, -1): {before_d} → {after_d}"
+    );
     b.screenshot("moving.png");
 
     // The big button: every behaviour inactive, every robot's wheels at zero, nothing moves.
@@ -505,7 +548,10 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     let (x3, y3, _, _) = robot(&b, "r1");
     wait_sim(&b, t0, 0.5);
     let (x4, y4, _, _) = robot(&b, "r1");
-    assert!((x4 - x3).hypot(y4 - y3) < 0.02, "r1 still moves after stop-all");
+    assert!(
+        (x4 - x3).hypot(y4 - y3) < 0.02,
+        "r1 still moves after stop-all"
+    );
     b.screenshot("stopped.png");
 
     // The shortcut: Esc on the page stops as the button does.
@@ -524,12 +570,24 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
 
     // Layers persist: ids off, reload, still off (and the canvas says so by drawing none).
     let ids = "document.querySelector('[data-layer=ids]').checked";
-    assert_eq!(b.js(&format!("return {ids}")), json!(true), "ids on by default");
+    assert_eq!(
+        b.js(&format!("return {ids}")),
+        json!(true),
+        "ids on by default"
+    );
     b.click("label:has([data-layer=ids])");
     assert_eq!(b.js(&format!("return {ids}")), json!(false));
     b.open(&format!("http://{addr}/"));
-    b.wait("the page got states again", 200, "return !!window.dash && dash.states > 3");
-    assert_eq!(b.js(&format!("return {ids}")), json!(false), "the layer stays off after a reload");
+    b.wait(
+        "the page got states again",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
+    assert_eq!(
+        b.js(&format!("return {ids}")),
+        json!(false),
+        "the layer stays off after a reload"
+    );
     b.click("label:has([data-layer=ids])");
 
     // The timeline: a click on its left half replays the past; "live" returns.
@@ -538,7 +596,10 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     b.drag("#timeline", (200.0, 20.0), (220.0, 20.0));
     b.wait("replaying", 20, "return dash.replaying");
     let label = b.js("return document.getElementById('replay-label').textContent");
-    assert!(label.as_str().unwrap().starts_with("replay: t ="), "{label}");
+    assert!(
+        label.as_str().unwrap().starts_with("replay: t ="),
+        "{label}"
+    );
     b.click("#live");
     b.wait("live again", 20, "return !dash.replaying");
 
@@ -634,7 +695,11 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
     let (_sim, addr) = serve(&main);
     let b = Browser::start();
     b.open(&format!("http://{addr}/"));
-    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+    b.wait(
+        "the page got states",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
 
     // The script fails at its first tick: its row says failed, and why.
     let row = "document.querySelector('[data-behaviour=boom]')";
@@ -691,7 +756,10 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square'",
     );
     let toasts = b.js("return document.getElementById('toasts').textContent");
-    assert!(toasts.as_str().unwrap().contains("loaded other"), "{toasts}");
+    assert!(
+        toasts.as_str().unwrap().contains("loaded other"),
+        "{toasts}"
+    );
 }
 
 #[test]
@@ -709,7 +777,15 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
     let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
         .arg("sim")
         .arg(&main)
-        .args(["--ui", "--listen", "0.0.0.0:0", "--token", "s3cret", "--for", "10min"])
+        .args([
+            "--ui",
+            "--listen",
+            "0.0.0.0:0",
+            "--token",
+            "s3cret",
+            "--for",
+            "10min",
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -750,10 +826,18 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('?token=')",
     );
     b.open(&format!("http://{addr}/?token=s3cret"));
-    b.wait("states with the token", 200, "return !!window.dash && dash.states > 3");
+    b.wait(
+        "states with the token",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
     // Kept for the tab: the bare URL works now, and a toggle (a POST) carries the token too.
     b.open(&format!("http://{addr}/"));
-    b.wait("states after a reload", 200, "return !!window.dash && dash.states > 3");
+    b.wait(
+        "states after a reload",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
     b.click("[data-behaviour=square] .switch");
     b.wait(
         "square deactivated through the token",
@@ -769,7 +853,11 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     let (_sim, addr) = serve(&main);
     let b = Browser::start();
     b.open(&format!("http://{addr}/"));
-    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+    b.wait(
+        "the page got states",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
     assert_eq!(
         b.js("return document.getElementById('sim-controls').hidden"),
         json!(false),
@@ -796,19 +884,30 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     let t1 = page_t(&b);
     assert!(t1 - t0 < 0.1, "a step took {} s", t1 - t0);
     let n = b.js("return dash.states").as_u64().unwrap();
-    b.wait("ten more states", 100, &format!("return dash.states >= {}", n + 10));
+    b.wait(
+        "ten more states",
+        100,
+        &format!("return dash.states >= {}", n + 10),
+    );
     assert_eq!(page_t(&b), t1, "time moved after the step");
 
     // Space resumes (and the button says Pause again).
     b.key(" ");
     b.wait("running", 50, "return dash.state.sim.paused === false");
-    assert_eq!(b.js("return document.getElementById('pause').textContent"), json!("Pause"));
+    assert_eq!(
+        b.js("return document.getElementById('pause').textContent"),
+        json!("Pause")
+    );
 
     // Speed: the select sets the clock's speed.
     b.click("#speed option[value='4']");
     b.wait("speed 4", 50, "return dash.state.sim.speed === 4");
     b.click("#speed option[value='max']");
-    b.wait("as fast as possible", 50, "return dash.state.sim.speed === null");
+    b.wait(
+        "as fast as possible",
+        50,
+        "return dash.state.sim.speed === null",
+    );
     b.click("#speed option[value='1']");
     b.wait("speed 1", 50, "return dash.state.sim.speed === 1");
 
@@ -837,11 +936,21 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
         .find(|l| l.contains(r#"<place entity="ball""#))
         .unwrap_or_else(|| panic!("no ball place in\n{text}"));
     let attr = |name: &str| -> f64 {
-        let (_, rest) = place.split_once(&format!(" {name}=\"")).unwrap_or_else(|| panic!("{name} in {place}"));
+        let (_, rest) = place
+            .split_once(&format!(" {name}=\""))
+            .unwrap_or_else(|| panic!("{name} in {place}"));
         rest.split('"').next().unwrap().parse().unwrap()
     };
-    assert!(attr("x").abs() < 0.03 && (attr("y") + 1.0).abs() < 0.03, "{place}");
+    assert!(
+        attr("x").abs() < 0.03 && (attr("y") + 1.0).abs() < 0.03,
+        "{place}"
+    );
     assert!(dir.0.join("main.xml.bak").is_file(), "a .bak copy");
     let out = crate::util::easyrobots([std::ffi::OsStr::new("check"), main.as_os_str()]);
-    assert_eq!(out.status.code(), Some(0), "{}", crate::util::describe(&out));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        crate::util::describe(&out)
+    );
 }

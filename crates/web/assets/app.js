@@ -882,8 +882,8 @@ function draw(now) {
   const f = frames[at];
   if (layers.vectors && playhead === null) drawVectors();
   if (layers.trails) drawTrails(at);
-  if (layers.detections) drawDetections(f);
   drawEntities(f);
+  if (layers.detections) drawDetections(f);
   const label = $("replay-label");
   label.hidden = playhead === null;
   if (playhead !== null) label.textContent = `replay: t = ${f.t.toFixed(2)} s (${(f.t - frames[frames.length - 1].t).toFixed(1)} s)`;

@@ -518,7 +518,10 @@ async fn dashboard() -> Response {
 async fn asset(Path(name): Path<String>) -> Response {
     match ASSETS.iter().find(|(n, _, _)| *n == name) {
         Some((_, mime, text)) => (
-            [(header::CONTENT_TYPE, *mime), (header::CACHE_CONTROL, "no-cache")],
+            [
+                (header::CONTENT_TYPE, *mime),
+                (header::CACHE_CONTROL, "no-cache"),
+            ],
             *text,
         )
             .into_response(),
