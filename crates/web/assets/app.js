@@ -431,7 +431,7 @@ function behaviourRow(b) {
     }
   });
   sw.append(box, el("span"));
-  row.append(name, sw, el("div", "sub"), el("div", "err"));
+  row.append(name, sw, el("div", "sub clamp"), el("div", "err"));
   return row;
 }
 
@@ -444,7 +444,9 @@ function fillBehaviour(row, b) {
   if (document.activeElement !== box) box.checked = b.state === "active";
   const parts = [b.kind, b.controlled && b.controlled.length ? `→ ${b.controlled.join(", ")}` : null,
     `${b.ticks} ticks`, b.status].filter(Boolean);
-  row.querySelector(".sub").textContent = parts.join(" · ");
+  const sub = row.querySelector(".sub");
+  sub.textContent = parts.join(" · ");
+  sub.title = sub.textContent;
   row.querySelector(".err").textContent = b.error || "";
 }
 
