@@ -183,6 +183,31 @@ fn http(addr: &str, method: &str, path: &str, body: Option<&Value>) -> (u16, Str
     (status, String::from_utf8_lossy(&raw).into_owned())
 }
 
+/// The status and `Content-Type` of a GET, read from the raw response head.
+fn content_type(addr: &str, path: &str) -> (u16, String) {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut raw = String::new();
+    s.read_to_string(&mut raw).unwrap();
+    let status = raw
+        .split(' ')
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0);
+    let kind = raw
+        .lines()
+        .take_while(|l| !l.is_empty())
+        .find_map(|l| l.strip_prefix("content-type: "))
+        .unwrap_or_default()
+        .to_owned();
+    (status, kind)
+}
+
 /// A WebDriver session on a headless chromium of its own.
 struct Browser {
     driver: String,
@@ -530,6 +555,38 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.screenshot("moving.png");
 
+    // The timeline: a click near its left end replays the past on the field (r1 drawn where
+    // it was, well away from where it is now); "live" returns.
+    b.drag("#timeline", (150.0, 20.0), (160.0, 20.0));
+    b.wait("replaying", 20, "return dash.replaying");
+    let label = b.js("return document.getElementById('replay-label').textContent");
+    assert!(
+        label.as_str().unwrap().starts_with("replay: t ="),
+        "{label}"
+    );
+    let replay = b.js(
+        "const i = epoch.index.get('r1'); const f = frames[frameAt(dash.drawnT)];
+         const now = dash.state.entities[i].pose;
+         return [dash.drawnT, dash.state.t, Math.hypot(f.poses[3 * i] - now[0], f.poses[3 * i + 1] - now[1])]",
+    );
+    let (drawn, live, apart) = (
+        replay[0].as_f64().unwrap(),
+        replay[1].as_f64().unwrap(),
+        replay[2].as_f64().unwrap(),
+    );
+    assert!(drawn < live - 1.0, "replaying t = {drawn} at t = {live}");
+    assert!(
+        apart > 0.2,
+        "the replayed r1 is {apart} m from the live one"
+    );
+    b.screenshot("replay.png");
+    b.click("#live");
+    b.wait(
+        "live again",
+        20,
+        "return !dash.replaying && dash.drawnT === dash.state.t",
+    );
+
     // The big button: every behaviour inactive, every robot's wheels at zero, nothing moves.
     b.click("#stop-all");
     b.wait(
@@ -589,19 +646,6 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "the layer stays off after a reload"
     );
     b.click("label:has([data-layer=ids])");
-
-    // The timeline: a click on its left half replays the past; "live" returns.
-    let t0 = page_t(&b);
-    wait_sim(&b, t0, 1.0);
-    b.drag("#timeline", (200.0, 20.0), (220.0, 20.0));
-    b.wait("replaying", 20, "return dash.replaying");
-    let label = b.js("return document.getElementById('replay-label').textContent");
-    assert!(
-        label.as_str().unwrap().starts_with("replay: t ="),
-        "{label}"
-    );
-    b.click("#live");
-    b.wait("live again", 20, "return !dash.replaying");
 
     // The run ends: the page says the connection is lost and keeps trying.
     let _ = sim.0.kill();
@@ -811,8 +855,20 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
     let (status, page) = http(&addr, "GET", "/", None);
     assert_eq!(status, 200);
     assert!(page.contains(r#"<canvas id="field""#), "{page}");
-    assert_eq!(http(&addr, "GET", "/assets/app.js", None).0, 200);
-    assert_eq!(http(&addr, "GET", "/assets/style.css", None).0, 200);
+    for (path, expected) in [
+        ("/", "text/html; charset=utf-8"),
+        ("/assets/app.js", "text/javascript; charset=utf-8"),
+        ("/assets/style.css", "text/css; charset=utf-8"),
+    ] {
+        assert_eq!(
+            content_type(&addr, path),
+            (200, expected.to_owned()),
+            "{path}"
+        );
+    }
+    let (status, body) = http(&addr, "POST", "/", None);
+    assert_eq!(status, 405, "{body}");
+    assert!(body.contains("use GET"), "{body}");
     let (status, body) = http(&addr, "GET", "/assets/app.jss", None);
     assert_eq!(status, 404);
     assert!(body.contains("did you mean `app.js`?"), "{body}");

@@ -741,7 +741,9 @@ function drawTrails(at) {
           pen = false;
           continue;
         }
-        if (!pen) g.moveTo(px(x), py(y));
+        // A jump of over half a metre between two states is a teleport (a drag), not a path.
+        const jumped = k > a && Math.hypot(x - frames[k - 1].poses[3 * i], y - frames[k - 1].poses[3 * i + 1]) > 0.5;
+        if (!pen || jumped) g.moveTo(px(x), py(y));
         else g.lineTo(px(x), py(y));
         pen = true;
       }
@@ -855,7 +857,7 @@ function drawDetections(f) {
 }
 
 // Frames drawn, for the fps figure and for the browser test (window.dash).
-const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false, state: null };
+const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false, drawnT: null, state: null };
 window.dash = dash;
 let fpsSince = performance.now();
 let fpsFrames = 0;
@@ -882,6 +884,7 @@ function draw(now) {
   const at = playhead === null ? frames.length - 1 : frameAt(playhead);
   dash.replaying = playhead !== null;
   const f = frames[at];
+  dash.drawnT = f.t;
   if (layers.vectors && playhead === null) drawVectors();
   if (layers.trails) drawTrails(at);
   drawEntities(f);
