@@ -366,16 +366,22 @@ impl Browser {
     }
 
     /// Polls `script` (returning a boolean) until it is true; fails with `what` after `tries`.
+    /// A script error (say, on an element not built yet) counts as "not yet".
     fn wait(&self, what: &str, tries: u32, script: &str) {
+        let path = format!("/session/{}/execute/sync", self.session);
+        let body = json!({"script": script, "args": []});
+        let mut last = Value::Null;
         for _ in 0..tries {
-            if self.js(script) == json!(true) {
+            let (_, text) = http(&self.driver, "POST", &path, Some(&body));
+            last = serde_json::from_str::<Value>(&text).unwrap_or_default()["value"].clone();
+            if last == json!(true) {
                 return;
             }
             std::thread::sleep(Duration::from_millis(100));
         }
         panic!(
-            "{what}: still not so after {tries} tries; the page's state: {}",
-            self.js("return dash.state")
+            "{what}: still not so after {tries} tries (last: {last}); the page's state: {}",
+            self.js("return window.dash && dash.state")
         );
     }
 }
@@ -1009,4 +1015,75 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
         "{}",
         crate::util::describe(&out)
     );
+}
+
+#[test]
+fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified() {
+    let dir = TempDir::new("run");
+    let file = dir.file(
+        "plain.xml",
+        r#"<application name="plain" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" staleAfter="200ms">
+  <sensor id="manual" />
+  <entity xsi:type="Entity" id="ball" positionId="manual" />
+</application>
+"#,
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .arg("run")
+        .arg(&file)
+        .args(["--ui", "--listen", "127.0.0.1:0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start easyrobots run");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let _run = Reaped(child);
+    let mut addr = None;
+    for _ in 0..20 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            addr = Some(a.to_owned());
+            break;
+        }
+    }
+    let addr = addr.expect("the address is printed");
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
+    assert_eq!(b.js("return document.getElementById('mode').textContent"), json!("run"));
+    assert_eq!(
+        b.js("return document.getElementById('sim-controls').hidden"),
+        json!(true),
+        "no sim controls in run"
+    );
+    // No field size in a run without geometry: the view says so rather than inventing walls.
+    assert_eq!(b.js("return bounds.walls"), json!(false));
+
+    // A measurement pushed through the API: the sensor is healthy for a moment, the ball drawn…
+    let (status, body) = http(
+        &addr,
+        "POST",
+        "/api/sensors/manual/pose",
+        Some(&json!({"entity": "ball", "pose": [0.5, 0.2, 0.0]})),
+    );
+    assert_eq!(status, 200, "{body}");
+    b.wait(
+        "the ball where the measurement put it",
+        100,
+        "const p = dash.state.entities[0].pose; return !!p && p[0] === 0.5 && p[1] === 0.2",
+    );
+    // …and 200 ms without another, it is stale: red, and a notification says so.
+    b.wait(
+        "a notification that manual went stale",
+        100,
+        "return document.getElementById('toasts').textContent.includes('sensor manual went stale')",
+    );
+    assert_eq!(
+        b.js("return document.querySelector('[data-sensor=manual] .dot').className"),
+        json!("dot bad")
+    );
+    b.screenshot("run-stale.png");
 }
