@@ -1052,8 +1052,15 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
     let addr = addr.expect("the address is printed");
     let b = Browser::start();
     b.open(&format!("http://{addr}/"));
-    b.wait("the page got states", 200, "return !!window.dash && dash.states > 3");
-    assert_eq!(b.js("return document.getElementById('mode').textContent"), json!("run"));
+    b.wait(
+        "the page got states",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
+    assert_eq!(
+        b.js("return document.getElementById('mode').textContent"),
+        json!("run")
+    );
     assert_eq!(
         b.js("return document.getElementById('sim-controls').hidden"),
         json!(true),

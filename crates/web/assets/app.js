@@ -294,7 +294,9 @@ async function retry(text) {
 }
 
 function onState(s) {
-  if (!s || !Array.isArray(s.entities)) return;
+  // A message of another shape (another version of the API) is ignored, not half drawn.
+  const lists = ["entities", "robots", "sensors", "behaviours", "controllers"];
+  if (!s || typeof s.t !== "number" || !lists.every((k) => Array.isArray(s[k]))) return;
   diffStates(latest, s);
   latest = s;
   dash.states++;
