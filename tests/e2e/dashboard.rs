@@ -1028,28 +1028,7 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
 </application>
 "#,
     );
-    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
-        .arg("run")
-        .arg(&file)
-        .args(["--ui", "--listen", "127.0.0.1:0"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("start easyrobots run");
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let _run = Reaped(child);
-    let mut addr = None;
-    for _ in 0..20 {
-        let mut line = String::new();
-        if stderr.read_line(&mut line).unwrap_or(0) == 0 {
-            break;
-        }
-        if let Some(a) = line.trim().strip_prefix("API on http://") {
-            addr = Some(a.to_owned());
-            break;
-        }
-    }
-    let addr = addr.expect("the address is printed");
+    let (_run, addr) = serve_run(&file);
     let b = Browser::start();
     b.open(&format!("http://{addr}/"));
     b.wait(
@@ -1093,4 +1072,108 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
         json!("dot bad")
     );
     b.screenshot("run-stale.png");
+}
+
+/// `easyrobots run FILE --ui` on a free loopback port: the process and its address.
+fn serve_run(file: &Path) -> (Reaped, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .arg("run")
+        .arg(file)
+        .args(["--ui", "--listen", "127.0.0.1:0"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start easyrobots run");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let run = Reaped(child);
+    let mut addr = None;
+    for _ in 0..20 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            addr = Some(a.to_owned());
+            break;
+        }
+    }
+    let addr = addr.expect("the address is printed");
+    std::thread::spawn(move || {
+        let mut sink = String::new();
+        let _ = stderr.read_to_string(&mut sink);
+    });
+    (run, addr)
+}
+
+#[test]
+fn a_controller_link_coming_up_and_going_down_shows_in_its_panel_and_is_notified() {
+    // A port with nothing on it yet: the NXT link is refused until the test listens there.
+    let port = TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .unwrap()
+        .port();
+    let dir = TempDir::new("nxt");
+    let file = dir.file(
+        "nxt.xml",
+        &format!(
+            r#"<application name="nxt" xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor id="manual" />
+  <physicalController xsi:type="NXTController" id="nxt" ipServer="127.0.0.1" portServer="{port}" period="20ms" />
+  <entity xsi:type="AbstractRobot" id="brick" positionId="manual">
+    <physicalRobot xsi:type="NXTRobot" physicalAddress="00:16:53:01:4E:3B" physicalControllerId="nxt" />
+  </entity>
+</application>
+"#
+        ),
+    );
+    let (_run, addr) = serve_run(&file);
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    b.wait(
+        "the page got states",
+        200,
+        "return !!window.dash && dash.states > 3",
+    );
+    let health = "document.querySelector('#controllers .row .health').textContent";
+    b.wait(
+        "nxt shown disconnected, with the refusal",
+        100,
+        &format!("return {health} === 'disconnected' && document.querySelector('#controllers .err').textContent.length > 0"),
+    );
+
+    // The server comes up: the link connects and the page says so.
+    let server = TcpListener::bind(("127.0.0.1", port)).expect("the port is free again");
+    // A stand-in for the bridge: it answers the client's hello with its own (the protocol's
+    // first bytes both ways) and then holds the connection until dropped.
+    let accepted = std::thread::spawn(move || {
+        let (mut s, _) = server.accept()?;
+        let mut theirs = [0u8; easyrobots_io::nxt::proto::HELLO_BYTES];
+        s.read_exact(&mut theirs)?;
+        s.write_all(&easyrobots_io::nxt::proto::hello())?;
+        Ok::<_, std::io::Error>(s)
+    });
+    b.wait(
+        "nxt shown connected",
+        100,
+        &format!("return {health} === 'connected'"),
+    );
+    b.wait(
+        "a notification that nxt connected",
+        50,
+        "return document.getElementById('toasts').textContent.includes('controller nxt connected')",
+    );
+    b.screenshot("controller.png");
+
+    // It goes away: the link breaks, the row turns red and a notification says so.
+    drop(accepted.join().unwrap().expect("the link connected"));
+    b.wait(
+        "nxt shown disconnected again",
+        100,
+        &format!("return {health} === 'disconnected'"),
+    );
+    b.wait(
+        "a notification that nxt disconnected",
+        50,
+        "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('controller nxt disconnected'))",
+    );
 }
