@@ -86,10 +86,15 @@ impl Drop for Reaped {
 
 /// `easyrobots sim FILE --ui` on a free loopback port: the process and its address.
 fn serve(file: &Path) -> (Reaped, String) {
+    serve_on(file, "127.0.0.1:0")
+}
+
+/// `easyrobots sim FILE --ui --listen LISTEN`: the process and the address it prints.
+fn serve_on(file: &Path, listen: &str) -> (Reaped, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
         .arg("sim")
         .arg(file)
-        .args(["--ui", "--listen", "127.0.0.1:0", "--for", "10min"])
+        .args(["--ui", "--listen", listen, "--for", "10min"])
         .current_dir(root())
         .env("NO_COLOR", "1")
         .stdout(Stdio::null())
@@ -662,6 +667,15 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('connection to the run lost')",
     );
     b.screenshot("disconnected.png");
+
+    // The run comes back on the same address: the page reconnects by itself.
+    let (_again, again) = serve_on(file.path(), &addr);
+    assert_eq!(again, addr);
+    b.wait(
+        "the banner gone and a notification of the reconnection",
+        200,
+        "return document.getElementById('banner').hidden && document.getElementById('toasts').textContent.includes('reconnected')",
+    );
 }
 
 /// A directory of its own in the temporary directory, removed when dropped.
@@ -953,7 +967,9 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     );
     assert_eq!(page_t(&b), t1, "time moved after the step");
 
-    // Space resumes (and the button says Pause again).
+    // Space resumes (and the button says Pause again), even with the Step button focused,
+    // which would otherwise take the key as a click of its own.
+    b.js("document.getElementById('step').focus(); return true");
     b.key(" ");
     b.wait("running", 50, "return dash.state.sim.paused === false");
     assert_eq!(

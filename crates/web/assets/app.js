@@ -362,6 +362,8 @@ document.addEventListener("keydown", (e) => {
     stopAll();
   } else if (e.key === " " && !typing && latest && latest.sim) {
     e.preventDefault();
+    // A focused button would take the Space too (on key up): focus leaves it first.
+    if (document.activeElement instanceof HTMLElement) document.activeElement.blur();
     setClock({ paused: !latest.sim.paused });
   }
 });
