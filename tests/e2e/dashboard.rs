@@ -738,13 +738,17 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
     <controlledRobot>rover</controlledRobot></strategy>"#,
         ),
     );
+    // Two behaviours for one robot: the first starts, the second waits (it would conflict).
     dir.file(
         "other.xml",
         &one_robot(
             "other",
             r#"<strategy xsi:type="WaypointsStrategy" id="square" epsilon="0.1" loop="true" speed="0.5">
     <controlledRobot>rover</controlledRobot>
-    <waypoint><position>0</position><position>0</position></waypoint></strategy>"#,
+    <waypoint><position>0</position><position>0</position></waypoint></strategy>
+  <strategy xsi:type="WaypointsStrategy" id="second" epsilon="0.1" loop="true" speed="0.5">
+    <controlledRobot>rover</controlledRobot>
+    <waypoint><position>1</position><position>0</position></waypoint></strategy>"#,
         ),
     );
     dir.file(
@@ -817,12 +821,36 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
     b.wait(
         "other's behaviour in the panel",
         100,
-        "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square'",
+        "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square,second'",
     );
     let toasts = b.js("return document.getElementById('toasts').textContent");
     assert!(
         toasts.as_str().unwrap().contains("loaded other"),
         "{toasts}"
+    );
+
+    // A refused switch flips back and says why: square on (a loaded file starts with every
+    // behaviour off), then second, which wants square's robot.
+    b.click("[data-behaviour=square] .switch");
+    b.wait(
+        "square active, second not",
+        50,
+        "return dash.state.behaviours.map(b => b.state).join() === 'active,inactive'",
+    );
+    b.click("[data-behaviour=second] .switch");
+    b.wait(
+        "a notification of the conflict, with what to do",
+        50,
+        "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('cannot activate second') && t.textContent.includes('deactivate \"square\" first'))",
+    );
+    assert_eq!(
+        b.js("return document.querySelector('[data-toggle=second]').checked"),
+        json!(false),
+        "the switch is back off"
+    );
+    assert_eq!(
+        b.js("return dash.state.behaviours.map(b => b.state)"),
+        json!(["active", "inactive"])
     );
 }
 
