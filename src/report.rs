@@ -664,10 +664,12 @@ impl Tracks {
             // A body moved by hand (the API's teleport) did not travel the jump.
             let moved_by_hand = world.teleports(h) != self.teleports[i];
             self.teleports[i] = world.teleports(h);
-            if d >= 0.005 {
-                if !moved_by_hand {
-                    self.distance[i] += d;
-                }
+            if moved_by_hand {
+                // The plot breaks the track there instead of drawing the jump as motion.
+                pts.push((f64::NAN, f64::NAN));
+                pts.push((p.x, p.y));
+            } else if d >= 0.005 {
+                self.distance[i] += d;
                 pts.push((p.x, p.y));
             }
         }
@@ -1142,6 +1144,27 @@ mod tests {
             field: None,
             sim: None,
         }
+    }
+
+    #[test]
+    fn a_body_moved_by_hand_has_not_travelled_the_jump() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor id=\"cam\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"cam\" />\n  <simulation><place entity=\"ball\" x=\"0\" y=\"0\" /></simulation>\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let mut world = World::new(&app, app.simulation.as_ref().unwrap());
+        let ball = app.entities.find("ball").unwrap();
+        let mut tracks = Tracks::new(&app, &world);
+        world.teleport(ball, easyrobots_core::Pose::new(2.0, 1.0, 0.0));
+        tracks.record(&world);
+        assert_eq!(tracks.distance(ball), 0.0);
+        // Rolled 0.5 m from there by a push: that counts.
+        world.set_pose(ball, easyrobots_core::Pose::new(2.5, 1.0, 0.0));
+        tracks.record(&world);
+        assert!((tracks.distance(ball) - 0.5).abs() < 1e-6);
+        // The plot's track breaks at the jump: start, break, where it was put, where it rolled.
+        let t = tracks.finish(&world);
+        assert_eq!(t[0].points.len(), 4);
+        assert!(t[0].points[1].0.is_nan());
+        assert_eq!(t[0].points[2], (2.0, 1.0));
     }
 
     fn two_sensor_app() -> Application {

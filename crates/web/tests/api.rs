@@ -64,6 +64,7 @@ struct Run {
     inbox: Inbox,
     driver: Option<JoinHandle<()>>,
     sent: Sent,
+    generation: easyrobots_runtime::Generation,
 }
 
 impl Run {
@@ -72,6 +73,7 @@ impl Run {
             .expect("loads")
             .app;
         let mut runtime = Runtime::new(app);
+        let generation = runtime.generation();
         let events = runtime.subscribe_filtered(1024, easyrobots_web::streamed);
         let (inbox, rx) = Inbox::new();
         let sent = Sent::default();
@@ -88,6 +90,7 @@ impl Run {
             inbox,
             driver: Some(thread),
             sent,
+            generation,
         }
     }
 
@@ -1205,7 +1208,9 @@ fn a_simulation_state_has_its_mode_field_clock_kinds_and_detections() {
     assert_eq!(s["field"], json!({"length": 8.0, "width": 6.0}));
     assert_eq!(s["sim"]["paused"], false);
     assert_eq!(s["sim"]["speed"], Value::Null);
-    assert!(s["sim"]["steps"].as_u64().unwrap() >= 1, "{}", s["sim"]);
+    // Steps count up as the world moves (the camera saw everything at t = 0, before any).
+    assert!(s["sim"]["steps"].is_u64(), "{}", s["sim"]);
+    sim.until("a physics step", |s| s["sim"]["steps"].as_u64() > Some(0));
     let kinds: Vec<(&str, f64)> = ["ball", "crate", "rover"]
         .iter()
         .map(|id| {
@@ -1754,4 +1759,160 @@ fn a_read_only_application_file_is_a_json_error_and_stays_as_it_was() {
     // The run goes on.
     let t = sim.t();
     sim.until("time moves", |s| f(&s["t"]) > t);
+}
+
+#[test]
+fn a_real_run_shows_the_field_a_source_reported_and_samples_over_it() {
+    let run = Run::start(XML, |_| {});
+    let field = |size| Input::Field {
+        generation: run.generation,
+        size,
+    };
+    // Nonsense is not taken.
+    run.inbox.send(field((f64::NAN, 2.0)));
+    run.inbox.send(field((0.0, 2.0)));
+    run.inbox.send(field((4.0, 2.0)));
+    let s = run.until("the field is known", |s| !s["field"].is_null());
+    assert_eq!(s["field"], json!({"length": 4.0, "width": 2.0}));
+    push(&run, "ball", [1.0, 0.0, 0.0]);
+    push(&run, "striker", [-1.0, 0.0, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    let s = run.until("active", |s| behaviour(s, "chaseBall")["field"] == true);
+    assert_eq!(s["mode"], "run");
+    let r = run.get("/api/strategies/chaseBall/field?step=1");
+    assert_eq!(r.status, 200, "{}", r.text());
+    let points = r.json()["points"].as_array().unwrap().clone();
+    // 4 × 2 m at 1 m: x −2 … 2, y −1 … 1.
+    assert_eq!(points.len(), 5 * 3);
+    // At (−1, −1): 1.2 m/s towards the ball at (1, 0), along (2, 1)/√5.
+    let at = points
+        .iter()
+        .find(|p| p[0] == -1.0 && p[1] == -1.0)
+        .unwrap();
+    let n = 5f64.sqrt();
+    assert!(
+        (f(&at[2]) - 2.4 / n).abs() < 1e-9 && (f(&at[3]) - 1.2 / n).abs() < 1e-9,
+        "{at:?}"
+    );
+    // Another application's report is not this one's.
+    let other = Run::start(XML, |_| {});
+    other.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (9.0, 6.0),
+    });
+    assert_eq!(other.state()["field"], Value::Null);
+}
+
+#[test]
+fn a_step_past_the_end_of_the_run_is_answered_where_the_run_ended() {
+    let app = parse_str(SIM, &Origin::named("sim.xml")).unwrap().app;
+    let mut session = easyrobots_sim::Session::new(app, None);
+    let events = session.runtime_mut().subscribe(16);
+    let inbox = session.inbox();
+    // Paused before anything moves: the first turn takes this in before the world steps.
+    inbox.send(Input::Command(easyrobots_runtime::driver::Command::Clock {
+        paused: Some(true),
+        speed: None,
+        reply: None,
+    }));
+    let driver = std::thread::spawn(move || {
+        session.run_until(Duration::from_secs(1), |_| {});
+        session.halt();
+        session
+    });
+    let server = serve(
+        Config::new("127.0.0.1:0".parse().unwrap()),
+        inbox.clone(),
+        events,
+    )
+    .unwrap();
+    let addr = server.addr();
+    let state = request(addr, "GET", "/api/state", &[], None).json();
+    assert_eq!(
+        (state["t"].as_f64(), state["sim"]["paused"].as_bool()),
+        (Some(0.0), Some(true))
+    );
+    // `--for 1s` ends the run half way through a 2 s step: the step says where.
+    let r = request(
+        addr,
+        "POST",
+        "/api/sim/step",
+        &[],
+        Some(br#"{"seconds": 2}"#),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["t"], 1.0);
+    let session = driver.join().unwrap();
+    assert_eq!(session.now(), Duration::from_secs(1));
+    server.shutdown();
+}
+
+#[test]
+fn a_file_without_a_simulation_gets_one_with_every_entity_placed() {
+    let root = TempDir::new("scene-new");
+    let file = root.0.join("bare.xml");
+    std::fs::write(&file, XML).unwrap();
+    let sim = Sim::start(easyrobots_config::load(&file).unwrap().app, |_| {});
+    assert_eq!(
+        sim.post("/api/sim/clock", r#"{"paused": true}"#).status,
+        200
+    );
+    let r = sim.post(
+        "/api/sim/entities/striker/pose",
+        r#"{"pose": [1.25, -0.5, 3]}"#,
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = sim.post("/api/sim/scene", "");
+    assert_eq!(r.json()["placed"], 2);
+    let saved = std::fs::read_to_string(&file).unwrap();
+    // Everything before the new element is the file as it was; it ends the application.
+    let (head, tail) = saved.split_at(XML.rfind("</application>").unwrap());
+    assert!(XML.starts_with(head), "{saved}");
+    assert!(
+        tail.starts_with("  <simulation>\n    <place entity=\"ball\" x=\""),
+        "{tail}"
+    );
+    assert!(
+        tail.contains("<place entity=\"striker\" x=\"1.25\" y=\"-0.5\" theta=\"3\" />"),
+        "{tail}"
+    );
+    assert!(
+        tail.ends_with("  </simulation>\n</application>\n"),
+        "{tail}"
+    );
+    let again = easyrobots_config::load(&file).expect("loads").app;
+    let session = easyrobots_sim::Session::new(again, None);
+    let striker = session.runtime().app().entities.find("striker").unwrap();
+    let p = session.world().pose(striker);
+    assert!(
+        (p.x - 1.25).abs() < 1e-6 && (p.y + 0.5).abs() < 1e-6 && (p.theta - 3.0).abs() < 1e-6,
+        "{p:?}"
+    );
+}
+
+#[test]
+fn a_field_around_the_robot_itself_moves_with_it() {
+    // The striker's own circle: wherever it stands it is at the centre, where a circle is zero.
+    let own = XML.replace("<dot><id>ball</id></dot>", "<dot><id>striker</id></dot>");
+    let run = Run::start(&own, |_| {});
+    run.inbox.send(Input::Field {
+        generation: run.generation,
+        size: (2.0, 2.0),
+    });
+    push(&run, "striker", [0.3, 0.3, 0.0]);
+    assert_eq!(
+        run.post("/api/strategies/chaseBall/activate", None).status,
+        200
+    );
+    run.until("sampleable", |s| behaviour(s, "chaseBall")["field"] == true);
+    let r = run.get("/api/strategies/chaseBall/field?step=0.5");
+    let points = r.json()["points"].as_array().unwrap().clone();
+    assert_eq!(points.len(), 25);
+    assert!(
+        points.iter().all(|p| p[2] == 0.0 && p[3] == 0.0),
+        "{points:?}"
+    );
 }
