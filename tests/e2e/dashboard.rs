@@ -1111,9 +1111,10 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
         100,
         "return document.getElementById('toasts').textContent.includes('sensor manual went stale')",
     );
-    assert_eq!(
-        b.js("return document.querySelector('[data-sensor=manual] .dot').className"),
-        json!("dot bad")
+    b.wait(
+        "manual's dot red",
+        50,
+        "return document.querySelector('[data-sensor=manual] .dot').className === 'dot bad'",
     );
     b.screenshot("run-stale.png");
 }
