@@ -477,16 +477,19 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
 
     // Smoothness: rAF frames counted over a few seconds of twelve robots moving. Recorded
     // (docs/PERFORMANCE.md), not asserted against a threshold: a busy machine is slower.
-    let before = b.js("return [dash.frames, performance.now(), dash.states]");
+    let counters = "return [dash.frames, performance.now(), dash.states, dash.drawMs]";
+    let before = b.js(counters);
     std::thread::sleep(Duration::from_secs(4));
-    let after = b.js("return [dash.frames, performance.now(), dash.states]");
+    let after = b.js(counters);
     let frames = after[0].as_f64().unwrap() - before[0].as_f64().unwrap();
     let seconds = (after[1].as_f64().unwrap() - before[1].as_f64().unwrap()) / 1000.0;
     let states = after[2].as_f64().unwrap() - before[2].as_f64().unwrap();
     let fps = frames / seconds;
     assert!(frames > 0.0, "the page drew no frame in {seconds} s");
+    let per_frame = (after[3].as_f64().unwrap() - before[3].as_f64().unwrap()) / frames;
     let figure = format!(
-        "dashboard, 12 robots: {fps:.1} frames/s drawn, {:.1} states/s received, over {seconds:.1} s\n",
+        "dashboard, 12 robots: {fps:.1} frames/s drawn, {per_frame:.2} ms of script per frame, \
+         {:.1} states/s received, over {seconds:.1} s\n",
         states / seconds
     );
     eprint!("{figure}");

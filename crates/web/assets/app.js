@@ -861,13 +861,22 @@ function drawDetections(f) {
 }
 
 // Frames drawn, for the fps figure and for the browser test (window.dash).
-const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false, drawnT: null, state: null };
+const dash = { frames: 0, states: 0, lagged: 0, fps: 0, replaying: false, drawnT: null, drawMs: 0, state: null };
 window.dash = dash;
 let fpsSince = performance.now();
 let fpsFrames = 0;
 
 function draw(now) {
   requestAnimationFrame(draw);
+  const began = performance.now();
+  try {
+    drawFrame(now);
+  } finally {
+    dash.drawMs += performance.now() - began;
+  }
+}
+
+function drawFrame(now) {
   dash.frames++;
   fpsFrames++;
   if (now - fpsSince >= 1000) {
