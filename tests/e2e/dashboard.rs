@@ -1119,6 +1119,14 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
         50,
         "return document.querySelector('[data-sensor=manual] .dot').className === 'dot bad'",
     );
+    // Not measured since: the ball is drawn faded, its orange (255, 140, 26) at 40 % over the
+    // green (31, 107, 58), so red about 0.4 × 255 + 0.6 × 31 ≈ 121 at its centre.
+    b.wait(
+        "the ball drawn faded",
+        50,
+        "const d = g.getImageData(Math.round(px(0.5)), Math.round(py(0.2)), 1, 1).data;
+         return d[0] > 90 && d[0] < 160",
+    );
     b.screenshot("run-stale.png");
 }
 

@@ -537,7 +537,6 @@ function fillSensor(row, x, i) {
   const parts = [`rate ${rate === undefined ? "–" : rate.toFixed(0)} Hz`, `age ${ms(x.age)}`, `${x.delivered} delivered`];
   if (x.dropped) parts.push(`${x.dropped} dropped`);
   if (x.detections && x.detections.length) parts.push(`sees ${x.detections.length}`);
-  if (layers.detections) parts.push(`colour ${SENSOR_COLOURS[i % SENSOR_COLOURS.length]}`);
   row.querySelector(".sub").textContent = parts.join(" · ");
   row.querySelector(".dot").style.outline = layers.detections ? `2px solid ${SENSOR_COLOURS[i % SENSOR_COLOURS.length]}` : "";
 }
@@ -757,6 +756,7 @@ function drawTrails(at) {
 }
 
 const KIND_FILL = { ball: "#ff8c1a", obstacle: "#6b7480", object: "#b07cf0" };
+const OLD_SECONDS = 0.5;
 
 function drawEntities(f) {
   const live = latest;
@@ -775,6 +775,9 @@ function drawEntities(f) {
     const dragged = drag && drag.id === e.id;
     const X = dragged ? drag.x : x;
     const Y = dragged ? drag.y : y;
+    // Not measured for half a second (live view): drawn faded, it is where it was last seen.
+    const age = playhead === null && live && live.entities[i] ? live.entities[i].age : null;
+    g.globalAlpha = age !== null && age > OLD_SECONDS ? 0.4 : 1;
     const radius = e.radius || (e.kind === "robot" ? 0.09 : e.kind === "ball" ? 0.0215 : 0.1);
     const r = Math.max(radius * view.scale, e.kind === "ball" ? 4 : 6);
     if (e.kind === "robot") {
@@ -833,6 +836,7 @@ function drawEntities(f) {
       g.textAlign = "start";
     }
   }
+  g.globalAlpha = 1;
 }
 
 function drawDetections(f) {
