@@ -762,6 +762,7 @@ function drawEntities(f) {
   const live = latest;
   const robotIndex = new Map(epoch.robots.map((id, i) => [id, i]));
   const owners = new Map((live ? live.robots : []).map((r) => [r.id, r]));
+  const labels = [];
   // Robots first, then the rest: a ball beside a robot stays visible.
   const order = [...epoch.entities.keys()].sort(
     (a, b) => (epoch.entities[a].kind === "robot" ? 0 : 1) - (epoch.entities[b].kind === "robot" ? 0 : 1)
@@ -814,7 +815,7 @@ function drawEntities(f) {
       g.arc(px(X), py(Y), r, 0, 2 * Math.PI);
       g.fill();
       g.lineWidth = 1.5;
-      g.strokeStyle = "#3a1c00";
+      g.strokeStyle = e.kind === "ball" ? "#3a1c00" : "#1b1f24";
       g.stroke();
     }
     if (dragged) {
@@ -825,18 +826,42 @@ function drawEntities(f) {
       g.stroke();
       g.setLineDash([]);
     }
-    if (layers.ids) {
-      g.font = "600 12px sans-serif";
-      g.textAlign = "center";
-      g.lineWidth = 3;
-      g.strokeStyle = "rgba(0,0,0,0.6)";
-      g.strokeText(e.id, px(X), py(Y) - r - 6);
-      g.fillStyle = "#fff";
-      g.fillText(e.id, px(X), py(Y) - r - 6);
-      g.textAlign = "start";
-    }
+    if (layers.ids) labels.push({ text: e.id, x: px(X), y: py(Y), r });
   }
   g.globalAlpha = 1;
+  drawLabels(labels);
+}
+
+/** Ids over everything, each above its entity, or below, right or left when that is taken. */
+function drawLabels(labels) {
+  g.font = "600 12px sans-serif";
+  g.textAlign = "center";
+  g.textBaseline = "middle";
+  g.lineWidth = 3;
+  const taken = [];
+  const overlaps = (a) => taken.some((b) => a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1);
+  for (const l of labels) {
+    const w = g.measureText(l.text).width + 4;
+    const h = 14;
+    const spots = [
+      [l.x, l.y - l.r - 9],
+      [l.x, l.y + l.r + 9],
+      [l.x + l.r + 4 + w / 2, l.y],
+      [l.x - l.r - 4 - w / 2, l.y],
+    ];
+    let box = null;
+    for (const [cx, cy] of spots) {
+      box = { x0: cx - w / 2, x1: cx + w / 2, y0: cy - h / 2, y1: cy + h / 2, cx, cy };
+      if (!overlaps(box)) break;
+    }
+    taken.push(box);
+    g.strokeStyle = "rgba(0,0,0,0.6)";
+    g.strokeText(l.text, box.cx, box.cy);
+    g.fillStyle = "#fff";
+    g.fillText(l.text, box.cx, box.cy);
+  }
+  g.textAlign = "start";
+  g.textBaseline = "alphabetic";
 }
 
 function drawDetections(f) {
