@@ -1233,3 +1233,9 @@ fn a_controller_link_coming_up_and_going_down_shows_in_its_panel_and_is_notified
         "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('controller nxt disconnected'))",
     );
 }
+
+#[test]
+#[should_panic(expected = "Run scripts/test, which installs them")]
+fn a_missing_browser_fails_the_test_and_says_how_to_install_it() {
+    program("chromium-that-is-not-installed");
+}
