@@ -503,11 +503,15 @@ pub fn run(
         .iter()
         .filter_map(|r| {
             let f = r.field()?;
+            // `sim --vision-out` sends no boundary: its walls are the field's edge.
+            let boundary = match f.boundary_width_m {
+                b if b > 0.0 => format!("boundary {} m", text::significant(b, 3)),
+                _ => "no boundary".to_owned(),
+            };
             Some(format!(
-                "SSL-Vision geometry: the field is {} m × {} m (between the lines; boundary {} m)",
+                "SSL-Vision geometry: the field is {} m × {} m (between the lines; {boundary})",
                 text::significant(f.field_length_m, 4),
                 text::significant(f.field_width_m, 4),
-                text::significant(f.boundary_width_m, 3)
             ))
         })
         .collect();

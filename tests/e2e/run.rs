@@ -568,6 +568,13 @@ fn run_believes_what_sim_vision_out_sends() {
         !stdout.contains("malformed") && !stdout.contains("absurd"),
         "{stdout}"
     );
+    // The geometry the simulator sent: its 9 m × 6 m field, whose walls are the edge.
+    assert!(
+        stdout.contains(
+            "SSL-Vision geometry: the field is 9 m × 6 m (between the lines; no boundary)"
+        ),
+        "{stdout}"
+    );
 }
 
 /// Ctrl-C in `sim` ends it as the end of `--for` does: every robot sent zero, the summary
