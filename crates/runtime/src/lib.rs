@@ -186,6 +186,9 @@ pub struct Runtime {
     /// Per entity: whether it is in `pending`.
     queued: Vec<bool>,
     commands: Commands,
+    /// Per entity: the first twist a tick's commands give it, filled and emptied by each tick
+    /// so that matching commands to robots is linear, not a search per robot.
+    by_robot: Vec<Option<Twist>>,
     snapshot: Snapshot,
     /// Per sensor: delivered count and time of its last [`EventKind::SensorReport`].
     reported: Vec<Option<(u64, Duration)>>,
@@ -246,6 +249,7 @@ impl Runtime {
             pending: Vec::new(),
             queued: vec![false; app.entities.len()],
             commands: Commands::new(),
+            by_robot: vec![None; app.entities.len()],
             snapshot: Snapshot::new(Duration::ZERO, app.entities.len()),
             reported: vec![None; app.sensors.len()],
             generation: Generation::fresh(),
@@ -849,6 +853,12 @@ impl Runtime {
             });
         }
         let commands = std::mem::take(&mut self.commands);
+        // The first command for a robot counts, as a search in order would find it.
+        for &(r, t) in commands.iter().rev() {
+            if let Some(slot) = self.by_robot.get_mut(r.index()) {
+                *slot = Some(t);
+            }
+        }
         let mut overflow = None;
         for &robot in &spec.controlled {
             if self.robots[robot.index()].as_ref().and_then(|r| r.owner) != Some(h) {
@@ -863,12 +873,14 @@ impl Runtime {
                 self.command(robot, Twist::ZERO, CommandReason::Stale);
                 continue;
             }
-            let twist = commands
-                .iter()
-                .find(|(r, _)| *r == robot)
-                .map_or(Twist::ZERO, |c| c.1);
+            let twist = self.by_robot[robot.index()].unwrap_or(Twist::ZERO);
             if !self.command(robot, twist, CommandReason::Behaviour(h)) && overflow.is_none() {
                 overflow = Some(robot);
+            }
+        }
+        for &(r, _) in &commands {
+            if let Some(slot) = self.by_robot.get_mut(r.index()) {
+                *slot = None;
             }
         }
         self.commands = commands;

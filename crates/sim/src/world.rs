@@ -92,6 +92,10 @@ pub struct World {
     free_steps: u64,
     /// Per-body (x, y, reach) for the contact check, kept to avoid allocating every step.
     scratch: Vec<(f64, f64, f64)>,
+    /// The contact check's grid: ((row, column), body), sorted.
+    cells: Vec<((i64, i64), u32)>,
+    /// Distance tests the contact check has made, for showing that they grow linearly.
+    pair_checks: u64,
 }
 
 impl World {
@@ -153,6 +157,8 @@ impl World {
             physics_steps: 0,
             free_steps: 0,
             scratch: Vec::new(),
+            cells: Vec::new(),
+            pair_checks: 0,
         };
         // A kicked ball: the start velocities the file declares (never for robots).
         for place in &settings.places {
@@ -264,12 +270,18 @@ impl World {
 
     /// True when some body could touch another or a wall within `h` seconds: the gap between
     /// them is less than what their speeds cover plus a margin above rapier's contact
-    /// prediction distance. O(n²), which for a team's few bodies is cheaper than one rapier step.
+    /// prediction distance.
+    ///
+    /// Pairs are found on a uniform grid whose cells are as wide as the largest possible
+    /// contact distance, so only bodies in the same or adjacent cells are compared: the work
+    /// grows with the number of bodies, not of pairs ([`World::pair_checks`] counts it). The
+    /// cells are sorted rather than hashed, which needs no table sized by the field.
     fn contact_possible(&mut self, h: f64) -> bool {
         let bodies = &self.physics.bodies;
         let (hl, hw) = (self.field.0 / 2.0, self.field.1 / 2.0);
         let reach = &mut self.scratch;
         reach.clear();
+        let mut widest = 0.0f64;
         for b in &self.bodies {
             let rb = &bodies[b.handle];
             let (p, v) = (rb.translation(), rb.linvel());
@@ -279,17 +291,55 @@ impl World {
             if x.abs() + wall_reach >= hl || y.abs() + wall_reach >= hw {
                 return true;
             }
+            widest = widest.max(extent);
             reach.push((x, y, extent));
         }
-        for (i, a) in reach.iter().enumerate() {
-            for b in &reach[i + 1..] {
-                let (dx, dy, e) = (a.0 - b.0, a.1 - b.1, a.2 + b.2 + FREE_FLIGHT_MARGIN_M);
-                if dx * dx + dy * dy < e * e {
-                    return true;
+        let cell = 2.0 * widest + FREE_FLIGHT_MARGIN_M;
+        // Every body is inside the walls (checked above), so the cell indices are small.
+        let key = |v: f64| ((v + hl.max(hw)) / cell).floor() as i64;
+        let cells = &mut self.cells;
+        cells.clear();
+        cells.extend(
+            reach
+                .iter()
+                .enumerate()
+                .map(|(i, r)| ((key(r.1), key(r.0)), i as u32)),
+        );
+        cells.sort_unstable();
+        let close = |a: &(f64, f64, f64), b: &(f64, f64, f64)| {
+            let (dx, dy, e) = (a.0 - b.0, a.1 - b.1, a.2 + b.2 + FREE_FLIGHT_MARGIN_M);
+            dx * dx + dy * dy < e * e
+        };
+        let mut checks = 0u64;
+        let mut found = false;
+        'bodies: for (i, &((row, col), a)) in cells.iter().enumerate() {
+            let a = &reach[a as usize];
+            // The rest of this cell and the next one along the row follow in sorted order.
+            for &((r, c), b) in &cells[i + 1..] {
+                if r != row || c > col + 1 {
+                    break;
+                }
+                checks += 1;
+                if close(a, &reach[b as usize]) {
+                    found = true;
+                    break 'bodies;
+                }
+            }
+            // The three cells of the next row.
+            let start = cells.partition_point(|&(k, _)| k < (row + 1, col - 1));
+            for &((r, c), b) in &cells[start..] {
+                if r != row + 1 || c > col + 1 {
+                    break;
+                }
+                checks += 1;
+                if close(a, &reach[b as usize]) {
+                    found = true;
+                    break 'bodies;
                 }
             }
         }
-        false
+        self.pair_checks += checks;
+        found
     }
 
     /// Moves every body by its velocity for `h` seconds without rapier, integrating as rapier
@@ -325,6 +375,12 @@ impl World {
     /// How many (sub-)steps ran rapier, and how many moved bodies in free flight.
     pub fn step_counts(&self) -> (u64, u64) {
         (self.physics_steps, self.free_steps)
+    }
+
+    /// How many body-to-body distance tests the free-flight check has made so far: on a
+    /// spread swarm a small multiple of the bodies per step, never their pairs.
+    pub fn pair_checks(&self) -> u64 {
+        self.pair_checks
     }
 
     /// Simulated time: the sum of every `dt` stepped.
@@ -480,11 +536,10 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
         .into_iter()
         .map(|(r, c)| Pose::new(x0 + c as f64 * pitch, y0 + r as f64 * pitch, 0.0))
         .collect();
-    let mut taken: Vec<(Pose, f64)> = given
-        .iter()
-        .zip(radii)
-        .filter_map(|(p, r)| p.map(|p| (p, *r)))
-        .collect();
+    let mut taken = Taken::new(
+        radii.iter().copied().fold(0.0, f64::max),
+        given.iter().zip(radii).filter_map(|(p, r)| p.map(|p| (p, *r))),
+    );
     let mut next = 0usize;
     let mut out = Vec::with_capacity(given.len());
     for (pose, radius) in given.iter().zip(radii) {
@@ -496,18 +551,62 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
         while next < cells.len() {
             let cand = cells[next];
             next += 1;
-            let free = taken
-                .iter()
-                .all(|(p, pr)| p.position().distance(cand.position()) >= pr + radius + SPOT_GAP_M);
-            if free {
+            if taken.free(cand, *radius) {
                 spot = cand;
                 break;
             }
         }
-        taken.push((spot, *radius));
+        taken.push(spot, *radius);
         out.push(spot);
     }
     out
+}
+
+/// The bodies already placed, on a grid of cells as wide as the largest clearance two of them
+/// need, so that testing a spot looks at its own and the eight neighbouring cells instead of
+/// every body: laying out thousands of robots stays linear.
+struct Taken {
+    cell_m: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<(Pose, f64)>>,
+}
+
+impl Taken {
+    fn new(biggest_radius: f64, placed: impl Iterator<Item = (Pose, f64)>) -> Taken {
+        let cell_m = (2.0 * biggest_radius + SPOT_GAP_M).max(1e-3);
+        let mut t = Taken {
+            cell_m,
+            cells: std::collections::HashMap::new(),
+        };
+        for (p, r) in placed {
+            t.push(p, r);
+        }
+        t
+    }
+
+    fn key(&self, p: Pose) -> (i64, i64) {
+        // Saturating casts: a pose far off the field lands in an edge cell, still compared.
+        ((p.x / self.cell_m).floor() as i64, (p.y / self.cell_m).floor() as i64)
+    }
+
+    fn push(&mut self, p: Pose, radius: f64) {
+        let k = self.key(p);
+        self.cells.entry(k).or_default().push((p, radius));
+    }
+
+    /// Whether a body of `radius` at `cand` keeps its gap from every placed one.
+    fn free(&self, cand: Pose, radius: f64) -> bool {
+        let (cx, cy) = self.key(cand);
+        (-1..=1).all(|dy| {
+            (-1..=1).all(|dx| {
+                let k = (cx.saturating_add(dx), cy.saturating_add(dy));
+                self.cells.get(&k).is_none_or(|v| {
+                    v.iter().all(|(p, pr)| {
+                        p.position().distance(cand.position()) >= pr + radius + SPOT_GAP_M
+                    })
+                })
+            })
+        })
+    }
 }
 
 #[cfg(test)]
