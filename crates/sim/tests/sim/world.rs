@@ -4,6 +4,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use std::time::Duration;
 
 use easyrobots_core::kinematics::Drive;
+use easyrobots_core::model::EntityHandle;
 use easyrobots_core::{Pose, Twist};
 
 use crate::common::{differential, run, seed_omni, Scene, DT};
@@ -413,4 +414,99 @@ fn a_body_declared_a_ball_rolls_from_its_start_velocity() {
     let x = w.pose(kicked).x;
     assert!((0.4375..=0.5).contains(&x), "x = {x}");
     assert_eq!(w.pose(crate_).x, 0.0);
+}
+
+/// A square grid of `side × side` holonomic robots `pitch` metres apart, centred on a field
+/// with 2 m to spare on every side, each commanded at 0.1 m/s along +X.
+fn moving_grid(side: usize, pitch: f64) -> (easyrobots_sim::World, Vec<EntityHandle>) {
+    let mut s = Scene::new();
+    let half = (side - 1) as f64 * pitch / 2.0;
+    let robots: Vec<_> = (0..side * side)
+        .map(|i| {
+            let (r, c) = (i / side, i % side);
+            let pose = Pose::new(c as f64 * pitch - half, r as f64 * pitch - half, 0.0);
+            s.robot(&format!("r{i}"), Drive::Holonomic, Some(pose))
+        })
+        .collect();
+    s.sim.field_length = 2.0 * half + 4.0;
+    s.sim.field_width = 2.0 * half + 4.0;
+    let mut w = s.world();
+    for &r in &robots {
+        w.command_twist(r, Twist::new(0.1, 0.0, 0.0));
+    }
+    (w, robots)
+}
+
+#[test]
+fn the_free_flight_check_grows_with_the_bodies_not_with_their_pairs() {
+    // Robots 0.3 m apart: closer than two grid cells (2 × (0.09 + 0.001) + 0.025 = 0.207 m),
+    // so neighbours are compared, yet never within reach, so every step is free flight. A
+    // check over every pair would make n(n − 1)/2 tests a step: 2.8 M at 2,401 robots.
+    let per_body_step = |side: usize| {
+        let (mut w, robots) = moving_grid(side, 0.3);
+        run(&mut w, DT, 20);
+        assert_eq!(w.step_counts(), (0, 20), "{side}²: all free flight");
+        w.pair_checks() as f64 / (20.0 * robots.len() as f64)
+    };
+    let sizes = [10, 20, 49];
+    let costs: Vec<f64> = sizes.iter().map(|&s| per_body_step(s)).collect();
+    // Each body meets at most its four forward neighbours (right, and three above, of which
+    // the diagonal ones are 0.42 m away and fall in the grid's reach only sometimes).
+    for (&s, &c) in sizes.iter().zip(&costs) {
+        assert!(c > 0.5 && c <= 4.0, "{s}²: {c} tests per body-step");
+    }
+    // Linear: the per-body cost at 2,401 robots is within 25 % of that at 100 (fewer of the
+    // big grid's robots sit on an edge, with fewer neighbours); pairwise would be 24× as much.
+    assert!(costs[2] <= 1.25 * costs[0], "{costs:?}");
+}
+
+#[test]
+fn the_grid_check_finds_every_contact_the_pairwise_one_would() {
+    // Two robots of a spread grid, moved to touch anywhere on the field: the step that
+    // follows must run rapier, wherever the pair lies relative to the grid's cells.
+    for k in 0..40 {
+        let (mut w, robots) = moving_grid(12, 0.5);
+        let a = robots[(k * 37) % robots.len()];
+        let b = robots[(k * 53 + 11) % robots.len()];
+        if a == b {
+            continue;
+        }
+        let p = w.pose(a);
+        let angle = k as f64 * 0.7;
+        // 0.2 m apart: the discs' gap is 0.02 m, inside the 0.025 m margin.
+        w.set_pose(
+            b,
+            Pose::new(p.x + 0.2 * angle.cos(), p.y + 0.2 * angle.sin(), 0.0),
+        );
+        w.step(DT);
+        assert_eq!(w.step_counts(), (1, 0), "pair {k}: {a:?} near {b:?}");
+    }
+}
+
+#[test]
+fn thousands_of_unplaced_robots_start_apart() {
+    let mut s = Scene::new();
+    let robots: Vec<_> = (0..2500)
+        .map(|i| s.robot(&format!("r{i}"), Drive::Holonomic, None))
+        .collect();
+    s.sim.field_length = 32.0;
+    s.sim.field_width = 32.0;
+    let w = s.world();
+    // Pitch 0.6 m: a 53 × 53 grid has room for all, so centres are 0.6 m apart or more
+    // (less rapier's f32 rounding).
+    let mut xy: Vec<(f64, f64)> = robots
+        .iter()
+        .map(|&r| (w.pose(r).x, w.pose(r).y))
+        .collect();
+    xy.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    xy.dedup();
+    assert_eq!(xy.len(), 2500, "two robots share a spot");
+    for (i, a) in xy.iter().enumerate() {
+        for b in &xy[i + 1..] {
+            if b.0 - a.0 > 0.6 {
+                break;
+            }
+            assert!((a.0 - b.0).hypot(a.1 - b.1) >= 0.6 - 1e-5, "{a:?} {b:?}");
+        }
+    }
 }
