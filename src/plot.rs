@@ -142,6 +142,11 @@ const TITLE_EM: f32 = 16.0;
 const AXIS_EM: f32 = 13.0;
 const TICK_EM: f32 = 12.0;
 const LABEL_EM: f32 = 12.0;
+/// Above this many robots the plot draws their trails as a density map and their ends as dots:
+/// hundreds of coloured lines and labels would be a tangle, and their colours would repeat.
+pub const DENSE_ABOVE: usize = 300;
+/// Side of a density cell, pixels.
+const DENSITY_BIN_PX: f64 = 3.0;
 /// Labels are tried for this many entities at most; with more, the legend names them.
 const MAX_LABELS: usize = 40;
 const LABEL_MAX_W: u32 = 160;
@@ -676,8 +681,16 @@ fn paint<DB: DrawingBackend>(
             4
         }
     };
+    let dense = dense(scene.tracks);
+    if dense {
+        draw_density(root, scene.tracks, bounds, &to_px)?;
+    }
     let mut ends: Vec<Option<(i32, i32, i32)>> = Vec::with_capacity(scene.tracks.len());
     for (t, &colour) in scene.tracks.iter().zip(&colours) {
+        if dense && t.kind == Kind::Robot {
+            ends.push(None);
+            continue;
+        }
         let points = thin(&t.points, layout.m_per_px);
         let (Some(&first), Some(&last)) = (points.first(), points.last()) else {
             ends.push(None);
@@ -730,6 +743,19 @@ fn paint<DB: DrawingBackend>(
         .flatten()
         .map(|&(x, y, r)| Rect::around((x, y), r))
         .collect();
+    if dense {
+        // Every robot's end as a dot, over the density and under the labels of the others.
+        for t in scene.tracks.iter().filter(|t| t.kind == Kind::Robot) {
+            if let Some(&end) = t
+                .points
+                .iter()
+                .rev()
+                .find(|p| p.0.is_finite() && p.1.is_finite())
+            {
+                plot.draw(&Circle::new(end, 1, INK.filled()))?;
+            }
+        }
+    }
     let placed = place_labels(&items, &markers, bounds);
     for ((item, name), place) in items.iter().zip(&names).zip(&placed) {
         let Some(b) = place else { continue };
@@ -774,8 +800,18 @@ fn legend<DB: DrawingBackend>(
     let rows = ((layout.canvas.1 as i32 - y) / row - key_rows - 1).max(1) as usize;
     // Every ball and object (their colour is their kind's), and the robots that have a colour
     // of their own: a robot past the palette shares its colour, so naming it would mislead.
-    let listed = listed(scene.tracks);
-    let n = scene.tracks.len();
+    let dense = dense(scene.tracks);
+    let robots = scene
+        .tracks
+        .iter()
+        .filter(|t| t.kind == Kind::Robot)
+        .count();
+    let mut listed = listed(scene.tracks);
+    if dense {
+        listed.retain(|&i| scene.tracks[i].kind != Kind::Robot);
+    }
+    // In a density plot the robots have rows of their own below, not one each.
+    let n = scene.tracks.len() - if dense { robots } else { 0 };
     // One row is kept for "… and K more" when anything is left out.
     let shown = if listed.len() < n || listed.len() > rows {
         listed.len().min(rows - 1)
@@ -809,6 +845,22 @@ fn legend<DB: DrawingBackend>(
     }
     y += row / 2;
     let key = |y: i32, what: &str| root.draw(&words(what.to_owned(), (text_x, y), left, LABEL_EM));
+    if dense {
+        for k in 0..5 {
+            let c = density_colour(k as f64 / 4.0);
+            root.draw(&Rectangle::new(
+                [(x + 5 * k, y - 6), (x + 5 * k + 5, y + 6)],
+                c.filled(),
+            ))?;
+        }
+        key(y, &format!("trails of {}", text::plural(robots, "robot")))?;
+        y += row;
+        key(y, "darker: more robots passed")?;
+        y += row;
+        root.draw(&Circle::new((x + 12, y), 2, INK.filled()))?;
+        key(y, "a robot's end")?;
+        y += row;
+    }
     root.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
     key(y, "start")?;
     y += row;
@@ -854,6 +906,112 @@ fn fit(text: &str, max_px: i32, em: f32) -> String {
         }
     }
     report::shorten(text, lo).into_owned()
+}
+
+/// Whether the plot shows its robots as a density map.
+fn dense(tracks: &[Track]) -> bool {
+    tracks.iter().filter(|t| t.kind == Kind::Robot).count() > DENSE_ABOVE
+}
+
+/// From the palest (`f` = 0) to the darkest (`f` = 1) blue of the density map.
+fn density_colour(f: f64) -> RGBColor {
+    let f = f.clamp(0.0, 1.0);
+    let mix = |lo: f64, hi: f64| (lo + (hi - lo) * f).round() as u8;
+    RGBColor(mix(190.0, 8.0), mix(215.0, 48.0), mix(240.0, 107.0))
+}
+
+/// For every cell of [`DENSITY_BIN_PX`] pixels, how many robots' trails pass through it (each
+/// robot counts once per cell), drawn on a log scale: a crowd's common paths stand out, and
+/// one robot's detour still shows.
+fn draw_density<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    tracks: &[Track],
+    bounds: Rect,
+    to_px: &dyn Fn((f64, f64)) -> (f64, f64),
+) -> DrawResult<DB::ErrorType> {
+    let cols = ((bounds.x1 - bounds.x0) as f64 / DENSITY_BIN_PX)
+        .ceil()
+        .max(1.0) as usize;
+    let rows = ((bounds.y1 - bounds.y0) as f64 / DENSITY_BIN_PX)
+        .ceil()
+        .max(1.0) as usize;
+    let mut count = vec![0u32; cols * rows];
+    // The robot that last marked a cell, so that a robot passing twice counts once.
+    let mut marked = vec![usize::MAX; cols * rows];
+    let cell = |(x, y): (f64, f64)| -> Option<usize> {
+        let c = (x - bounds.x0 as f64) / DENSITY_BIN_PX;
+        let r = (y - bounds.y0 as f64) / DENSITY_BIN_PX;
+        (c >= 0.0 && r >= 0.0 && (c as usize) < cols && (r as usize) < rows)
+            .then(|| r as usize * cols + c as usize)
+    };
+    for (k, t) in tracks
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t.kind == Kind::Robot)
+    {
+        let pts: Vec<(f64, f64)> = t
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(|&p| to_px(p))
+            .collect();
+        let mut mark = |p: (f64, f64)| {
+            if let Some(i) = cell(p) {
+                if marked[i] != k {
+                    marked[i] = k;
+                    count[i] += 1;
+                }
+            }
+        };
+        if let Some(&p) = pts.first() {
+            mark(p);
+        }
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            // Half a cell per sample: no cell along the segment is skipped. A segment off the
+            // canvas (a body flung far away) is capped so the loop stays bounded.
+            let n = ((len / (DENSITY_BIN_PX / 2.0)).ceil() as usize).clamp(1, 4 * (cols + rows));
+            for j in 1..=n {
+                let f = j as f64 / n as f64;
+                mark((a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f));
+            }
+        }
+    }
+    let top = count.iter().copied().max().unwrap_or(0);
+    if top == 0 {
+        return Ok(());
+    }
+    let scale = (top as f64).ln_1p();
+    // Sixteen shades, and a run of equal shades along a row is one rectangle: an SVG of a
+    // crowd stays a few hundred kilobytes.
+    let shade = |c: u32| (c > 0).then(|| ((c as f64).ln_1p() / scale * 15.0).round() as u8);
+    let edge = |i: usize, lo: i32, hi: i32| (lo + (i as f64 * DENSITY_BIN_PX) as i32).min(hi);
+    for r in 0..rows {
+        let row = &count[r * cols..(r + 1) * cols];
+        let mut col = 0;
+        while col < cols {
+            let Some(level) = shade(row[col]) else {
+                col += 1;
+                continue;
+            };
+            let start = col;
+            while col < cols && shade(row[col]) == Some(level) {
+                col += 1;
+            }
+            let (x0, x1) = (
+                edge(start, bounds.x0, bounds.x1),
+                edge(col, bounds.x0, bounds.x1),
+            );
+            let (y0, y1) = (
+                edge(r, bounds.y0, bounds.y1),
+                edge(r + 1, bounds.y0, bounds.y1),
+            );
+            let colour = density_colour(level as f64 / 15.0);
+            root.draw(&Rectangle::new([(x0, y0), (x1, y1)], colour.filled()))?;
+        }
+    }
+    Ok(())
 }
 
 /// Points closer than a pixel to the last kept one are dropped; non-finite ones always.

@@ -626,43 +626,87 @@ pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> S
 }
 
 /// Trajectories recorded during a run, for the plot and the distances in the summary.
+///
+/// Memory is bounded whatever the swarm and the run's length: all tracks together keep at
+/// most [`TRACK_POINTS`] points; a track that reaches its share drops every other point and
+/// from then on keeps points twice as far apart. The distance travelled does not depend on
+/// what the plot keeps: it sums every move of 5 mm or more.
 pub struct Tracks {
     points: Vec<Vec<(f64, f64)>>,
+    /// Per track: the spacing of its kept points, metres (doubles at each thinning).
+    spacing: Vec<f64>,
+    /// Per track: the position the distance was last measured from.
+    last: Vec<(f64, f64)>,
     distance: Vec<f64>,
     ids: Vec<String>,
+    /// Points one track may keep before it is thinned.
+    cap: usize,
 }
+
+/// The most points all tracks keep together: 64 MB of positions, or 6,400 points for each of
+/// 10,000 robots; a team's few tracks are never thinned in practice.
+pub const TRACK_POINTS: usize = 4_000_000;
+/// The finest spacing of a track's points, metres: closer moves are not worth a point.
+const TRACK_STEP_M: f64 = 0.005;
 
 impl Tracks {
     /// Starts recording from the world's current poses.
     pub fn new(app: &Application, world: &World) -> Tracks {
         let ids: Vec<String> = app.entities.iter().map(|(_, e)| e.id.clone()).collect();
-        let points = app
+        let last: Vec<(f64, f64)> = app
             .entities
             .handles()
             .map(|h| {
                 let p = world.pose(h);
-                vec![(p.x, p.y)]
+                (p.x, p.y)
             })
             .collect();
         Tracks {
-            points,
+            points: last.iter().map(|&p| vec![p]).collect(),
+            spacing: vec![TRACK_STEP_M; ids.len()],
             distance: vec![0.0; ids.len()],
+            cap: (TRACK_POINTS / ids.len().max(1)).max(64),
+            last,
             ids,
         }
     }
 
-    /// Records the world's poses; points closer than 5 mm to the last one are skipped for the
-    /// plot, but every step counts towards the distance.
+    /// Records the world's poses; points closer than 5 mm to the last one are skipped, but
+    /// every step counts towards the distance.
     pub fn record(&mut self, world: &World) {
         for (i, pts) in self.points.iter_mut().enumerate() {
             let p = world.pose(EntityHandle::from_index(i));
-            let last = *pts.last().expect("started with one point");
+            let last = self.last[i];
             let d = (p.x - last.0).hypot(p.y - last.1);
-            if d >= 0.005 {
-                self.distance[i] += d;
-                pts.push((p.x, p.y));
+            if d < TRACK_STEP_M {
+                continue;
+            }
+            self.distance[i] += d;
+            self.last[i] = (p.x, p.y);
+            let kept = *pts.last().expect("started with one point");
+            if (p.x - kept.0).hypot(p.y - kept.1) < self.spacing[i] {
+                continue;
+            }
+            pts.push((p.x, p.y));
+            if pts.len() >= self.cap {
+                // Every other point, the first and the latest kept.
+                let latest = *pts.last().expect("full");
+                let mut k = 0;
+                pts.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                if pts.last() != Some(&latest) {
+                    pts.push(latest);
+                }
+                self.spacing[i] *= 2.0;
             }
         }
+    }
+
+    /// How many points the tracks hold now (for tests of the memory bound).
+    pub fn points_kept(&self) -> usize {
+        self.points.iter().map(Vec::len).sum()
     }
 
     /// Distance travelled by an entity so far, metres.
@@ -679,6 +723,9 @@ impl Tracks {
                 let h = EntityHandle::from_index(i);
                 let end = world.pose(h);
                 let mut points = pts.clone();
+                if self.last[i] != *points.last().expect("one point at least") {
+                    points.push(self.last[i]);
+                }
                 if points.last() != Some(&(end.x, end.y)) {
                     points.push((end.x, end.y));
                 }
@@ -734,22 +781,26 @@ pub fn sim_summary(
             .chain(others.iter().take(SECTION_MAX).map(|(_, e)| e.id.as_str()))
             .chain(behaviours.iter().take(SECTION_MAX).map(|b| b.id.as_str())),
     );
-    section(
-        &mut s,
-        "robots",
-        "robot",
-        robots.iter().map(|&(h, e)| {
-            let p = session.world().pose(h);
-            format!(
-                "  {:width$}  travelled {} m, final pose ({}, {}, {})",
-                short(&e.id),
-                m(tracks.distance(h)),
-                m(p.x),
-                m(p.y),
-                m(p.theta)
-            )
-        }),
-    );
+    if robots.len() > SECTION_MAX {
+        swarm_section(&mut s, session.world(), tracks, &robots);
+    } else {
+        section(
+            &mut s,
+            "robots",
+            "robot",
+            robots.iter().map(|&(h, e)| {
+                let p = session.world().pose(h);
+                format!(
+                    "  {:width$}  travelled {} m, final pose ({}, {}, {})",
+                    short(&e.id),
+                    m(tracks.distance(h)),
+                    m(p.x),
+                    m(p.y),
+                    m(p.theta)
+                )
+            }),
+        );
+    }
     section(
         &mut s,
         "objects",
@@ -778,6 +829,70 @@ pub fn sim_summary(
         }),
     );
     s
+}
+
+/// A swarm's robots as aggregates instead of one line each: how far they went (the spread of
+/// distances, their sum), where they ended (the box and centroid of their final positions,
+/// their mean distance from it), and how many did not move at all.
+fn swarm_section(
+    s: &mut String,
+    world: &World,
+    tracks: &Tracks,
+    robots: &[(EntityHandle, &Entity)],
+) {
+    let n = robots.len();
+    let mut d: Vec<f64> = robots.iter().map(|&(h, _)| tracks.distance(h)).collect();
+    d.sort_by(f64::total_cmp);
+    let total: f64 = d.iter().sum();
+    let median = if n % 2 == 1 {
+        d[n / 2]
+    } else {
+        (d[n / 2 - 1] + d[n / 2]) / 2.0
+    };
+    let ends: Vec<(f64, f64)> = robots
+        .iter()
+        .map(|&(h, _)| {
+            let p = world.pose(h);
+            (p.x, p.y)
+        })
+        .collect();
+    let (cx, cy) = (
+        ends.iter().map(|p| p.0).sum::<f64>() / n as f64,
+        ends.iter().map(|p| p.1).sum::<f64>() / n as f64,
+    );
+    let spread = ends.iter().map(|p| (p.0 - cx).hypot(p.1 - cy)).sum::<f64>() / n as f64;
+    let lo_hi = |f: fn(&(f64, f64)) -> f64| {
+        ends.iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let ((x0, x1), (y0, y1)) = (lo_hi(|p| p.0), lo_hi(|p| p.1));
+    let still = d.iter().filter(|&&v| v == 0.0).count();
+    let m = |v: f64| dec(v, 3);
+    let _ = writeln!(s, "\nrobots ({}, aggregated):", count(n, "robot"));
+    let _ = writeln!(
+        s,
+        "  travelled      min {} m, median {} m, mean {} m, max {} m; {} m in all",
+        m(d[0]),
+        m(median),
+        m(total / n as f64),
+        m(d[n - 1]),
+        m(total)
+    );
+    let _ = writeln!(
+        s,
+        "  final places   x {} … {} m, y {} … {} m; centroid ({}, {}), mean distance from it {} m",
+        m(x0),
+        m(x1),
+        m(y0),
+        m(y1),
+        m(cx),
+        m(cy),
+        m(spread)
+    );
+    let _ = writeln!(s, "  never moved    {}", count(still, "robot"));
 }
 
 /// One behaviour of a summary. A failure's message goes last, after the counts: it can end in

@@ -33,6 +33,13 @@ pub const MIN_PERIOD: Duration = Duration::from_millis(1);
 /// How many captures [`Vision::captures_since`] keeps: the latest ones. An observer that reads
 /// after every step needs only the few of one instant.
 pub const CAPTURE_LOG: usize = 256;
+/// The most measurements the kept captures hold together, beyond the latest
+/// [`CAPTURE_LOG_MIN`] captures: a camera over 10,000 robots keeps a few captures, not 256
+/// (which would be 120 MB).
+pub const CAPTURE_LOG_MEASUREMENTS: usize = 65_536;
+/// Captures kept whatever their size: an observer reading after every step needs the few of
+/// one instant.
+pub const CAPTURE_LOG_MIN: usize = 4;
 
 /// What one camera saw at one capture, after noise and drop-outs, in capture order: for an
 /// observer that forwards simulated vision elsewhere (`sim --vision-out`).
@@ -85,6 +92,8 @@ pub struct Vision {
     log: VecDeque<Capture>,
     /// Captures taken so far: the next one's sequence number.
     taken: u64,
+    /// Measurements in `log`.
+    logged: usize,
 }
 
 impl Vision {
@@ -127,6 +136,7 @@ impl Vision {
             pending: VecDeque::new(),
             log: VecDeque::new(),
             taken: 0,
+            logged: 0,
         }
     }
 
@@ -198,8 +208,13 @@ impl Vision {
         // everything that is delivered no later.
         let slot = self.pending.partition_point(|p| p.deliver_at <= deliver_at);
         // The oldest entry's vector is reused once the log is full: no allocation per capture.
-        let mut logged = if self.log.len() >= CAPTURE_LOG {
-            self.log.pop_front().expect("full")
+        let full = self.log.len() >= CAPTURE_LOG
+            || (self.log.len() >= CAPTURE_LOG_MIN
+                && self.logged + cam.entities.len() > CAPTURE_LOG_MEASUREMENTS);
+        let mut logged = if full {
+            let oldest = self.log.pop_front().expect("full");
+            self.logged -= oldest.seen.len();
+            oldest
         } else {
             Capture {
                 seq: 0,
@@ -244,10 +259,11 @@ impl Vision {
             logged.seen.push(measurement);
             inserted += 1;
         }
+        self.logged += logged.seen.len();
         self.log.push_back(logged);
     }
 
-    /// The captures kept (the latest [`CAPTURE_LOG`]) whose sequence number is at least `seq`,
+    /// The captures kept (the latest [`CAPTURE_LOG`], fewer when they are large) whose sequence number is at least `seq`,
     /// oldest first. An observer keeps the next number it wants; a gap between it and the
     /// first capture returned is what it missed by reading too rarely.
     pub fn captures_since(&self, seq: u64) -> impl Iterator<Item = &Capture> {

@@ -538,7 +538,10 @@ pub fn default_spots(given: &[Option<Pose>], radii: &[f64], length: f64, width: 
         .collect();
     let mut taken = Taken::new(
         radii.iter().copied().fold(0.0, f64::max),
-        given.iter().zip(radii).filter_map(|(p, r)| p.map(|p| (p, *r))),
+        given
+            .iter()
+            .zip(radii)
+            .filter_map(|(p, r)| p.map(|p| (p, *r))),
     );
     let mut next = 0usize;
     let mut out = Vec::with_capacity(given.len());
@@ -585,7 +588,10 @@ impl Taken {
 
     fn key(&self, p: Pose) -> (i64, i64) {
         // Saturating casts: a pose far off the field lands in an edge cell, still compared.
-        ((p.x / self.cell_m).floor() as i64, (p.y / self.cell_m).floor() as i64)
+        (
+            (p.x / self.cell_m).floor() as i64,
+            (p.y / self.cell_m).floor() as i64,
+        )
     }
 
     fn push(&mut self, p: Pose, radius: f64) {

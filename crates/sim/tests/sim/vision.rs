@@ -238,3 +238,29 @@ fn a_fused_sensor_measures_the_fusions_entity() {
     let sensors: Vec<_> = out.iter().map(|m| m.sensor).collect();
     assert_eq!(sensors, [left, right]);
 }
+
+#[test]
+fn a_camera_over_a_swarm_keeps_few_captures_and_the_latest_whole() {
+    let mut s = Scene::new();
+    for i in 0..10_000 {
+        // Apart, so that the world moves them in free flight, not through rapier.
+        let (x, y) = ((i % 200) as f64 * 0.5 - 50.0, (i / 200) as f64 * 0.5 - 25.0);
+        s.robot(
+            &format!("r{i}"),
+            Drive::Holonomic,
+            Some(Pose::new(x, y, 0.0)),
+        );
+    }
+    s.sim.field_length = 110.0;
+    s.sim.field_width = 60.0;
+    let mut world = s.world();
+    let mut v = s.seeded_vision(1);
+    // The scene's camera captures every 10 ms: 20 captures of 10,000 robots in 0.2 s.
+    drive(&mut world, &mut v, Duration::from_millis(190));
+    assert_eq!(v.captures_taken(), 20);
+    let kept: Vec<_> = v.captures_since(0).collect();
+    // 65,536 measurements hold six captures of 10,000 (not 256: 2.5 M measurements).
+    assert_eq!(kept.len(), 6);
+    assert_eq!(kept.last().unwrap().seq, 19);
+    assert!(kept.iter().all(|c| c.seen.len() == 10_000));
+}

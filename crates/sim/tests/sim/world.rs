@@ -494,10 +494,7 @@ fn thousands_of_unplaced_robots_start_apart() {
     let w = s.world();
     // Pitch 0.6 m: a 53 × 53 grid has room for all, so centres are 0.6 m apart or more
     // (less rapier's f32 rounding).
-    let mut xy: Vec<(f64, f64)> = robots
-        .iter()
-        .map(|&r| (w.pose(r).x, w.pose(r).y))
-        .collect();
+    let mut xy: Vec<(f64, f64)> = robots.iter().map(|&r| (w.pose(r).x, w.pose(r).y)).collect();
     xy.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     xy.dedup();
     assert_eq!(xy.len(), 2500, "two robots share a spot");
