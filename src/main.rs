@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+mod batch;
 mod bridge;
 mod run;
 mod ui;
@@ -97,6 +98,19 @@ enum Command {
         vision_out: vision_out::Args,
         #[command(flatten)]
         ui: ui::Args,
+        /// Ideal vision: no noise, latency or drop-outs, whatever the file's `<vision>` says.
+        #[arg(long)]
+        ideal: bool,
+        /// Run N times, with seeds SEED, SEED + 1, …, and print one CSV row of metrics per
+        /// run instead of the summary (columns in docs/cli.md).
+        #[arg(long, value_name = "N")]
+        runs: Option<usize>,
+        /// With `--runs`: how many runs at a time (default: one per core).
+        #[arg(long, value_name = "J", requires = "runs")]
+        jobs: Option<usize>,
+        /// With `--runs`: write the CSV to this file instead of standard output.
+        #[arg(long, value_name = "FILE.csv", requires = "runs")]
+        csv: Option<PathBuf>,
     },
     /// Run the application on the wall clock, fed by the network vision its file declares
     /// (SSL-Vision, Doraemon), until Ctrl-C or the end of `--for`. Every robot is sent zero
@@ -235,6 +249,38 @@ fn main() -> ExitCode {
             realtime,
             vision_out,
             ui,
+            ideal,
+            runs: Some(runs),
+            jobs,
+            csv,
+        } => (
+            false,
+            batch::refuse_with_runs(trace.is_some(), plot.is_some(), realtime, &vision_out, &ui)
+                .and_then(|()| {
+                    batch::run(&batch::Batch {
+                        file: &file,
+                        activate: &activate,
+                        duration,
+                        seed,
+                        runs,
+                        jobs,
+                        ideal,
+                        csv: csv.as_deref(),
+                    })
+                }),
+        ),
+        Command::Sim {
+            file,
+            activate,
+            duration,
+            seed,
+            trace,
+            plot,
+            realtime,
+            vision_out,
+            ui,
+            ideal,
+            ..
         } => (
             false,
             sim(
@@ -248,6 +294,7 @@ fn main() -> ExitCode {
                 vision_out::realtime(realtime, &vision_out) || (ui.ui && realtime != Some(false)),
                 &vision_out,
                 &ui,
+                ideal,
             ),
         ),
         Command::Run {
@@ -516,12 +563,16 @@ fn sim(
     realtime: bool,
     vision_args: &vision_out::Args,
     ui_args: &ui::Args,
+    ideal: bool,
 ) -> Result<(), Failure> {
     // Usage errors first: nothing should run for minutes and then refuse the plot's name.
     if let Some(p) = plot_path {
         plot::Format::of(p).map_err(|e| Failure::usage(e, None))?;
     }
-    let loaded = load(file)?;
+    let mut loaded = load(file)?;
+    if ideal {
+        easyrobots_sim::make_ideal(&mut loaded.app);
+    }
     let mut session = Session::new(loaded.app, seed);
     // User code waits for each of its results (up to 1 s of wall clock), so runs replay.
     session

@@ -144,7 +144,7 @@ const TICK_EM: f32 = 12.0;
 const LABEL_EM: f32 = 12.0;
 /// Above this many robots the plot draws their trails as a density map and their ends as dots:
 /// hundreds of coloured lines and labels would be a tangle, and their colours would repeat.
-pub const DENSE_ABOVE: usize = 300;
+pub const DENSE_ABOVE: usize = 200;
 /// Side of a density cell, pixels.
 const DENSITY_BIN_PX: f64 = 3.0;
 /// Labels are tried for this many entities at most; with more, the legend names them.
@@ -752,7 +752,10 @@ fn paint<DB: DrawingBackend>(
                 .rev()
                 .find(|p| p.0.is_finite() && p.1.is_finite())
             {
-                plot.draw(&Circle::new(end, 1, INK.filled()))?;
+                // The body's own size, so that a packed crowd looks packed.
+                let r = (t.radius / layout.m_per_px).clamp(1.0, 4.0);
+                let r = if r.is_finite() { r.round() as i32 } else { 1 };
+                plot.draw(&Circle::new(end, r, INK.filled()))?;
             }
         }
     }
@@ -861,18 +864,21 @@ fn legend<DB: DrawingBackend>(
         key(y, "a robot's end")?;
         y += row;
     }
-    root.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
-    key(y, "start")?;
-    y += row;
-    root.draw(&Circle::new((x + 12, y), 6, INK.filled()))?;
-    key(y, "end")?;
-    y += row;
-    root.draw(&PathElement::new(
-        vec![(x + 4, y), (x + 22, y)],
-        INK.stroke_width(2),
-    ))?;
-    key(y, "robot heading at the end")?;
-    y += row;
+    // Start, end and heading markers belong to tracks drawn as lines.
+    if !dense || scene.tracks.iter().any(|t| t.kind != Kind::Robot) {
+        root.draw(&Circle::new((x + 12, y), 6, INK.stroke_width(2)))?;
+        key(y, "start")?;
+        y += row;
+        root.draw(&Circle::new((x + 12, y), 6, INK.filled()))?;
+        key(y, "end")?;
+        y += row;
+        root.draw(&PathElement::new(
+            vec![(x + 4, y), (x + 22, y)],
+            INK.stroke_width(2),
+        ))?;
+        key(y, "robot heading at the end")?;
+        y += row;
+    }
     root.draw(&PathElement::new(
         vec![(x + 4, y), (x + 22, y)],
         WALL.stroke_width(2),

@@ -704,6 +704,13 @@ impl Tracks {
         }
     }
 
+    /// Distances only, no points for a plot (`sim --runs`).
+    pub fn distances_only(app: &Application, world: &World) -> Tracks {
+        let mut t = Tracks::new(app, world);
+        t.spacing.fill(f64::INFINITY);
+        t
+    }
+
     /// How many points the tracks hold now (for tests of the memory bound).
     pub fn points_kept(&self) -> usize {
         self.points.iter().map(Vec::len).sum()

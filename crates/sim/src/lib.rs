@@ -47,6 +47,6 @@ pub mod vision;
 pub mod world;
 
 pub use actuators::Actuators;
-pub use session::{Session, MAX_STEP};
+pub use session::{make_ideal, Session, MAX_STEP};
 pub use vision::Vision;
 pub use world::{BodyKind, World};

@@ -126,6 +126,30 @@ impl Plant for Simulated {
     }
 }
 
+/// Ideal vision for an application (`sim --ideal`): every measuring sensor sees the truth, at
+/// once, every time — no noise, no latency, no drop-outs — whatever its `<vision>` entry said.
+/// Periods are kept: a camera still captures at its rate. Everything else of the file's
+/// `<simulation>` (field, places, seed) stays.
+pub fn make_ideal(app: &mut Application) {
+    let measuring: Vec<_> = app
+        .sensors
+        .iter()
+        .filter(|(_, s)| s.is_measuring())
+        .map(|(h, _)| h)
+        .collect();
+    let settings = app.simulation.get_or_insert_with(Simulation::default);
+    settings.vision = measuring
+        .into_iter()
+        .map(|sensor| easyrobots_core::model::VisionNoise {
+            sensor,
+            noise_m: 0.0,
+            angle_noise_rad: 0.0,
+            latency: Duration::ZERO,
+            drop_rate: 0.0,
+        })
+        .collect();
+}
+
 /// One application running in the built-in simulator.
 pub struct Session {
     driver: Driver<Simulated>,

@@ -138,3 +138,41 @@ fn measurements_of_a_replaced_application_are_refused() {
     session.run_until(Duration::from_millis(100), |_| {});
     assert!(session.runtime().observation(a).is_none());
 }
+
+#[test]
+fn in_ideal_mode_a_measurement_is_the_truth_at_its_capture() {
+    // The file asks for noise, 30 ms latency and 40 % drop-outs; ideal mode has none of them.
+    let (mut s, a, b) = scene(Duration::from_millis(30));
+    s.app.simulation.as_mut().unwrap().vision[0] = VisionNoise {
+        sensor: s.camera,
+        noise_m: 0.05,
+        angle_noise_rad: 0.1,
+        latency: Duration::from_millis(30),
+        drop_rate: 0.4,
+    };
+    easyrobots_sim::make_ideal(&mut s.app);
+    let camera = s.camera;
+    let mut session = Session::new(s.app, Some(3));
+    session.activate("left").unwrap();
+    session.activate("up").unwrap();
+    let mut checked = 0;
+    session.run_until(Duration::from_secs(1), |s| {
+        // Captures every 10 ms and no latency: after a step ending on a capture, the belief
+        // is that capture, taken now, and equals the true pose exactly (both f32 in rapier).
+        for h in [a, b] {
+            let o = s.runtime().observation(h).unwrap();
+            if o.measured_at == s.now() {
+                assert_eq!(o.pose, s.world().pose(h), "at {:?}", s.now());
+                checked += 1;
+            }
+        }
+    });
+    // Captures at 10, 20, …, 1000 ms of both robots (t = 0 is before the first step).
+    assert_eq!(checked, 2 * 100);
+    let stats = session.runtime().sensor_stats(camera).unwrap();
+    assert_eq!(
+        stats.delivered,
+        2 * 101,
+        "nothing dropped, nothing in flight"
+    );
+}
