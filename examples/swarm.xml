@@ -1,8 +1,8 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- A swarm: 300 holonomic robots scattered over a 20 × 14 m field aggregate around a beacon at
-     the centre, by two potential fields: a pull towards it from anywhere, stronger from far
-     away, and a push away from its last 0.8 m, so they gather into a packed ring instead of
-     piling onto one spot; the simulator's contacts keep them from overlapping.
+     the centre, by potential fields: a pull towards it from anywhere that eases off near it,
+     and a push away from its last 0.8 m, so they gather into a packed ring instead of piling
+     onto one spot; the simulator's contacts keep them from overlapping.
      Run it:  easyrobots sim examples/swarm.xml
      (the README runs it with a plot, and over many seeds into a CSV)
      (Generated: a jittered 20 × 15 grid of start places, 0.9 × 0.8 m apart, seed 11.) -->
@@ -612,8 +612,12 @@
     <controlledRobot>bot297</controlledRobot>
     <controlledRobot>bot298</controlledRobot>
     <controlledRobot>bot299</controlledRobot>
-    <!-- The pull: 0.3 m/s at 0.8 m from the beacon, growing to 0.6 m/s at 12 m. -->
-    <field xsi:type="FieldCircle" minWidth="0.8" maxWidth="12" powStart="-0.3" powEnd="-0.6">
+    <!-- The pull: 0.5 m/s towards the beacon from anywhere past 3 m, then easing off to
+         nothing at 0.8 m, so that the crowd packs without crushing its inner ring. -->
+    <field xsi:type="FieldCircle" minWidth="3" maxWidth="30" powStart="-0.5" powEnd="-0.5">
+      <dot><position>0</position><position>0</position></dot>
+    </field>
+    <field xsi:type="FieldCircle" minWidth="0.8" maxWidth="2.999" powStart="0" powEnd="-0.5">
       <dot><position>0</position><position>0</position></dot>
     </field>
     <!-- The push: keep the beacon's last 0.8 m clear. -->

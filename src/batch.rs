@@ -165,6 +165,16 @@ fn header(app: &Application) -> Vec<String> {
     h
 }
 
+/// A number in the shortest text that reads back as the same `f64`; very small and very large
+/// ones in exponent form (`-3.05e-15`, not sixteen zeros first), which CSV readers take too.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() < 1e-4 || v.abs() >= 1e15) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// A field quoted when it must be (RFC 4180): ids may hold commas or quotes.
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
@@ -191,13 +201,13 @@ fn one_run(app: &Application, b: &Batch, k: usize, seed: u64) -> Result<Row, Fai
     let mut cells: Vec<String> = vec![
         k.to_string(),
         seed.to_string(),
-        session.now().as_secs_f64().to_string(),
+        num(session.now().as_secs_f64()),
         session.steps().to_string(),
     ];
     for (h, _, _) in app.robots() {
         let p = session.world().pose(h);
-        cells.push(tracks.distance(h).to_string());
-        cells.extend([p.x, p.y, p.theta].map(|v| v.to_string()));
+        cells.push(num(tracks.distance(h)));
+        cells.extend([p.x, p.y, p.theta].map(num));
     }
     let mut failed = Vec::new();
     for r in session.runtime().behaviours() {
@@ -207,7 +217,7 @@ fn one_run(app: &Application, b: &Batch, k: usize, seed: u64) -> Result<Row, Fai
             failed.push(report::short(&r.id).into_owned());
         }
     }
-    cells.push(wall.as_secs_f64().to_string());
+    cells.push(num(wall.as_secs_f64()));
     Ok(Row {
         line: cells.join(","),
         failed,

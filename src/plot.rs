@@ -1444,6 +1444,86 @@ mod tests {
     }
 
     /// (x, text) of every `<text>` of an SVG.
+    /// `n` robots on horizontal tracks from x = −4 to 4 m, at y spread over ±2.5 m, and
+    /// one ball.
+    fn swarm(n: usize) -> Vec<Track> {
+        let mut t: Vec<Track> = (0..n)
+            .map(|i| Track {
+                id: format!("bot{i}"),
+                kind: Kind::Robot,
+                radius: 0.05,
+                points: vec![
+                    (-4.0, -2.5 + 5.0 * i as f64 / n as f64),
+                    (4.0, -2.5 + 5.0 * i as f64 / n as f64),
+                ],
+                heading: 0.0,
+            })
+            .collect();
+        t.push(Track {
+            id: "ball".into(),
+            kind: Kind::Ball,
+            radius: 0.0215,
+            points: vec![(0.0, 2.8)],
+            heading: 0.0,
+        });
+        t
+    }
+
+    #[test]
+    fn a_swarm_is_drawn_as_a_density_map_named_once_in_the_legend() {
+        let tracks = swarm(1000);
+        let scene = Scene {
+            title: "swarm".into(),
+            field: (9.0, 6.0),
+            tracks: &tracks,
+        };
+        let svg = render_svg(&scene).unwrap();
+        let texts: Vec<String> = svg_texts(&svg).into_iter().map(|t| t.1).collect();
+        assert!(
+            texts.contains(&"trails of 1000 robots".to_owned()),
+            "{texts:?}"
+        );
+        // No robot is named, in the legend or by a label; the ball still is.
+        assert!(!texts.iter().any(|t| t.starts_with("bot")), "{texts:?}");
+        assert!(texts.contains(&"ball".to_owned()));
+        // A thousand lines would be a thousand paths; the map is runs of cells per row.
+        assert!(
+            svg.matches("<polyline").count() < 50,
+            "{}",
+            svg.matches("<polyline").count()
+        );
+        assert!(svg.len() < 1_000_000, "{} bytes", svg.len());
+        // In the PNG, a point of the field the tracks cross (x = 2 m: past every end dot) is
+        // the density's dark blue (all shades have blue > red); one above them, field green.
+        let (w, _, rgb) = decode(render_png(&scene).unwrap());
+        let layout = Layout::of(&scene);
+        let at = |x: f64, y: f64| {
+            // The plot's pixels, as paint maps metres (its margins and label areas first).
+            let px0 = (MARGIN + Y_LABELS_W) as f64;
+            let py1 = (layout.canvas.1 - MARGIN - X_LABELS_H) as f64;
+            let col = px0 + (x - layout.x.0) / layout.m_per_px;
+            let row = py1 - (y - layout.y.0) / layout.m_per_px;
+            let i = (row as usize * w + col as usize) * 3;
+            (rgb[i], rgb[i + 1], rgb[i + 2])
+        };
+        let (r, _, b) = at(2.0, 0.0);
+        assert!(b > 100 && r < 100, "density at (2, 0): {:?}", at(2.0, 0.0));
+        assert_eq!(at(2.0, 2.75), (FIELD.0, FIELD.1, FIELD.2));
+    }
+
+    #[test]
+    fn a_team_is_still_drawn_as_lines() {
+        let tracks = swarm(DENSE_ABOVE);
+        let scene = Scene {
+            title: "team".into(),
+            field: (9.0, 6.0),
+            tracks: &tracks,
+        };
+        let svg = render_svg(&scene).unwrap();
+        assert!(svg.matches("<polyline").count() >= DENSE_ABOVE);
+        assert!(!svg.contains("trails of"));
+    }
+
     fn svg_texts(svg: &str) -> Vec<(i32, String)> {
         svg.split("<text")
             .skip(1)

@@ -652,6 +652,12 @@ const TRACK_STEP_M: f64 = 0.005;
 impl Tracks {
     /// Starts recording from the world's current poses.
     pub fn new(app: &Application, world: &World) -> Tracks {
+        Tracks::with_budget(app, world, TRACK_POINTS)
+    }
+
+    /// Starts recording, with `points` in place of [`TRACK_POINTS`] (each track keeps at
+    /// least 64).
+    pub fn with_budget(app: &Application, world: &World, points: usize) -> Tracks {
         let ids: Vec<String> = app.entities.iter().map(|(_, e)| e.id.clone()).collect();
         let last: Vec<(f64, f64)> = app
             .entities
@@ -665,7 +671,7 @@ impl Tracks {
             points: last.iter().map(|&p| vec![p]).collect(),
             spacing: vec![TRACK_STEP_M; ids.len()],
             distance: vec![0.0; ids.len()],
-            cap: (TRACK_POINTS / ids.len().max(1)).max(64),
+            cap: (points / ids.len().max(1)).max(64),
             last,
             ids,
         }
@@ -1173,6 +1179,47 @@ pub fn run_summary(
 #[cfg(test)]
 mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn tracks_keep_their_budget_and_the_whole_distance() {
+        let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+            <sensor id="cam" period="10ms"/>
+            <entity xsi:type="AbstractRobot" id="a" positionId="cam"/>
+            <entity xsi:type="AbstractRobot" id="b" positionId="cam"/>
+          </application>"#;
+        let app = easyrobots_config::parse_str(xml, &easyrobots_config::Origin::named("t.xml"))
+            .unwrap()
+            .app;
+        let mut s = easyrobots_core::model::Simulation::default();
+        s.field_length = 40.0;
+        let mut world = super::World::new(&app, &s);
+        let (a, b) = (EntityHandle::from_index(0), EntityHandle::from_index(1));
+        world.set_pose(a, easyrobots_core::Pose::new(-10.0, 1.0, 0.0));
+        world.set_pose(b, easyrobots_core::Pose::new(-10.0, -1.0, 0.0));
+        // 128 points for two tracks: 64 each. Robot a moves 2,000 × 1 cm along +X; b stays.
+        let mut tracks = super::Tracks::with_budget(&app, &world, 128);
+        for k in 1..=2000 {
+            world.set_pose(
+                a,
+                easyrobots_core::Pose::new(-10.0 + 0.01 * k as f64, 1.0, 0.0),
+            );
+            tracks.record(&world);
+        }
+        assert!(tracks.points_kept() <= 128 + 1, "{}", tracks.points_kept());
+        // The distance is every centimetre (rapier keeps f32: 1e-6 m per move at most).
+        assert!(
+            (tracks.distance(a) - 20.0).abs() < 2e-3,
+            "{}",
+            tracks.distance(a)
+        );
+        assert_eq!(tracks.distance(b), 0.0);
+        // The thinned track still runs from the start to the end, in order.
+        let done = tracks.finish(&world);
+        let pts = &done[0].points;
+        assert!((pts[0].0 + 10.0).abs() < 1e-5 && (pts.last().unwrap().0 - 10.0).abs() < 1e-5);
+        assert!(pts.windows(2).all(|w| w[1].0 > w[0].0), "{pts:?}");
+        assert!(pts.len() > 32, "{} points", pts.len());
+    }
 
     /// A failure's message, which may end in a question or span lines, comes after the counts.
     #[test]

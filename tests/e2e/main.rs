@@ -17,6 +17,7 @@ mod plots;
 mod readme;
 mod run;
 mod ssl_vision;
+mod swarm;
 mod tour;
 mod util;
 mod vision_loss;
