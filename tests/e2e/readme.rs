@@ -179,9 +179,9 @@ fn every_readme_command_works_as_written() {
     }
 }
 
-/// What `--plot` and `--trace` name exists, under `out/`.
+/// What `--plot`, `--trace` and `--csv` name exists, under `out/`.
 fn check_outputs(checkout: &Checkout, command: &str, args: &[&str]) {
-    for flag in ["--plot", "--trace"] {
+    for flag in ["--plot", "--trace", "--csv"] {
         if let Some(at) = args.iter().position(|a| *a == flag) {
             let written = checkout.path(args[at + 1]);
             assert!(written.is_file(), "{command}: no {}", written.display());
