@@ -1190,8 +1190,10 @@ mod tests {
         let app = easyrobots_config::parse_str(xml, &easyrobots_config::Origin::named("t.xml"))
             .unwrap()
             .app;
-        let mut s = easyrobots_core::model::Simulation::default();
-        s.field_length = 40.0;
+        let s = easyrobots_core::model::Simulation {
+            field_length: 40.0,
+            ..Default::default()
+        };
         let mut world = super::World::new(&app, &s);
         let (a, b) = (EntityHandle::from_index(0), EntityHandle::from_index(1));
         world.set_pose(a, easyrobots_core::Pose::new(-10.0, 1.0, 0.0));

@@ -36,7 +36,10 @@
 //! 5 cm margin) skips rapier and moves every body itself, the way rapier integrates a free body
 //! ("free flight"); only steps with possible contacts pay for rapier's pipeline. Robots cruising
 //! apart thus cost well under a microsecond per step for a team, while a crowd pushing the ball
-//! pays rapier's full price. [`World::step_counts`] tells how many steps took each path.
+//! pays rapier's full price. [`World::step_counts`] tells how many steps took each path. The
+//! test itself is linear in the bodies: they are sorted into a uniform grid as wide as the
+//! largest contact distance, and only neighbouring cells are compared ([`World::pair_checks`]
+//! counts the comparisons), so a swarm of 10,000 costs per robot what a team does.
 //!
 //! rapier2d works in `f32`; poses and twists are converted to `f64` at this crate's boundary.
 #![deny(missing_docs)]
