@@ -228,7 +228,10 @@ impl Vision {
         logged.at = at;
         logged.seen.clear();
         self.taken += 1;
-        let mut inserted = 0;
+        // What is delivered later than this capture is set aside and put back after it: one
+        // move per capture, not one per measurement (a swarm seen by cameras of different
+        // latencies would otherwise shift the queue once per robot).
+        let later = self.pending.split_off(slot);
         for &entity in &cam.entities {
             let drop: f64 = self.rng.random();
             let z: [f64; 3] = [0; 3].map(|_| self.rng.sample(StandardNormal));
@@ -248,17 +251,14 @@ impl Vision {
                 pose,
                 measured_at: at,
             };
-            self.pending.insert(
-                slot + inserted,
-                Pending {
-                    deliver_at,
-                    camera: i,
-                    measurement,
-                },
-            );
+            self.pending.push_back(Pending {
+                deliver_at,
+                camera: i,
+                measurement,
+            });
             logged.seen.push(measurement);
-            inserted += 1;
         }
+        self.pending.extend(later);
         self.logged += logged.seen.len();
         self.log.push_back(logged);
     }

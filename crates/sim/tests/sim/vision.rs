@@ -264,3 +264,41 @@ fn a_camera_over_a_swarm_keeps_few_captures_and_the_latest_whole() {
     assert_eq!(kept.last().unwrap().seq, 19);
     assert!(kept.iter().all(|c| c.seen.len() == 10_000));
 }
+
+#[test]
+fn two_cameras_of_different_latencies_over_a_swarm_deliver_in_time_order() {
+    // 1,000 robots seen by two cameras: "slow" (25 ms late, every 10 ms) and the scene's own
+    // camera (on time). Every measurement arrives at its capture time plus its latency, in
+    // delivery order.
+    let mut s = Scene::new();
+    let slow = s.sensor("slow", Duration::from_millis(10));
+    for i in 0..1000 {
+        let (x, y) = ((i % 50) as f64 * 0.4 - 10.0, (i / 50) as f64 * 0.4 - 4.0);
+        let h = s.robot(
+            &format!("r{i}"),
+            Drive::Holonomic,
+            Some(Pose::new(x, y, 0.0)),
+        );
+        s.app.entities.get_mut(h).sensor = if i % 2 == 0 { s.camera } else { slow };
+    }
+    s.sim.field_length = 22.0;
+    s.sim.field_width = 10.0;
+    s.vision(vision(slow, 0.0, 0.0, 25, 0.0));
+    let mut world = s.world();
+    let mut v = s.seeded_vision(2);
+    let got = drive(&mut world, &mut v, Duration::from_millis(100));
+    let latency = |m: &Measurement| {
+        if m.sensor == slow {
+            25 * MS
+        } else {
+            Duration::ZERO
+        }
+    };
+    for (arrived, m) in &got {
+        assert_eq!(*arrived, m.measured_at + latency(m), "{m:?}");
+    }
+    assert!(got.windows(2).all(|w| w[0].0 <= w[1].0));
+    // On time: captures at 0, 10, …, 100 ms; late: those at 0 … 70 ms have arrived.
+    let count = |sensor| got.iter().filter(|(_, m)| m.sensor == sensor).count();
+    assert_eq!((count(s.camera), count(slow)), (11 * 500, 8 * 500));
+}
