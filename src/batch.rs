@@ -42,10 +42,10 @@ pub struct Batch<'a> {
     pub csv: Option<&'a Path>,
 }
 
-/// One run's row, and the names of its failed behaviours.
+/// One run's row, and its failed behaviours with why.
 struct Row {
     line: String,
-    failed: Vec<String>,
+    failed: Vec<(String, String)>,
 }
 
 /// Runs the batch; the exit status is the worst run's: a behaviour that failed in any run
@@ -117,7 +117,7 @@ pub fn run(b: &Batch) -> Result<(), Failure> {
                         failed.extend(
                             row.failed
                                 .into_iter()
-                                .map(|id| format!("{id:?} in run {}", written - 1)),
+                                .map(|(id, why)| format!("{id:?} in run {} ({why})", written - 1)),
                         );
                     }
                     Err(f) => {
@@ -213,8 +213,8 @@ fn one_run(app: &Application, b: &Batch, k: usize, seed: u64) -> Result<Row, Fai
     for r in session.runtime().behaviours() {
         cells.push(r.ticks.to_string());
         cells.push(r.failures.to_string());
-        if matches!(r.state, BehaviourState::Failed(_)) {
-            failed.push(report::short(&r.id).into_owned());
+        if let BehaviourState::Failed(why) = &r.state {
+            failed.push((report::short(&r.id).into_owned(), why.clone()));
         }
     }
     cells.push(num(wall.as_secs_f64()));

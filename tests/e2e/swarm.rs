@@ -370,3 +370,75 @@ fn the_swarm_example_aggregates_around_its_beacon() {
     }
     assert_eq!(cell(&header, &rows[0], "aggregate.failures"), 0.0);
 }
+
+#[test]
+fn a_behaviour_failing_in_a_batch_fails_it_after_every_row() {
+    let dir = temp_path("batch-fail");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("boom.lua"),
+        "function speeds(positions, speeds)\n  error(\"boom\")\nend\n",
+    )
+    .unwrap();
+    let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" period="16ms" />
+  <entity xsi:type="AbstractRobot" id="a" positionId="vision" />
+  <entity xsi:type="AbstractRobot" id="b" positionId="vision" />
+  <strategy xsi:type="ScriptStrategy" id="boom" filePath="boom.lua">
+    <controlledRobot>a</controlledRobot>
+  </strategy>
+  <strategy xsi:type="PotentialFieldsStrategy" id="go">
+    <controlledRobot>b</controlledRobot>
+    <field xsi:type="FieldUniform" vX="0.2" vY="0" />
+  </strategy>
+</application>
+"#;
+    let file = dir.join("app.xml");
+    std::fs::write(&file, xml).unwrap();
+    let out = easyrobots(["sim", file.to_str().unwrap(), "--for", "1s", "--runs", "2"]);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let (header, rows) = csv(&text);
+    assert_eq!(rows.len(), 2, "every row is written: {text}");
+    for row in &rows {
+        assert_eq!(cell(&header, row, "boom.failures"), 1.0);
+        assert_eq!(cell(&header, row, "go.failures"), 0.0);
+        // The other behaviour ran on: 0.2 m/s for 1 s.
+        assert!(
+            (cell(&header, row, "b.distance_m") - 0.2).abs() < 0.01,
+            "{row:?}"
+        );
+    }
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with(r#"error: 2 behaviours failed: "boom" in run 0 ("#)
+            && err.contains(r#"boom.lua:2: boom), "boom" in run 1 ("#),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_csv_that_cannot_be_written_is_an_io_error() {
+    for (to, says) in [
+        ("/dev/full", "writing the CSV: No space left on device"),
+        (
+            "/proc/easyrobots/runs.csv",
+            "cannot create the directory /proc/easyrobots",
+        ),
+    ] {
+        let out = easyrobots([
+            "sim",
+            "examples/team.xml",
+            "--for",
+            "0.5s",
+            "--runs",
+            "2",
+            "--csv",
+            to,
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{to}: {}", describe(&out));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{to}: {err}");
+    }
+}
