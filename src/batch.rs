@@ -109,7 +109,8 @@ pub fn run(b: &Batch) -> Result<(), Failure> {
                 written += 1;
                 match row {
                     Ok(row) => {
-                        if let Err(e) = writeln!(out, "{}", row.line) {
+                        // Flushed row by row: a batch stopped midway keeps what it wrote.
+                        if let Err(e) = writeln!(out, "{}", row.line).and_then(|()| out.flush()) {
                             first_error.get_or_insert(write_err(e));
                             // Stop handing out runs; those running finish.
                             next.store(b.runs, Ordering::Relaxed);
