@@ -599,7 +599,11 @@ fn sim(
     // The trace's first line is t = 0 under the rule of every line: the state once the
     // instant's work (the first ticks) is done, the world not yet moved.
     session.settle();
-    let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, session.runtime_mut()));
+    // JSON on a thread of its own: at swarm scale it costs more than the simulation.
+    let mut trace_out = trace_out
+        .map(|buf| trace::Writer::in_background(buf, session.runtime_mut()))
+        .transpose()
+        .map_err(|e| Failure::io(format!("cannot start the trace writer: {e}")))?;
     if let Some(out) = trace_out.as_mut() {
         let truth = |h| session.world().pose(h).to_array();
         out.frame(session.runtime(), Some(&truth))

@@ -10,12 +10,14 @@
 //! shortest round-trip formatting, so the same run gives the same bytes.
 
 use std::io::{self, Write};
+use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::Arc;
+use std::thread::JoinHandle;
 
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
 
-use easyrobots_core::model::{Application, EntityHandle};
+use easyrobots_core::model::{Application, BehaviourHandle, EntityHandle};
 use easyrobots_runtime::{EventKind, Events, Generation, Runtime};
 
 /// A map serialised in the order given.
@@ -43,9 +45,75 @@ struct Frame<'a> {
     active: Vec<&'a str>,
 }
 
+/// One frame's contents, owned: what [`Writer::frame`] reads from the runtime, in the
+/// application's order, by index. Turning it into JSON is most of a frame's cost at swarm
+/// scale, and it needs nothing but this and the application, so it can be done elsewhere.
+struct Owned {
+    app: Arc<Application>,
+    t: f64,
+    /// Every entity's true pose, in entity order.
+    truth: Option<Vec<[f64; 3]>>,
+    /// (entity, believed pose, age in seconds) of every entity seen so far.
+    believed: Vec<(usize, [f64; 3], f64)>,
+    /// (robot, commanded twist, its wheel speeds as a range of `wheels`).
+    commanded: Vec<(usize, [f64; 3], std::ops::Range<usize>)>,
+    wheels: Vec<f64>,
+    active: Vec<usize>,
+}
+
+impl Owned {
+    fn write(&self, out: &mut dyn Write) -> io::Result<()> {
+        let app = &*self.app;
+        let id = |i: usize| app.entities[EntityHandle::from_index(i)].id.as_str();
+        let frame = Frame {
+            t: self.t,
+            truth: self.truth.as_ref().map(|poses| {
+                Ordered(
+                    app.entities
+                        .iter()
+                        .zip(poses)
+                        .map(|((_, e), p)| (e.id.as_str(), *p))
+                        .collect(),
+                )
+            }),
+            believed: Ordered(self.believed.iter().map(|b| (id(b.0), b.1)).collect()),
+            age: Ordered(self.believed.iter().map(|b| (id(b.0), b.2)).collect()),
+            commanded: Ordered(self.commanded.iter().map(|c| (id(c.0), c.1)).collect()),
+            wheels: Ordered(
+                self.commanded
+                    .iter()
+                    .map(|c| (id(c.0), self.wheels[c.2.clone()].to_vec()))
+                    .collect(),
+            ),
+            active: self
+                .active
+                .iter()
+                .map(|&b| app.behaviours[BehaviourHandle::from_index(b)].id.as_str())
+                .collect(),
+        };
+        serde_json::to_writer(&mut *out, &frame)?;
+        out.write_all(b"\n")
+    }
+}
+
+/// Where the lines go: straight to the output, or to a thread that writes them.
+enum Out<W> {
+    Here(W),
+    /// Frames queue for the writing thread, at most [`QUEUED`] of them; the thread hands the
+    /// first write error back when it ends.
+    Background {
+        frames: Option<SyncSender<Owned>>,
+        thread: Option<JoinHandle<io::Result<()>>>,
+    },
+}
+
+/// Frames a background writer may have queued: enough to smooth the steps, few enough that a
+/// 10,000-robot frame (about 1 MB owned) never piles up.
+const QUEUED: usize = 4;
+
 /// Writes trace lines for one runtime.
 pub struct Writer<W: Write> {
-    out: W,
+    out: Out<W>,
     events: Events,
     app: Arc<Application>,
     generation: Generation,
@@ -54,6 +122,10 @@ pub struct Writer<W: Write> {
 impl<W: Write> Writer<W> {
     /// A writer to `out` for `runtime`'s run, from now on.
     pub fn new(out: W, runtime: &mut Runtime) -> Writer<W> {
+        Writer::with(Out::Here(out), runtime)
+    }
+
+    fn with(out: Out<W>, runtime: &mut Runtime) -> Writer<W> {
         // Only application events: the frame reads everything else from the runtime. A queue
         // of 16 holds more replacements than can happen between two frames.
         let events = runtime.subscribe_filtered(16, |k| matches!(k, EventKind::Application(_)));
@@ -85,66 +157,106 @@ impl<W: Write> Writer<W> {
     }
 
     /// Writes one line for the runtime's state at its current time; `truth` gives the true
-    /// pose of every entity in simulation (`None` on hardware).
+    /// pose of every entity in simulation (`None` on hardware). A background writer's error
+    /// comes back from the frame after it failed, or from [`flush`](Writer::flush).
     pub fn frame(
         &mut self,
         runtime: &Runtime,
         truth: Option<&dyn Fn(EntityHandle) -> [f64; 3]>,
     ) -> io::Result<()> {
         self.follow(runtime);
-        let app = &*self.app;
-        let now = runtime.now();
-        let entities = || app.entities.iter();
-        // A robot's command keys appear from its first command on, as `believed` appears from
-        // an entity's first measurement.
-        let sent = |h| {
-            runtime
-                .robot(h)
-                .and_then(|r| r.command.as_ref().map(|c| (r, c)))
-        };
-        let frame = Frame {
-            t: now.as_secs_f64(),
-            truth: truth.map(|f| Ordered(entities().map(|(h, e)| (e.id.as_str(), f(h))).collect())),
-            believed: Ordered(
-                entities()
-                    .filter_map(|(h, e)| {
-                        Some((e.id.as_str(), runtime.observation(h)?.pose.to_array()))
-                    })
-                    .collect(),
-            ),
-            age: Ordered(
-                entities()
-                    .filter_map(|(h, e)| {
-                        let o = runtime.observation(h)?;
-                        Some((
-                            e.id.as_str(),
-                            now.saturating_sub(o.measured_at).as_secs_f64(),
-                        ))
-                    })
-                    .collect(),
-            ),
-            commanded: Ordered(
-                app.robots()
-                    .filter_map(|(h, e, _)| Some((e.id.as_str(), sent(h)?.0.twist.to_array())))
-                    .collect(),
-            ),
-            wheels: Ordered(
-                app.robots()
-                    .filter_map(|(h, e, _)| Some((e.id.as_str(), sent(h)?.1.limited.to_vec())))
-                    .collect(),
-            ),
-            active: runtime
-                .active()
-                .map(|b| app.behaviours[b].id.as_str())
-                .collect(),
-        };
-        serde_json::to_writer(&mut self.out, &frame)?;
-        self.out.write_all(b"\n")
+        let owned = self.owned(runtime, truth);
+        match &mut self.out {
+            Out::Here(w) => owned.write(w),
+            Out::Background { frames, thread } => {
+                let sent = frames.as_ref().is_some_and(|f| f.send(owned).is_ok());
+                if sent {
+                    Ok(())
+                } else {
+                    // The thread has ended: on an error, which it hands back once.
+                    frames.take();
+                    end(thread)
+                }
+            }
+        }
     }
 
-    /// Flushes the output.
+    fn owned(&self, runtime: &Runtime, truth: Option<&dyn Fn(EntityHandle) -> [f64; 3]>) -> Owned {
+        let app = &*self.app;
+        let now = runtime.now();
+        let mut wheels = Vec::new();
+        // A robot's command keys appear from its first command on, as `believed` appears from
+        // an entity's first measurement.
+        let commanded = app
+            .robots()
+            .filter_map(|(h, _, _)| {
+                let r = runtime.robot(h)?;
+                let c = r.command.as_ref()?;
+                let from = wheels.len();
+                wheels.extend_from_slice(&c.limited);
+                Some((h.index(), r.twist.to_array(), from..wheels.len()))
+            })
+            .collect();
+        Owned {
+            app: self.app.clone(),
+            t: now.as_secs_f64(),
+            truth: truth.map(|f| app.entities.handles().map(f).collect()),
+            believed: app
+                .entities
+                .handles()
+                .filter_map(|h| {
+                    let o = runtime.observation(h)?;
+                    let age = now.saturating_sub(o.measured_at).as_secs_f64();
+                    Some((h.index(), o.pose.to_array(), age))
+                })
+                .collect(),
+            commanded,
+            wheels,
+            active: runtime.active().map(|b| b.index()).collect(),
+        }
+    }
+
+    /// Flushes the output. A background writer writes what is queued, flushes and ends: it
+    /// takes no frames after this.
     pub fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        match &mut self.out {
+            Out::Here(w) => w.flush(),
+            Out::Background { frames, thread } => {
+                frames.take();
+                end(thread)
+            }
+        }
+    }
+}
+
+impl<W: Write + Send + 'static> Writer<W> {
+    /// A writer whose lines are turned into JSON and written by a thread of its own, so that
+    /// a swarm's trace costs the run only the copy of each frame (`sim --trace`). The bytes
+    /// are the same as [`Writer::new`]'s: one thread writes the frames in the order given.
+    pub fn in_background(mut out: W, runtime: &mut Runtime) -> io::Result<Writer<W>> {
+        let (frames, queue) = sync_channel::<Owned>(QUEUED);
+        let thread = std::thread::Builder::new()
+            .name("trace".into())
+            .spawn(move || {
+                for f in queue {
+                    f.write(&mut out)?;
+                }
+                out.flush()
+            })?;
+        let out = Out::Background {
+            frames: Some(frames),
+            thread: Some(thread),
+        };
+        Ok(Writer::with(out, runtime))
+    }
+}
+
+/// Joins a background writer's thread once: its error, or `Ok` (also when already joined).
+fn end(thread: &mut Option<JoinHandle<io::Result<()>>>) -> io::Result<()> {
+    match thread.take().map(JoinHandle::join) {
+        None => Ok(()),
+        Some(Ok(result)) => result,
+        Some(Err(_)) => Err(io::Error::other("the trace writer panicked")),
     }
 }
 
@@ -179,9 +291,95 @@ mod tests {
     }
 
     fn line(w: &mut Writer<Vec<u8>>, rt: &Runtime) -> Value {
-        w.out.clear();
+        let Out::Here(out) = &mut w.out else {
+            unreachable!("a direct writer")
+        };
+        out.clear();
         w.frame(rt, None).unwrap();
-        serde_json::from_slice(&w.out).unwrap()
+        let Out::Here(out) = &w.out else {
+            unreachable!("a direct writer")
+        };
+        serde_json::from_slice(out).unwrap()
+    }
+
+    /// A buffer that the test keeps a handle to while a thread writes into it.
+    #[derive(Clone, Default)]
+    struct Shared(Arc<std::sync::Mutex<Vec<u8>>>);
+
+    impl Write for Shared {
+        fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// Accepts `room` bytes, then fails every write, as a full disk does.
+    struct Full {
+        room: usize,
+    }
+
+    impl Write for Full {
+        fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+            if self.room < b.len() {
+                return Err(io::Error::from(io::ErrorKind::StorageFull));
+            }
+            self.room -= b.len();
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// A run of 50 frames: robot "a" driven, "b" seen from frame 10 on, truth made up.
+    fn frames<W: Write>(w: &mut Writer<W>, rt: &mut Runtime) -> io::Result<()> {
+        rt.push_pose("cam", "a", Pose::new(0.0, 0.0, 0.0), Duration::ZERO)
+            .unwrap();
+        rt.activate("go").unwrap();
+        for k in 0..50u32 {
+            let t = Duration::from_millis(10 * k as u64);
+            if k >= 10 {
+                rt.push_pose("cam", "b", Pose::new(0.1 * k as f64, 1.0, 0.3), t)
+                    .unwrap();
+            }
+            rt.advance(t, &mut NoSink);
+            let truth = move |h: EntityHandle| [h.index() as f64, k as f64 / 3.0, -0.5];
+            w.frame(rt, Some(&truth))?;
+        }
+        w.flush()
+    }
+
+    #[test]
+    fn a_background_writer_writes_the_same_bytes() {
+        let mut rt = Runtime::new(app(&["a", "b"]));
+        let mut here = Writer::new(Vec::new(), &mut rt);
+        frames(&mut here, &mut rt).unwrap();
+        let Out::Here(direct) = here.out else {
+            unreachable!()
+        };
+        let mut rt = Runtime::new(app(&["a", "b"]));
+        let shared = Shared::default();
+        let mut there = Writer::in_background(shared.clone(), &mut rt).unwrap();
+        frames(&mut there, &mut rt).unwrap();
+        let written = shared.0.lock().unwrap().clone();
+        assert_eq!(
+            String::from_utf8(written).unwrap(),
+            String::from_utf8(direct.clone()).unwrap()
+        );
+        assert_eq!(direct.iter().filter(|&&c| c == b'\n').count(), 50);
+    }
+
+    #[test]
+    fn a_background_writer_reports_its_write_error() {
+        let mut rt = Runtime::new(app(&["a", "b"]));
+        let mut w = Writer::in_background(Full { room: 1000 }, &mut rt).unwrap();
+        let e = frames(&mut w, &mut rt).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::StorageFull);
+        // Handed back once; the writer takes nothing more and says nothing more.
+        assert!(w.flush().is_ok());
     }
 
     fn keys(v: &Value) -> Vec<&str> {

@@ -442,3 +442,22 @@ fn a_csv_that_cannot_be_written_is_an_io_error() {
         assert!(err.contains(says), "{to}: {err}");
     }
 }
+
+#[test]
+fn a_trace_that_cannot_be_written_is_an_io_error() {
+    // The trace is written by a thread of its own; its error still ends the command.
+    let out = easyrobots([
+        "sim",
+        "examples/swarm.xml",
+        "--for",
+        "1s",
+        "--trace",
+        "/dev/full",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("writing the trace: No space left on device"),
+        "{err}"
+    );
+}
