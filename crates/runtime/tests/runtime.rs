@@ -1122,3 +1122,50 @@ fn sensor_health_is_stamped_at_the_instant_it_changed_not_at_the_next_step() {
         vec![(true, ms(37)), (false, just_after(137)), (true, ms(250))]
     );
 }
+
+#[test]
+fn a_tick_s_commands_reach_their_robots_in_any_order_the_first_of_two_counting() {
+    // "hold" controls r1 and r2; this logic answers r2 first, then r1 twice, then a robot it
+    // does not control, then nothing more: each robot gets its first twist, in the robots'
+    // order, and the uncontrolled one is ignored.
+    struct Shuffled;
+    impl BehaviourLogic for Shuffled {
+        fn tick(&mut self, tick: &Tick<'_>, out: &mut Commands) -> Result<(), BehaviourError> {
+            let (r1, r2) = (tick.controlled[0], tick.controlled[1]);
+            out.push((r2, Twist::new(0.0, 0.2, 0.0)));
+            out.push((r1, Twist::new(0.3, 0.0, 0.0)));
+            out.push((r1, Twist::new(-0.9, 0.0, 0.0)));
+            out.push((EntityHandle::from_index(2), Twist::new(0.5, 0.5, 0.0)));
+            Ok(())
+        }
+    }
+    let mut rt = Runtime::new(app());
+    see(&mut rt, "r1", 0.0, 0.0);
+    see(&mut rt, "r2", 1.0, 0.0);
+    rt.activate_with("hold", Box::new(Shuffled)).unwrap();
+    let mut sink = Recorder::default();
+    rt.advance(ms(0), &mut sink);
+    assert_eq!(
+        sink.0,
+        vec![
+            (R1, Twist::new(0.3, 0.0, 0.0), ms(0)),
+            (R2, Twist::new(0.0, 0.2, 0.0), ms(0))
+        ]
+    );
+    // The next tick starts clean: a logic that answers nothing stops both.
+    struct Silent;
+    impl BehaviourLogic for Silent {
+        fn tick(&mut self, _: &Tick<'_>, _: &mut Commands) -> Result<(), BehaviourError> {
+            Ok(())
+        }
+    }
+    rt.replace_logic("hold", Box::new(Silent)).unwrap();
+    see(&mut rt, "r1", 0.0, 0.0);
+    see(&mut rt, "r2", 1.0, 0.0);
+    sink.0.clear();
+    rt.advance(ms(10), &mut sink);
+    assert_eq!(
+        sink.0,
+        vec![(R1, Twist::ZERO, ms(10)), (R2, Twist::ZERO, ms(10))]
+    );
+}
