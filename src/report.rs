@@ -626,53 +626,118 @@ pub fn wheels_text(id: &str, robot: &Robot, twist: Twist, c: &WheelCommand) -> S
 }
 
 /// Trajectories recorded during a run, for the plot and the distances in the summary.
+///
+/// Memory is bounded whatever the swarm and the run's length: all tracks together keep at
+/// most [`TRACK_POINTS`] points; a track that reaches its share drops every other point and
+/// from then on keeps points twice as far apart. The distance travelled does not depend on
+/// what the plot keeps: it sums every move of 5 mm or more.
 pub struct Tracks {
     points: Vec<Vec<(f64, f64)>>,
+    /// Per track: the spacing of its kept points, metres (doubles at each thinning).
+    spacing: Vec<f64>,
+    /// Per track: the position the distance was last measured from.
+    last: Vec<(f64, f64)>,
     distance: Vec<f64>,
     ids: Vec<String>,
+    /// Per track: the world's count of hand moves of its body, as last seen.
     teleports: Vec<u64>,
+    /// Points one track may keep before it is thinned.
+    cap: usize,
 }
+
+/// The most points all tracks keep together: 64 MB of positions, or 6,400 points for each of
+/// 10,000 robots; a team's few tracks are never thinned in practice.
+pub const TRACK_POINTS: usize = 4_000_000;
+/// The finest spacing of a track's points, metres: closer moves are not worth a point.
+const TRACK_STEP_M: f64 = 0.005;
 
 impl Tracks {
     /// Starts recording from the world's current poses.
     pub fn new(app: &Application, world: &World) -> Tracks {
+        Tracks::with_budget(app, world, TRACK_POINTS)
+    }
+
+    /// Starts recording, with `points` in place of [`TRACK_POINTS`] (each track keeps at
+    /// least 64).
+    pub fn with_budget(app: &Application, world: &World, points: usize) -> Tracks {
         let ids: Vec<String> = app.entities.iter().map(|(_, e)| e.id.clone()).collect();
-        let points = app
+        let last: Vec<(f64, f64)> = app
             .entities
             .handles()
             .map(|h| {
                 let p = world.pose(h);
-                vec![(p.x, p.y)]
+                (p.x, p.y)
             })
             .collect();
         Tracks {
-            points,
+            points: last.iter().map(|&p| vec![p]).collect(),
+            spacing: vec![TRACK_STEP_M; ids.len()],
             distance: vec![0.0; ids.len()],
             teleports: app.entities.handles().map(|h| world.teleports(h)).collect(),
+            cap: (points / ids.len().max(1)).max(64),
+            last,
             ids,
         }
     }
 
-    /// Records the world's poses; points closer than 5 mm to the last one are skipped for the
-    /// plot, but every step counts towards the distance.
+    /// Records the world's poses; points closer than 5 mm to the last one are skipped, but
+    /// every step counts towards the distance.
     pub fn record(&mut self, world: &World) {
         for (i, pts) in self.points.iter_mut().enumerate() {
             let h = EntityHandle::from_index(i);
             let p = world.pose(h);
-            let last = *pts.last().expect("started with one point");
-            let d = (p.x - last.0).hypot(p.y - last.1);
-            // A body moved by hand (the API's teleport) did not travel the jump.
-            let moved_by_hand = world.teleports(h) != self.teleports[i];
-            self.teleports[i] = world.teleports(h);
-            if moved_by_hand {
-                // The plot breaks the track there instead of drawing the jump as motion.
+            // A body moved by hand (the API's teleport) did not travel the jump: the plot
+            // breaks the track there (a NaN point) instead of drawing the jump as motion.
+            if world.teleports(h) != self.teleports[i] {
+                self.teleports[i] = world.teleports(h);
+                self.last[i] = (p.x, p.y);
                 pts.push((f64::NAN, f64::NAN));
                 pts.push((p.x, p.y));
-            } else if d >= 0.005 {
-                self.distance[i] += d;
-                pts.push((p.x, p.y));
+                continue;
+            }
+            let last = self.last[i];
+            let d = (p.x - last.0).hypot(p.y - last.1);
+            if d < TRACK_STEP_M {
+                continue;
+            }
+            self.distance[i] += d;
+            self.last[i] = (p.x, p.y);
+            let kept = *pts.last().expect("started with one point");
+            if (p.x - kept.0).hypot(p.y - kept.1) < self.spacing[i] {
+                continue;
+            }
+            pts.push((p.x, p.y));
+            if pts.len() >= self.cap {
+                // Every other point, the first and the latest kept, and every break with the
+                // point after it (where the body was put down).
+                let latest = *pts.last().expect("full");
+                let (mut k, mut after_break) = (0, false);
+                pts.retain(|q| {
+                    let keep = q.0.is_nan() || after_break || {
+                        k += 1;
+                        k % 2 == 1
+                    };
+                    after_break = q.0.is_nan();
+                    keep
+                });
+                if pts.last() != Some(&latest) {
+                    pts.push(latest);
+                }
+                self.spacing[i] *= 2.0;
             }
         }
+    }
+
+    /// Distances only, no points for a plot (`sim --runs`).
+    pub fn distances_only(app: &Application, world: &World) -> Tracks {
+        let mut t = Tracks::new(app, world);
+        t.spacing.fill(f64::INFINITY);
+        t
+    }
+
+    /// How many points the tracks hold now (for tests of the memory bound).
+    pub fn points_kept(&self) -> usize {
+        self.points.iter().map(Vec::len).sum()
     }
 
     /// Distance travelled by an entity so far, metres.
@@ -689,6 +754,9 @@ impl Tracks {
                 let h = EntityHandle::from_index(i);
                 let end = world.pose(h);
                 let mut points = pts.clone();
+                if self.last[i] != *points.last().expect("one point at least") {
+                    points.push(self.last[i]);
+                }
                 if points.last() != Some(&(end.x, end.y)) {
                     points.push((end.x, end.y));
                 }
@@ -744,22 +812,26 @@ pub fn sim_summary(
             .chain(others.iter().take(SECTION_MAX).map(|(_, e)| e.id.as_str()))
             .chain(behaviours.iter().take(SECTION_MAX).map(|b| b.id.as_str())),
     );
-    section(
-        &mut s,
-        "robots",
-        "robot",
-        robots.iter().map(|&(h, e)| {
-            let p = session.world().pose(h);
-            format!(
-                "  {:width$}  travelled {} m, final pose ({}, {}, {})",
-                short(&e.id),
-                m(tracks.distance(h)),
-                m(p.x),
-                m(p.y),
-                m(p.theta)
-            )
-        }),
-    );
+    if robots.len() > SECTION_MAX {
+        swarm_section(&mut s, session.world(), tracks, &robots);
+    } else {
+        section(
+            &mut s,
+            "robots",
+            "robot",
+            robots.iter().map(|&(h, e)| {
+                let p = session.world().pose(h);
+                format!(
+                    "  {:width$}  travelled {} m, final pose ({}, {}, {})",
+                    short(&e.id),
+                    m(tracks.distance(h)),
+                    m(p.x),
+                    m(p.y),
+                    m(p.theta)
+                )
+            }),
+        );
+    }
     section(
         &mut s,
         "objects",
@@ -788,6 +860,70 @@ pub fn sim_summary(
         }),
     );
     s
+}
+
+/// A swarm's robots as aggregates instead of one line each: how far they went (the spread of
+/// distances, their sum), where they ended (the box and centroid of their final positions,
+/// their mean distance from it), and how many did not move at all.
+fn swarm_section(
+    s: &mut String,
+    world: &World,
+    tracks: &Tracks,
+    robots: &[(EntityHandle, &Entity)],
+) {
+    let n = robots.len();
+    let mut d: Vec<f64> = robots.iter().map(|&(h, _)| tracks.distance(h)).collect();
+    d.sort_by(f64::total_cmp);
+    let total: f64 = d.iter().sum();
+    let median = if n % 2 == 1 {
+        d[n / 2]
+    } else {
+        (d[n / 2 - 1] + d[n / 2]) / 2.0
+    };
+    let ends: Vec<(f64, f64)> = robots
+        .iter()
+        .map(|&(h, _)| {
+            let p = world.pose(h);
+            (p.x, p.y)
+        })
+        .collect();
+    let (cx, cy) = (
+        ends.iter().map(|p| p.0).sum::<f64>() / n as f64,
+        ends.iter().map(|p| p.1).sum::<f64>() / n as f64,
+    );
+    let spread = ends.iter().map(|p| (p.0 - cx).hypot(p.1 - cy)).sum::<f64>() / n as f64;
+    let lo_hi = |f: fn(&(f64, f64)) -> f64| {
+        ends.iter()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    };
+    let ((x0, x1), (y0, y1)) = (lo_hi(|p| p.0), lo_hi(|p| p.1));
+    let still = d.iter().filter(|&&v| v == 0.0).count();
+    let m = |v: f64| dec(v, 3);
+    let _ = writeln!(s, "\nrobots ({}, aggregated):", count(n, "robot"));
+    let _ = writeln!(
+        s,
+        "  travelled      min {} m, median {} m, mean {} m, max {} m; {} m in all",
+        m(d[0]),
+        m(median),
+        m(total / n as f64),
+        m(d[n - 1]),
+        m(total)
+    );
+    let _ = writeln!(
+        s,
+        "  final places   x {} … {} m, y {} … {} m; centroid ({}, {}), mean distance from it {} m",
+        m(x0),
+        m(x1),
+        m(y0),
+        m(y1),
+        m(cx),
+        m(cy),
+        m(spread)
+    );
+    let _ = writeln!(s, "  never moved    {}", count(still, "robot"));
 }
 
 /// One behaviour of a summary. A failure's message goes last, after the counts: it can end in
@@ -1062,6 +1198,49 @@ pub fn run_summary(
 mod tests {
     use std::sync::atomic::{AtomicUsize, Ordering};
 
+    #[test]
+    fn tracks_keep_their_budget_and_the_whole_distance() {
+        let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+            <sensor id="cam" period="10ms"/>
+            <entity xsi:type="AbstractRobot" id="a" positionId="cam"/>
+            <entity xsi:type="AbstractRobot" id="b" positionId="cam"/>
+          </application>"#;
+        let app = easyrobots_config::parse_str(xml, &easyrobots_config::Origin::named("t.xml"))
+            .unwrap()
+            .app;
+        let s = easyrobots_core::model::Simulation {
+            field_length: 40.0,
+            ..Default::default()
+        };
+        let mut world = super::World::new(&app, &s);
+        let (a, b) = (EntityHandle::from_index(0), EntityHandle::from_index(1));
+        world.set_pose(a, easyrobots_core::Pose::new(-10.0, 1.0, 0.0));
+        world.set_pose(b, easyrobots_core::Pose::new(-10.0, -1.0, 0.0));
+        // 128 points for two tracks: 64 each. Robot a moves 2,000 × 1 cm along +X; b stays.
+        let mut tracks = super::Tracks::with_budget(&app, &world, 128);
+        for k in 1..=2000 {
+            world.set_pose(
+                a,
+                easyrobots_core::Pose::new(-10.0 + 0.01 * k as f64, 1.0, 0.0),
+            );
+            tracks.record(&world);
+        }
+        assert!(tracks.points_kept() <= 128 + 1, "{}", tracks.points_kept());
+        // The distance is every centimetre (rapier keeps f32: 1e-6 m per move at most).
+        assert!(
+            (tracks.distance(a) - 20.0).abs() < 2e-3,
+            "{}",
+            tracks.distance(a)
+        );
+        assert_eq!(tracks.distance(b), 0.0);
+        // The thinned track still runs from the start to the end, in order.
+        let done = tracks.finish(&world);
+        let pts = &done[0].points;
+        assert!((pts[0].0 + 10.0).abs() < 1e-5 && (pts.last().unwrap().0 - 10.0).abs() < 1e-5);
+        assert!(pts.windows(2).all(|w| w[1].0 > w[0].0), "{pts:?}");
+        assert!(pts.len() > 32, "{} points", pts.len());
+    }
+
     /// A failure's message, which may end in a question or span lines, comes after the counts.
     #[test]
     fn a_failed_behaviour_line_puts_its_message_last() {
@@ -1165,6 +1344,37 @@ mod tests {
         assert_eq!(t[0].points.len(), 4);
         assert!(t[0].points[1].0.is_nan());
         assert_eq!(t[0].points[2], (2.0, 1.0));
+    }
+
+    #[test]
+    fn a_thinned_track_keeps_its_hand_move_break_and_where_the_body_was_put() {
+        let text = "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor id=\"cam\" />\n  <entity xsi:type=\"Entity\" id=\"ball\" positionId=\"cam\" />\n  <simulation fieldLength=\"40\"><place entity=\"ball\" x=\"-10\" y=\"0\" /></simulation>\n</application>\n";
+        let app = parse_str(text, &Origin::named("t.xml")).unwrap().app;
+        let mut world = World::new(&app, app.simulation.as_ref().unwrap());
+        let ball = app.entities.find("ball").unwrap();
+        // 64 points at most: 600 moves of 1 cm, a hand move to y = 2, 600 more: thinned often.
+        let mut tracks = Tracks::with_budget(&app, &world, 64);
+        let roll = |world: &mut World, tracks: &mut Tracks, y: f64, from: f64| {
+            for k in 1..=600 {
+                let p = easyrobots_core::Pose::new(from + 0.01 * k as f64, y, 0.0);
+                world.set_pose(ball, p);
+                tracks.record(world);
+            }
+        };
+        roll(&mut world, &mut tracks, 0.0, -10.0);
+        world.teleport(ball, easyrobots_core::Pose::new(-4.0, 2.0, 0.0));
+        tracks.record(&world);
+        roll(&mut world, &mut tracks, 2.0, -4.0);
+        assert!((tracks.distance(ball) - 12.0).abs() < 2e-3);
+        let t = tracks.finish(&world);
+        let pts = &t[0].points;
+        assert!(pts.len() <= 65, "{} points", pts.len());
+        // One break, right after a point of the first roll and right before where it was put.
+        let breaks: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].0.is_nan()).collect();
+        assert_eq!(breaks.len(), 1, "{pts:?}");
+        let b = breaks[0];
+        assert!(b > 0 && pts[b - 1].1.abs() < 1e-6, "{pts:?}");
+        assert!((pts[b + 1].0 + 4.0).abs() < 1e-5 && (pts[b + 1].1 - 2.0).abs() < 1e-5);
     }
 
     fn two_sensor_app() -> Application {

@@ -385,7 +385,8 @@ impl Browser {
             std::thread::sleep(Duration::from_millis(100));
         }
         panic!(
-            "{what}: still not so after {tries} tries (last: {last}); the page's state: {}",
+            "{what}: still not so after {tries} tries (last: {last}); the page's notifications: {}; its state: {}",
+            self.js("return [...document.querySelectorAll('.toast')].map(t => t.textContent)"),
             self.js("return window.dash && dash.state")
         );
     }

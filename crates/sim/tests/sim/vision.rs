@@ -238,3 +238,67 @@ fn a_fused_sensor_measures_the_fusions_entity() {
     let sensors: Vec<_> = out.iter().map(|m| m.sensor).collect();
     assert_eq!(sensors, [left, right]);
 }
+
+#[test]
+fn a_camera_over_a_swarm_keeps_few_captures_and_the_latest_whole() {
+    let mut s = Scene::new();
+    for i in 0..10_000 {
+        // Apart, so that the world moves them in free flight, not through rapier.
+        let (x, y) = ((i % 200) as f64 * 0.5 - 50.0, (i / 200) as f64 * 0.5 - 25.0);
+        s.robot(
+            &format!("r{i}"),
+            Drive::Holonomic,
+            Some(Pose::new(x, y, 0.0)),
+        );
+    }
+    s.sim.field_length = 110.0;
+    s.sim.field_width = 60.0;
+    let mut world = s.world();
+    let mut v = s.seeded_vision(1);
+    // The scene's camera captures every 10 ms: 20 captures of 10,000 robots in 0.2 s.
+    drive(&mut world, &mut v, Duration::from_millis(190));
+    assert_eq!(v.captures_taken(), 20);
+    let kept: Vec<_> = v.captures_since(0).collect();
+    // 65,536 measurements hold six captures of 10,000 (not 256: 2.5 M measurements).
+    assert_eq!(kept.len(), 6);
+    assert_eq!(kept.last().unwrap().seq, 19);
+    assert!(kept.iter().all(|c| c.seen.len() == 10_000));
+}
+
+#[test]
+fn two_cameras_of_different_latencies_over_a_swarm_deliver_in_time_order() {
+    // 1,000 robots seen by two cameras: "slow" (25 ms late, every 10 ms) and the scene's own
+    // camera (on time). Every measurement arrives at its capture time plus its latency, in
+    // delivery order.
+    let mut s = Scene::new();
+    let slow = s.sensor("slow", Duration::from_millis(10));
+    for i in 0..1000 {
+        let (x, y) = ((i % 50) as f64 * 0.4 - 10.0, (i / 50) as f64 * 0.4 - 4.0);
+        let h = s.robot(
+            &format!("r{i}"),
+            Drive::Holonomic,
+            Some(Pose::new(x, y, 0.0)),
+        );
+        s.app.entities.get_mut(h).sensor = if i % 2 == 0 { s.camera } else { slow };
+    }
+    s.sim.field_length = 22.0;
+    s.sim.field_width = 10.0;
+    s.vision(vision(slow, 0.0, 0.0, 25, 0.0));
+    let mut world = s.world();
+    let mut v = s.seeded_vision(2);
+    let got = drive(&mut world, &mut v, Duration::from_millis(100));
+    let latency = |m: &Measurement| {
+        if m.sensor == slow {
+            25 * MS
+        } else {
+            Duration::ZERO
+        }
+    };
+    for (arrived, m) in &got {
+        assert_eq!(*arrived, m.measured_at + latency(m), "{m:?}");
+    }
+    assert!(got.windows(2).all(|w| w[0].0 <= w[1].0));
+    // On time: captures at 0, 10, …, 100 ms; late: those at 0 … 70 ms have arrived.
+    let count = |sensor| got.iter().filter(|(_, m)| m.sensor == sensor).count();
+    assert_eq!((count(s.camera), count(slow)), (11 * 500, 8 * 500));
+}
