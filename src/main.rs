@@ -74,10 +74,11 @@ enum Command {
         #[arg(long = "activate", value_name = "ID")]
         activate: Vec<String>,
         /// Simulated duration: `30s`, `500ms`, `2min`, `1h`, `250us`; a bare number is seconds.
+        /// Default 10 s; with `--ui`, until Ctrl-C.
         // Hyphen values are let through so that `-5s` reaches our parser and its message.
-        #[arg(long = "for", value_name = "DURATION", default_value = "10s",
+        #[arg(long = "for", value_name = "DURATION",
               value_parser = parse_duration, allow_hyphen_values = true)]
-        duration: Duration,
+        duration: Option<Duration>,
         /// Random seed for vision noise and drop-outs (overrides the file's).
         #[arg(long)]
         seed: Option<u64>,
@@ -260,7 +261,7 @@ fn main() -> ExitCode {
                     batch::run(&batch::Batch {
                         file: &file,
                         activate: &activate,
-                        duration,
+                        duration: duration.unwrap_or(SIM_FOR),
                         seed,
                         runs,
                         jobs,
@@ -286,7 +287,8 @@ fn main() -> ExitCode {
             sim(
                 &file,
                 &activate,
-                duration,
+                // Someone steering from the browser decides when it ends.
+                duration.unwrap_or(if ui.ui { Duration::MAX } else { SIM_FOR }),
                 seed,
                 trace.as_deref(),
                 plot.as_deref(),
@@ -391,6 +393,9 @@ fn parse_finite(s: &str) -> Result<f64, String> {
         Err(_) => Err(format!("{s:?} is not a number")),
     }
 }
+
+/// How long `sim` runs without `--for` (and without `--ui`).
+const SIM_FOR: Duration = Duration::from_secs(10);
 
 /// `--for`: the one duration parser, a bare number in seconds.
 fn parse_duration(s: &str) -> Result<Duration, String> {
@@ -667,6 +672,7 @@ fn sim(
             v.step(s);
         }
         if bar.is_none()
+            && duration != Duration::MAX
             && started.elapsed() > Duration::from_secs(2)
             && std::io::stderr().is_terminal()
         {

@@ -118,6 +118,11 @@ type Stderr = BufReader<std::process::ChildStderr>;
 /// `sim examples/chase.xml --ui` with `extra` arguments; the child, the API's address and the
 /// child's stderr after that line.
 fn sim_ui(extra: &[&str]) -> (std::process::Child, String, Stderr) {
+    sim_ui_with(extra, Some("60s"))
+}
+
+/// [`sim_ui`] with `--for` given or not.
+fn sim_ui_with(extra: &[&str], for_: Option<&str>) -> (std::process::Child, String, Stderr) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
         .args([
             "sim",
@@ -125,9 +130,8 @@ fn sim_ui(extra: &[&str]) -> (std::process::Child, String, Stderr) {
             "--ui",
             "--listen",
             "127.0.0.1:0",
-            "--for",
-            "60s",
         ])
+        .args(for_.map(|f| ["--for", f]).into_iter().flatten())
         .args(extra)
         .current_dir(root())
         .env("NO_COLOR", "1")
@@ -206,4 +210,41 @@ fn sim_ui_with_vision_out_refuses_to_pause_or_change_pace() {
     let pid = nix::unistd::Pid::from_raw(child.id() as i32);
     nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
     assert!(child.wait().unwrap().success());
+}
+
+/// `sim --ui` without `--for` runs until it is told to stop, not for `sim`'s usual 10 s: here
+/// as fast as it goes, past 10 simulated seconds, still answering, until SIGINT.
+#[test]
+fn sim_ui_without_for_runs_until_ctrl_c() {
+    let (mut child, addr, _stderr) = sim_ui_with(&["--realtime=false"], None);
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    loop {
+        let (status, body) = http(&addr, "GET", "/api/state");
+        assert_eq!(status, 200, "{body}");
+        if json(&body)["t"].as_f64().unwrap() > 15.0 {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "never past 15 s: {body}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
+    let mut stdout = String::new();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}\n{stdout}");
+    let simulated: f64 = stdout
+        .split_once("simulated ")
+        .and_then(|(_, rest)| rest.split_once(" s"))
+        .and_then(|(n, _)| n.parse().ok())
+        .unwrap_or_else(|| panic!("no simulated time in\n{stdout}"));
+    assert!(simulated > 15.0, "{stdout}");
 }
