@@ -527,6 +527,8 @@ impl Worker {
     }
 
     fn send_batch(&mut self, latest: &[Option<Latest>]) {
+        // Per link, its datagrams (one per team) and how many robots each carries.
+        let mut out: Vec<Vec<(Vec<u8>, u64)>> = vec![Vec::new(); self.links.len()];
         for team in [SimTeam::Blue, SimTeam::Yellow] {
             let robots: Vec<(&Target, &WheelCommand)> = self
                 .targets
@@ -547,16 +549,35 @@ impl Worker {
                 GrSimProtocol::Simulation => robot_control(&robots),
             };
             let n = robots.len() as u64;
-            let link = self
+            match self
                 .links
                 .iter()
-                .position(|l| l.team.is_none() || l.team == Some(team));
-            let Some((socket, dest)) = link.and_then(|i| self.links[i].socket.as_ref()) else {
-                self.health.dropped += n;
-                continue;
-            };
-            match socket.send(&bytes) {
-                Ok(_) => {
+                .position(|l| l.team.is_none() || l.team == Some(team))
+            {
+                Some(i) => out[i].push((bytes, n)),
+                None => self.health.dropped += n,
+            }
+        }
+        for (i, datagrams) in out.iter().enumerate() {
+            if !datagrams.is_empty() {
+                self.send_on(i, datagrams);
+            }
+        }
+    }
+
+    /// Sends one link's datagrams, in one system call where the system has one (`sendmmsg`):
+    /// grSim's receiver then wakes once for both teams, not once per team, and the second
+    /// team's datagram does not wait for it.
+    fn send_on(&mut self, link: usize, datagrams: &[(Vec<u8>, u64)]) {
+        let Some((socket, dest)) = self.links[link].socket.as_ref() else {
+            self.health.dropped += datagrams.iter().map(|d| d.1).sum::<u64>();
+            return;
+        };
+        let dest = *dest;
+        let results = send_all(socket, datagrams.iter().map(|d| d.0.as_slice()));
+        for (result, (_, n)) in results.into_iter().zip(datagrams) {
+            match result {
+                Ok(()) => {
                     self.health.sent += 1;
                     self.health.last_sent = Some(self.clock.now());
                 }
@@ -565,9 +586,8 @@ impl Worker {
                     self.health.dropped += n;
                 }
                 Err(e) => {
-                    let what = format!("sending to {dest}: {}", send_error(&e));
                     self.health.dropped += n;
-                    self.fail(what);
+                    self.fail(format!("sending to {dest}: {}", send_error(&e)));
                 }
             }
         }
@@ -641,6 +661,60 @@ impl Worker {
             self.error_at = None;
         }
     }
+}
+
+/// Sends each datagram on the connected `socket`; one result per datagram, in order.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+fn send_all<'a>(
+    socket: &UdpSocket,
+    datagrams: impl ExactSizeIterator<Item = &'a [u8]>,
+) -> Vec<io::Result<()>> {
+    use nix::sys::socket::{sendmmsg, MsgFlags, MultiHeaders, SockaddrStorage};
+    use std::io::IoSlice;
+    use std::os::fd::AsRawFd;
+    let slices: Vec<[IoSlice<'_>; 1]> = datagrams.map(|d| [IoSlice::new(d)]).collect();
+    if slices.len() < 2 {
+        return slices
+            .iter()
+            .map(|s| socket.send(&s[0]).map(drop))
+            .collect();
+    }
+    let mut headers = MultiHeaders::<SockaddrStorage>::preallocate(slices.len(), None);
+    let to: Vec<Option<SockaddrStorage>> = vec![None; slices.len()];
+    let sent = sendmmsg(
+        socket.as_raw_fd(),
+        &mut headers,
+        &slices,
+        &to,
+        [],
+        MsgFlags::empty(),
+    )
+    .map(Iterator::count);
+    match sent {
+        // The first failed: what it says is the first one's result; the rest are tried alone.
+        Err(e) => std::iter::once(Err(io::Error::from(e)))
+            .chain(slices[1..].iter().map(|s| socket.send(&s[0]).map(drop)))
+            .collect(),
+        // The first k went; what stopped the rest shows when each is tried alone.
+        Ok(k) => (0..slices.len())
+            .map(|i| {
+                if i < k {
+                    Ok(())
+                } else {
+                    socket.send(&slices[i][0]).map(drop)
+                }
+            })
+            .collect(),
+    }
+}
+
+/// Sends each datagram on the connected `socket`; one result per datagram, in order.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+fn send_all<'a>(
+    socket: &UdpSocket,
+    datagrams: impl ExactSizeIterator<Item = &'a [u8]>,
+) -> Vec<io::Result<()>> {
+    datagrams.map(|d| socket.send(d).map(drop)).collect()
 }
 
 /// How many errors there were, and since when: a link that never came up has no "since".

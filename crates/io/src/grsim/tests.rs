@@ -246,3 +246,36 @@ fn error_tallies_and_refusals_read_as_what_happened() {
     let other = io::Error::from(io::ErrorKind::PermissionDenied);
     assert_eq!(send_error(&other), other.to_string());
 }
+
+#[test]
+fn a_batch_s_datagrams_leave_whole_in_order_and_each_failure_is_its_own() {
+    let rx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    rx.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+        .unwrap();
+    let tx = UdpSocket::bind("127.0.0.1:0").unwrap();
+    tx.connect(rx.local_addr().unwrap()).unwrap();
+    let got = |n: usize| -> Vec<Vec<u8>> {
+        (0..n)
+            .map(|_| {
+                let mut b = vec![0; 70_000];
+                let k = rx.recv(&mut b).unwrap();
+                b.truncate(k);
+                b
+            })
+            .collect()
+    };
+    let ok = |r: &[std::io::Result<()>]| r.iter().map(|r| r.is_ok()).collect::<Vec<_>>();
+    // Two datagrams, two arrivals, in order, each whole.
+    let (a, b) = (vec![1u8; 10], vec![2u8; 300]);
+    let r = send_all(&tx, [a.as_slice(), b.as_slice()].into_iter());
+    assert_eq!(ok(&r), [true, true]);
+    assert_eq!(got(2), [a.clone(), b.clone()]);
+    // Longer than any UDP datagram: that one fails alone, first or second.
+    let huge = vec![0u8; 70_000];
+    let r = send_all(&tx, [huge.as_slice(), b.as_slice()].into_iter());
+    assert_eq!(ok(&r), [false, true]);
+    assert_eq!(got(1), [b.clone()]);
+    let r = send_all(&tx, [a.as_slice(), huge.as_slice()].into_iter());
+    assert_eq!(ok(&r), [true, false]);
+    assert_eq!(got(1), [a]);
+}
