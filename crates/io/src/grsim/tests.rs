@@ -274,7 +274,7 @@ fn a_batch_s_datagrams_leave_whole_in_order_and_each_failure_is_its_own() {
     let huge = vec![0u8; 70_000];
     let r = send_all(&tx, [huge.as_slice(), b.as_slice()].into_iter());
     assert_eq!(ok(&r), [false, true]);
-    assert_eq!(got(1), [b.clone()]);
+    assert_eq!(got(1), std::slice::from_ref(&b));
     let r = send_all(&tx, [a.as_slice(), huge.as_slice()].into_iter());
     assert_eq!(ok(&r), [true, false]);
     assert_eq!(got(1), [a]);
