@@ -424,6 +424,26 @@ fn normalise(path: &FsPath) -> PathBuf {
     out
 }
 
+/// For a file that is not there: a did-you-mean among the application files (`.xml`) beside
+/// where it was looked for, or the ones there are. `None` when that directory cannot be read.
+fn similar_file(wanted: &FsPath) -> Option<String> {
+    let dir = wanted.parent()?;
+    let name = wanted.file_name()?.to_str()?;
+    // Bounded: a huge directory costs at most this many entries.
+    let mut known: Vec<String> = std::fs::read_dir(dir)
+        .ok()?
+        .take(10_000)
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.ends_with(".xml"))
+        .collect();
+    known.sort();
+    Some(easyrobots_core::text::did_you_mean(
+        name,
+        known.iter().map(String::as_str),
+        "application file",
+    ))
+}
+
 async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
     let map = match object(body, &["path"]) {
         Ok(m) => m,
@@ -452,11 +472,12 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
             if !normalise(&wanted).starts_with(&apps) {
                 return forbidden(&outside);
             }
+            let help = similar_file(&wanted);
             return error(
                 StatusCode::NOT_FOUND,
                 "not_found",
                 &format!("cannot read {path:?}: {e}"),
-                None,
+                help.as_deref(),
             );
         }
     };

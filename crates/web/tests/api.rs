@@ -672,6 +672,13 @@ fn load_only_takes_files_under_the_applications_directory() {
     }
     let r = load("sub/missing.xml");
     assert_eq!(r.status, 404, "{}", r.text());
+    // Nothing close in sub/: the help lists what is there.
+    assert_eq!(r.json()["error"]["help"], "known application files: `other.xml`");
+    // A typo of a file that is there: the 404 says which one was meant.
+    let r = load("sub/ohter.xml");
+    assert_eq!(r.status, 404, "{}", r.text());
+    assert_eq!(r.error().0, "not_found");
+    assert_eq!(r.json()["error"]["help"], "did you mean `other.xml`?");
     // Inside: allowed, but a real-time plant without a loader cannot take another
     // application (`run` gives it one; tests/e2e/actuation.rs).
     let r = load("sub/other.xml");
