@@ -36,6 +36,9 @@ pub(crate) struct Subscription {
 pub(crate) struct Hub {
     clients: Mutex<Vec<Client>>,
     latest: Mutex<Option<Message>>,
+    /// The newest `application` event: every client's first message, so that a page opened
+    /// after the start still learns what runs.
+    application: Mutex<Option<Message>>,
     queue: usize,
     closed: AtomicBool,
     /// Lag notices owed, summed over all clients ever (health).
@@ -53,15 +56,20 @@ impl Hub {
         Hub {
             clients: Mutex::new(Vec::new()),
             latest: Mutex::new(None),
+            application: Mutex::new(None),
             queue: queue.max(1),
             closed: AtomicBool::new(false),
             lagged: AtomicU64::new(0),
         }
     }
 
-    /// A new client; its first message is the newest state, when there is one.
+    /// A new client; its first messages are the running application's event and the newest
+    /// state, when there are.
     pub(crate) fn subscribe(&self) -> Subscription {
         let (tx, rx) = mpsc::channel(self.queue);
+        if let Some(a) = self.application.lock().ok().and_then(|a| a.clone()) {
+            let _ = tx.try_send(a);
+        }
         if let Some(s) = self.latest() {
             let _ = tx.try_send(s);
         }
@@ -146,7 +154,13 @@ pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
             _ => {}
         }
         if let Some(v) = app.as_deref().and_then(|a| json::event(a, &e)) {
-            hub.broadcast(&v.to_string().into());
+            let m: Message = v.to_string().into();
+            if matches!(e.kind, EventKind::Application(_)) {
+                if let Ok(mut a) = hub.application.lock() {
+                    *a = Some(m.clone());
+                }
+            }
+            hub.broadcast(&m);
         }
     }
 }

@@ -879,6 +879,22 @@ fn the_event_stream_sends_states_and_behaviour_events() {
     assert_eq!(r.error().0, "bad_request");
 }
 
+#[test]
+fn a_client_that_connects_later_is_told_first_which_application_runs() {
+    let run = Run::start(XML, |_| {});
+    // One client reads states, so the start's `application` event is long broadcast.
+    let mut early = Ws::connect(run.addr());
+    early.until("state", 10, |_| true);
+    early.until("state", 100, |_| true);
+    // A page opened now learns the name before any state.
+    let mut late = Ws::connect(run.addr());
+    let first = late.next();
+    assert_eq!(first["type"], "event", "{first}");
+    assert_eq!(first["event"], "application");
+    assert_eq!(first["name"], "api");
+    assert_eq!(late.next()["type"], "state");
+}
+
 /// Many entities, so that a state message is a few kilobytes and a stalled client's buffers
 /// fill in a second or two.
 fn crowded() -> String {
