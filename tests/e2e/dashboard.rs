@@ -497,6 +497,12 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     std::fs::write(root().join("target/dashboard/fps.txt"), &figure).unwrap();
     let n = b.js("return document.querySelectorAll('#robots [data-robot]').length");
     assert_eq!(n, json!(12), "a row per robot");
+    // The header names the application, though the page opened after its start.
+    b.wait(
+        "the application's name in the header",
+        20,
+        "return document.getElementById('app-name').textContent === 'twelve'",
+    );
     b.screenshot("twelve.png");
 
     // The walls are the file's 9 m × 6 m field: the canvas is laid out on them.
@@ -637,6 +643,12 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "Esc stopped guard",
         100,
         "return dash.state.behaviours.every(b => b.state === 'inactive')",
+    );
+    // Its switch, which kept the focus from the click, shows it off too.
+    b.wait(
+        "guard's switch off",
+        20,
+        "return document.querySelector('[data-toggle=guard]').checked === false",
     );
 
     // Layers persist: ids off, reload, still off (and the canvas says so by drawing none).

@@ -428,7 +428,10 @@ function behaviourRow(b) {
   box.dataset.toggle = b.id;
   box.addEventListener("change", async () => {
     const verb = box.checked ? "activate" : "deactivate";
+    // Until the answer, states taken before the switch would flip it back: they are not shown.
+    box.dataset.pending = "1";
     const r = await api("POST", `/api/strategies/${encodeURIComponent(b.id)}/${verb}`);
+    delete box.dataset.pending;
     if (!r.ok) {
       box.checked = !box.checked;
       notify("bad", `cannot ${verb} ${b.id}: ${why(r)}`);
@@ -445,7 +448,8 @@ function fillBehaviour(row, b) {
   st.textContent = b.state;
   st.className = `state ${b.state}`;
   const box = row.querySelector("input");
-  if (document.activeElement !== box) box.checked = b.state === "active";
+  // Not "unless focused": a clicked switch keeps the focus, and then showed on after a stop.
+  if (!box.dataset.pending) box.checked = b.state === "active";
   const parts = [b.kind, b.controlled && b.controlled.length ? `→ ${b.controlled.join(", ")}` : null,
     `${b.ticks} ticks`, b.status].filter(Boolean);
   const sub = row.querySelector(".sub");
