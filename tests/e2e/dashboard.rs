@@ -673,6 +673,20 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.click("label:has([data-layer=ids])");
 
+    // A small window (1024 × 700): the header wraps, and the page still fits, STOP ALL and
+    // the timeline's bottom in sight, nothing to scroll to.
+    b.call(
+        "POST",
+        "/window/rect",
+        Some(json!({"width": 1024, "height": 700})),
+    );
+    let fits = "const r = (id) => document.getElementById(id).getBoundingClientRect();
+        return document.documentElement.scrollHeight <= innerHeight
+            && r('stop-all').bottom <= innerHeight && r('stop-all').right <= innerWidth
+            && r('timeline').bottom <= innerHeight && innerWidth <= 1024";
+    b.wait("the page fits in 1024 × 700", 20, fits);
+    b.screenshot("small.png");
+
     // The run ends: the page says the connection is lost and keeps trying.
     let _ = sim.0.kill();
     let _ = sim.0.wait();
@@ -681,6 +695,7 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         100,
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('connection to the run lost')",
     );
+    b.wait("the page with its banner fits", 20, fits);
     b.screenshot("disconnected.png");
 
     // The run comes back on the same address: the page reconnects by itself.
