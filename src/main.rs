@@ -73,10 +73,11 @@ enum Command {
         #[arg(long = "activate", value_name = "ID")]
         activate: Vec<String>,
         /// Simulated duration: `30s`, `500ms`, `2min`, `1h`, `250us`; a bare number is seconds.
+        /// Default 10s; with `--ui`, until Ctrl-C.
         // Hyphen values are let through so that `-5s` reaches our parser and its message.
-        #[arg(long = "for", value_name = "DURATION", default_value = "10s",
+        #[arg(long = "for", value_name = "DURATION",
               value_parser = parse_duration, allow_hyphen_values = true)]
-        duration: Duration,
+        duration: Option<Duration>,
         /// Random seed for vision noise and drop-outs (overrides the file's).
         #[arg(long)]
         seed: Option<u64>,
@@ -125,6 +126,9 @@ enum Command {
     /// client leaves or the bridge exits.
     NxtBridge(bridge::Args),
 }
+
+/// `sim`'s `--for` when none is given (and no `--ui`).
+const SIM_DEFAULT: Duration = Duration::from_secs(10);
 
 /// Exit status: the application or run failed.
 const FAILED: u8 = 1;
@@ -240,7 +244,8 @@ fn main() -> ExitCode {
             sim(
                 &file,
                 &activate,
-                duration,
+                // Someone steering from the browser wants no 10 s cut-off: Ctrl-C ends it.
+                duration.unwrap_or(if ui.ui { Duration::MAX } else { SIM_DEFAULT }),
                 seed,
                 trace.as_deref(),
                 plot.as_deref(),
@@ -612,6 +617,7 @@ fn sim(
             v.step(s);
         }
         if bar.is_none()
+            && duration != Duration::MAX
             && started.elapsed() > Duration::from_secs(2)
             && std::io::stderr().is_terminal()
         {

@@ -96,6 +96,57 @@ fn sim_ui_serves_the_api_a_stop_and_a_load_through_it_show_in_the_summary() {
 }
 
 #[test]
+fn sim_ui_without_for_runs_until_stopped_not_for_the_default_ten_seconds() {
+    // The README's tour (`sim examples/team.xml --ui`) gives no `--for`: the page must not go
+    // dead after 10 s. Flat out, so that 10 simulated seconds pass at once.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args(["sim", "examples/chase.xml", "--ui", "--realtime=false"])
+        .args(["--listen", "127.0.0.1:0"])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut addr = None;
+    for _ in 0..100 {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        if let Some(a) = line.trim().strip_prefix("API on http://") {
+            addr = Some(a.to_owned());
+            break;
+        }
+    }
+    let addr = addr.expect("the address is printed");
+    let mut t = 0.0;
+    for _ in 0..600 {
+        let Ok(mut s) = TcpStream::connect(&addr) else {
+            break;
+        };
+        let _ = write!(s, "GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+        let mut raw = String::new();
+        let _ = s.read_to_string(&mut raw);
+        let body = raw.split_once("\r\n\r\n").map(|(_, b)| b).unwrap_or("");
+        t = serde_json::from_str::<serde_json::Value>(body).map_or(t, |v| v["t"].as_f64().unwrap_or(t));
+        if t > 15.0 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(t > 15.0, "the API answered up to t = {t} s only");
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).unwrap();
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}\n{rest}");
+    assert!(rest.contains("stopped by Ctrl-C"), "{rest}");
+}
+
+#[test]
 fn api_options_without_ui_are_usage_errors() {
     for args in [
         ["--listen", "127.0.0.1:9"],
