@@ -126,11 +126,15 @@ fn sim_ui_without_for_runs_until_stopped_not_for_the_default_ten_seconds() {
         let Ok(mut s) = TcpStream::connect(&addr) else {
             break;
         };
-        let _ = write!(s, "GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+        let _ = write!(
+            s,
+            "GET /api/health HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n"
+        );
         let mut raw = String::new();
         let _ = s.read_to_string(&mut raw);
         let body = raw.split_once("\r\n\r\n").map(|(_, b)| b).unwrap_or("");
-        t = serde_json::from_str::<serde_json::Value>(body).map_or(t, |v| v["t"].as_f64().unwrap_or(t));
+        t = serde_json::from_str::<serde_json::Value>(body)
+            .map_or(t, |v| v["t"].as_f64().unwrap_or(t));
         if t > 15.0 {
             break;
         }

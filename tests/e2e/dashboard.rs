@@ -959,6 +959,14 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
         100,
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('?token=')",
     );
+    // Said once: what was refused, then what to do.
+    let text = b.js("return document.getElementById('banner').textContent");
+    let text = text.as_str().unwrap();
+    assert!(
+        text.starts_with("this API needs a bearer token — open the page as /?token=TOKEN"),
+        "{text}"
+    );
+    assert_eq!(text.matches("given with --token").count(), 1, "{text}");
     b.open(&format!("http://{addr}/?token=s3cret"));
     b.wait(
         "states with the token",

@@ -43,7 +43,9 @@ async function api(method, path, body) {
     } catch (_) {
       parsed = null;
     }
-    needToken = r.status === 401 ? why({ status: 401, body: parsed }) : needToken && !r.ok ? needToken : null;
+    // The message alone: the banner adds its own help (the API's says the same, for scripts).
+    const refused = parsed && parsed.error && parsed.error.message;
+    needToken = r.status === 401 ? refused || "HTTP 401" : needToken && !r.ok ? needToken : null;
     return { ok: r.ok, status: r.status, body: parsed };
   } catch (e) {
     return { ok: false, status: 0, body: { error: { message: `no answer from the API: ${e.message}` } } };

@@ -673,7 +673,10 @@ fn load_only_takes_files_under_the_applications_directory() {
     let r = load("sub/missing.xml");
     assert_eq!(r.status, 404, "{}", r.text());
     // Nothing close in sub/: the help lists what is there.
-    assert_eq!(r.json()["error"]["help"], "known application files: `other.xml`");
+    assert_eq!(
+        r.json()["error"]["help"],
+        "known application files: `other.xml`"
+    );
     // A typo of a file that is there: the 404 says which one was meant.
     let r = load("sub/ohter.xml");
     assert_eq!(r.status, 404, "{}", r.text());
