@@ -708,6 +708,28 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
 }
 
+#[test]
+fn in_sim_a_controller_is_shown_unused_not_waiting() {
+    // examples/grsim.xml has a GrSimController; `sim` drives its robot itself.
+    let (_sim, addr) = serve(Path::new("examples/grsim.xml"));
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    let row = "document.querySelector('#controllers .row')";
+    b.wait(
+        "the controller's row",
+        100,
+        &format!("return !!{row} && {row}.textContent.includes('grsim')"),
+    );
+    b.wait(
+        "shown not used, with a grey dot",
+        20,
+        &format!(
+            "return {row}.querySelector('.health').textContent === 'not used in sim'
+                && {row}.querySelector('.dot').className === 'dot'"
+        ),
+    );
+}
+
 /// A directory of its own in the temporary directory, removed when dropped.
 struct TempDir(PathBuf);
 

@@ -556,6 +556,14 @@ function controllerRow(c) {
 }
 
 function fillController(row, c) {
+  // In sim the simulator moves the robots and no link is started: not a link to wait for.
+  if (latest && latest.mode === "sim" && !c.reported) {
+    row.querySelector(".dot").className = "dot";
+    row.querySelector(".health").textContent = "not used in sim";
+    row.querySelector(".sub").textContent = "the simulator drives its robots; the link runs in `run`";
+    row.querySelector(".err").textContent = "";
+    return;
+  }
   const state = !c.reported ? "waiting" : c.connected ? "connected" : "disconnected";
   row.querySelector(".dot").className = `dot ${!c.reported ? "warn" : c.connected ? "ok" : "bad"}`;
   row.querySelector(".health").textContent = state;
