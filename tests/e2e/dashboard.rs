@@ -575,6 +575,19 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.screenshot("moving.png");
 
+    // A state older than the newest (overtaken on the stream, as the fresh state after a lag
+    // can overtake a queued one) is dropped: the history neither goes back nor starts again.
+    let kept = b.js(
+        "const n = frames.length, t = dash.state.t, first = frames[0].t;
+         onState(Object.assign({}, dash.state, {t: t - 0.5}));
+         return [frames.length === n, dash.state.t === t, frames[0].t === first]",
+    );
+    assert_eq!(
+        kept,
+        json!([true, true, true]),
+        "an older state was taken in"
+    );
+
     // The timeline: a click near its left end replays the past on the field (r1 drawn where
     // it was, well away from where it is now); "live" returns.
     b.drag("#timeline", (150.0, 20.0), (160.0, 20.0));
@@ -705,6 +718,14 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "the banner gone and a notification of the reconnection",
         200,
         "return document.getElementById('banner').hidden && document.getElementById('toasts').textContent.includes('reconnected')",
+    );
+    // Its time began again: the page's history is the new run's alone, in order (the
+    // timeline, trails and plots would otherwise draw the old run's end into the new one).
+    b.wait(
+        "the history starts afresh",
+        100,
+        "return frames.length > 5 && frames[frames.length - 1].t === dash.state.t
+            && frames.every((f, i) => i === 0 || f.t > frames[i - 1].t)",
     );
 }
 

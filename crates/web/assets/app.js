@@ -135,8 +135,15 @@ function record(s) {
   }
   const f = toFrame(s);
   const last = frames[frames.length - 1];
-  // Paused (or time going back after a load): the newest frame is replaced, not added.
-  if (last && f.t <= last.t) frames[frames.length - 1] = f;
+  // Time going back on a new connection is another run (restarted on this address; a load
+  // keeps the time): its history starts afresh, else the timeline, trails and plots would
+  // mix the two runs. (An older state on the same connection was dropped in onState.)
+  if (last && f.t < last.t) {
+    frames = [];
+    playhead = null;
+  }
+  // Paused: the newest frame is replaced, not added.
+  if (frames.length && f.t === frames[frames.length - 1].t) frames[frames.length - 1] = f;
   else frames.push(f);
   const oldest = f.t - HISTORY_SECONDS;
   let cut = 0;
@@ -238,6 +245,7 @@ const rates = new Map(); // sensor id → rate_hz from its last report
 let socket = null;
 let backoff = 500;
 let everConnected = false;
+let reconnected = false; // a connection opened again, its first state not seen yet
 
 function banner(text, level) {
   const b = $("banner");
@@ -259,7 +267,10 @@ function connect() {
   socket = ws;
   ws.onopen = () => {
     backoff = 500;
-    if (everConnected) notify("ok", "reconnected to the run", null, "conn");
+    if (everConnected) {
+      notify("ok", "reconnected to the run", null, "conn");
+      reconnected = true;
+    }
     everConnected = true;
     banner(null);
   };
@@ -299,6 +310,10 @@ function onState(s) {
   // A message of another shape (another version of the API) is ignored, not half drawn.
   const lists = ["entities", "robots", "sensors", "behaviours", "controllers"];
   if (!s || typeof s.t !== "number" || !lists.every((k) => Array.isArray(s[k]))) return;
+  // Older than the newest on this connection (overtaken, e.g. by the fresh state after a lag):
+  // stale, dropped. Only a reconnection may bring time back (another run).
+  if (latest && s.t < latest.t && !reconnected) return;
+  reconnected = false;
   diffStates(latest, s);
   latest = s;
   dash.states++;
@@ -1113,7 +1128,8 @@ $("live").addEventListener("click", goLive);
 
 connect();
 api("GET", "/api/state").then((r) => {
-  if (r.ok) onState(r.body);
+  // Only if the stream has not been quicker: an older state would look like a restarted run.
+  if (r.ok && !latest) onState(r.body);
   else if (needToken) banner(`${needToken} — ${TOKEN_HELP}`);
 });
 requestAnimationFrame(draw);
