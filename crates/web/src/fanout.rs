@@ -118,6 +118,18 @@ impl Hub {
     }
 }
 
+/// When the state after the one due at `due` (and taken at `now`) is due: on a fixed grid, not
+/// `now + period`, which let the time each question takes slow the rate below 30 Hz (29.4–29.9
+/// states a second). After a stall the grid starts again from `now`, with no burst to catch up.
+fn next_tick(due: Instant, now: Instant, period: std::time::Duration) -> Instant {
+    let next = due + period;
+    if next <= now {
+        now + period
+    } else {
+        next
+    }
+}
+
 /// The fan-out loop: until the hub closes. One event per pass, so a flood of events cannot
 /// hold back the next state.
 pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
@@ -126,7 +138,7 @@ pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
     while !hub.closed.load(Ordering::Relaxed) {
         let now = Instant::now();
         if now >= next_state {
-            next_state = now + crate::STATE_PERIOD;
+            next_state = next_tick(next_state, now, crate::STATE_PERIOD);
             // No client, no question: the control loop is not asked on nobody's behalf. When
             // the driver has ended, clients keep the last state.
             if hub.clients() > 0 {
@@ -162,5 +174,29 @@ pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
             }
             hub.broadcast(&m);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn states_are_due_on_a_fixed_grid_whatever_the_question_took() {
+        let p = Duration::from_micros(33_333);
+        let t0 = Instant::now();
+        // Taken 2 ms late: the next is still due one period after the last was due, so 30 in
+        // a second, not 30 × 33.3 / 35.3.
+        assert_eq!(next_tick(t0, t0 + Duration::from_millis(2), p), t0 + p);
+        // Thirty in a row, each taken 2 ms late, end 30 periods on.
+        let mut due = t0;
+        for _ in 0..30 {
+            due = next_tick(due, due + Duration::from_millis(2), p);
+        }
+        assert_eq!(due, t0 + p * 30);
+        // A stall of 1 s: the next is a period from now, not a burst of the 29 missed.
+        let late = t0 + Duration::from_secs(1);
+        assert_eq!(next_tick(t0, late, p), late + p);
     }
 }
