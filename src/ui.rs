@@ -23,6 +23,7 @@ pub struct Args {
         long,
         value_name = "ADDR",
         default_value = "127.0.0.1:8080",
+        value_parser = parse_listen,
         requires = "ui"
     )]
     pub listen: SocketAddr,
@@ -34,6 +35,24 @@ pub struct Args {
     pub apps: Option<PathBuf>,
 }
 
+/// `--listen`: an IP address and port; `localhost:PORT` is taken as 127.0.0.1 (no name lookup:
+/// which address a name means is not ours to guess).
+fn parse_listen(s: &str) -> Result<SocketAddr, String> {
+    if let Ok(a) = s.parse() {
+        return Ok(a);
+    }
+    if let Some(port) = s
+        .strip_prefix("localhost:")
+        .and_then(|p| p.parse::<u16>().ok())
+    {
+        return Ok(SocketAddr::from(([127, 0, 0, 1], port)));
+    }
+    Err(format!(
+        "`{s}` is not an address and port: give IP:PORT, e.g. 127.0.0.1:8080 (0.0.0.0:8080 for \
+         every interface, which then needs a token)"
+    ))
+}
+
 /// Starts the API when `--ui` asks, subscribing to `runtime`'s events before the run starts.
 pub fn start(
     args: &Args,
@@ -43,6 +62,15 @@ pub fn start(
 ) -> Result<Option<Server>, Failure> {
     if !args.ui {
         return Ok(None);
+    }
+    // Said now, not at the first load through the API.
+    if let Some(dir) = &args.apps {
+        if !dir.is_dir() {
+            return Err(Failure::usage(
+                format!("--apps {}: not a directory", dir.display()),
+                Some("give the directory that POST /api/load may load applications from".into()),
+            ));
+        }
     }
     let apps = args.apps.clone().or_else(|| {
         let dir = file.parent()?;

@@ -167,6 +167,53 @@ fn api_options_without_ui_are_usage_errors() {
     }
 }
 
+#[test]
+fn listen_takes_localhost_and_says_what_an_address_is_and_apps_must_be_a_directory() {
+    // `localhost:PORT` is the loopback address: no token.
+    let out = easyrobots([
+        "sim",
+        "examples/chase.xml",
+        "--ui",
+        "--listen",
+        "localhost:0",
+        "--for",
+        "100ms",
+        "--realtime=false",
+    ]);
+    assert!(out.status.success(), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("API on http://127.0.0.1:"), "{stderr}");
+    assert!(!stderr.contains("Bearer"), "{stderr}");
+    // A port alone, or a name: a usage error that shows the form.
+    for bad in ["9000", "robots.lab:9000"] {
+        let out = easyrobots(["sim", "examples/chase.xml", "--ui", "--listen", bad]);
+        assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            stderr.contains(&format!("`{bad}` is not an address and port"))
+                && stderr.contains("e.g. 127.0.0.1:8080"),
+            "{stderr}"
+        );
+    }
+    // An applications directory that is not one: refused before the run, not at a load.
+    let out = easyrobots([
+        "sim",
+        "examples/chase.xml",
+        "--ui",
+        "--apps",
+        "examples/chase.xml",
+        "--for",
+        "100ms",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--apps examples/chase.xml: not a directory"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("API on"), "{stderr}");
+}
+
 /// The rest of a child's stderr, kept open so that it can go on writing.
 type Stderr = BufReader<std::process::ChildStderr>;
 
