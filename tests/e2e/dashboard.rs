@@ -849,6 +849,13 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         100,
         &format!("const r = {row}; return r.querySelector('.state').textContent === 'failed' && r.querySelector('.err').textContent.includes('boom: the script gave up')"),
     );
+    // It failed before the page opened: the page tells so all the same.
+    b.wait(
+        "a notification of the failure from before the page opened",
+        50,
+        "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('behaviour boom failed') && t.textContent.includes('boom: the script gave up'))",
+    );
+    b.js("for (const t of [...document.querySelectorAll('.toast')]) t.remove(); recentNotes.clear(); return true");
     // Switched on again it fails again, and this time the page was there to be told.
     b.click("[data-behaviour=boom] .switch");
     b.wait(

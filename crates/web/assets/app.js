@@ -221,7 +221,13 @@ function onEvent(e) {
 
 /** Failures seen as state transitions (for what happened while no event reached us). */
 function diffStates(prev, s) {
-  if (!prev || epochKey(prev) !== epochKey(s)) return;
+  if (!prev || epochKey(prev) !== epochKey(s)) {
+    // A page opened after a behaviour failed was not there for its event: told now.
+    for (const b of s.behaviours) {
+      if (b.state === "failed") notify("bad", `behaviour ${b.id} failed`, b.error, `beh:${b.id}:failed`);
+    }
+    return;
+  }
   s.behaviours.forEach((b, i) => {
     if (b.state === "failed" && prev.behaviours[i].state !== "failed") {
       notify("bad", `behaviour ${b.id} failed`, b.error, `beh:${b.id}:failed`);
