@@ -1104,6 +1104,16 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     );
     b.click("#speed option[value='1']");
     b.wait("speed 1", 50, "return dash.state.sim.speed === 1");
+    // Set by a script meanwhile: the select, chosen from a moment ago, follows the clock.
+    let (status, body) = http(&addr, "POST", "/api/sim/clock", Some(&json!({"speed": 2})));
+    assert_eq!(status, 200, "{body}");
+    b.wait(
+        "the select shows 2×",
+        50,
+        "return dash.state.sim.speed === 2 && document.getElementById('speed').value === '2'",
+    );
+    b.click("#speed option[value='1']");
+    b.wait("speed 1 again", 50, "return dash.state.sim.speed === 1");
 
     // Drag the ball from where it lies, (1, 0.5), to (0, -1): the vision then sees it there.
     let from = b.js("const e = dash.state.entities.find(e => e.id === 'ball'); return [px(e.pose[0]), py(e.pose[1])]");

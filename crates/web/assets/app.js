@@ -363,6 +363,8 @@ $("step").addEventListener("click", async () => {
 });
 $("speed").addEventListener("change", (e) => {
   const v = e.target.value;
+  // Left focused, the select would stop following the clock (a script's change, a refusal).
+  e.target.blur();
   setClock({ speed: v === "max" ? null : Number(v) });
 });
 $("save-scene").addEventListener("click", async () => {
