@@ -503,6 +503,15 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         20,
         "return document.getElementById('app-name').textContent === 'twelve'",
     );
+    // Named there, not in a notification: nothing was replaced.
+    let toasts = b.js("return document.getElementById('toasts').textContent");
+    assert!(
+        !toasts
+            .as_str()
+            .unwrap()
+            .contains("application twelve running"),
+        "{toasts}"
+    );
     b.screenshot("twelve.png");
 
     // The walls are the file's 9 m × 6 m field: the canvas is laid out on them.
@@ -907,6 +916,12 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
     assert!(
         toasts.as_str().unwrap().contains("loaded other"),
         "{toasts}"
+    );
+    // A replacement is notified, as the page's own load is.
+    b.wait(
+        "a notification that other runs",
+        50,
+        "return document.getElementById('toasts').textContent.includes('application other running')",
     );
 
     // A refused switch flips back and says why: square on (a loaded file starts with every

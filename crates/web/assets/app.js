@@ -194,7 +194,9 @@ function onEvent(e) {
   switch (e.event) {
     case "application":
       $("app-name").textContent = e.name || "";
-      notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
+      // A connection's first message names what runs (the header shows it); later ones are
+      // a replacement, worth a notification.
+      if (greeted) notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
       break;
     case "behaviour":
       if (e.state === "failed") notify("bad", `behaviour ${e.behaviour} failed`, e.error, `beh:${e.behaviour}:failed`);
@@ -252,6 +254,7 @@ let socket = null;
 let backoff = 500;
 let everConnected = false;
 let reconnected = false; // a connection opened again, its first state not seen yet
+let greeted = false; // this connection's first message has come
 
 function banner(text, level) {
   const b = $("banner");
@@ -271,6 +274,7 @@ function connect() {
     return;
   }
   socket = ws;
+  greeted = false;
   ws.onopen = () => {
     backoff = 500;
     if (everConnected) {
@@ -290,6 +294,7 @@ function connect() {
     if (msg.type === "state") onState(msg.state);
     else if (msg.type === "event") onEvent(msg);
     else if (msg.type === "lagged") dash.lagged += msg.missed;
+    greeted = true;
   };
   ws.onclose = () => {
     if (socket !== ws) return;
