@@ -498,6 +498,21 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     std::fs::write(root().join("target/dashboard/fps.txt"), &figure).unwrap();
     let n = b.js("return document.querySelectorAll('#robots [data-robot]').length");
     assert_eq!(n, json!(12), "a row per robot");
+    // The header names the application, though the page opened after its start.
+    b.wait(
+        "the application's name in the header",
+        20,
+        "return document.getElementById('app-name').textContent === 'twelve'",
+    );
+    // Named there, not in a notification: nothing was replaced.
+    let toasts = b.js("return document.getElementById('toasts').textContent");
+    assert!(
+        !toasts
+            .as_str()
+            .unwrap()
+            .contains("application twelve running"),
+        "{toasts}"
+    );
     b.screenshot("twelve.png");
 
     // The walls are the file's 9 m × 6 m field: the canvas is laid out on them.
@@ -570,6 +585,19 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.screenshot("moving.png");
 
+    // A state older than the newest (overtaken on the stream, as the fresh state after a lag
+    // can overtake a queued one) is dropped: the history neither goes back nor starts again.
+    let kept = b.js(
+        "const n = frames.length, t = dash.state.t, first = frames[0].t;
+         onState(Object.assign({}, dash.state, {t: t - 0.5}));
+         return [frames.length === n, dash.state.t === t, frames[0].t === first]",
+    );
+    assert_eq!(
+        kept,
+        json!([true, true, true]),
+        "an older state was taken in"
+    );
+
     // The timeline: a click near its left end replays the past on the field (r1 drawn where
     // it was, well away from where it is now); "live" returns.
     b.drag("#timeline", (150.0, 20.0), (160.0, 20.0));
@@ -639,6 +667,12 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         100,
         "return dash.state.behaviours.every(b => b.state === 'inactive')",
     );
+    // Its switch, which kept the focus from the click, shows it off too.
+    b.wait(
+        "guard's switch off",
+        20,
+        "return document.querySelector('[data-toggle=guard]').checked === false",
+    );
 
     // Layers persist: ids off, reload, still off (and the canvas says so by drawing none).
     let ids = "document.querySelector('[data-layer=ids]').checked";
@@ -662,6 +696,20 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
     );
     b.click("label:has([data-layer=ids])");
 
+    // A small window (1024 × 700): the header wraps, and the page still fits, STOP ALL and
+    // the timeline's bottom in sight, nothing to scroll to.
+    b.call(
+        "POST",
+        "/window/rect",
+        Some(json!({"width": 1024, "height": 700})),
+    );
+    let fits = "const r = (id) => document.getElementById(id).getBoundingClientRect();
+        return document.documentElement.scrollHeight <= innerHeight
+            && r('stop-all').bottom <= innerHeight && r('stop-all').right <= innerWidth
+            && r('timeline').bottom <= innerHeight && innerWidth <= 1024";
+    b.wait("the page fits in 1024 × 700", 20, fits);
+    b.screenshot("small.png");
+
     // The run ends: the page says the connection is lost and keeps trying.
     let _ = sim.0.kill();
     let _ = sim.0.wait();
@@ -670,6 +718,7 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         100,
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('connection to the run lost')",
     );
+    b.wait("the page with its banner fits", 20, fits);
     b.screenshot("disconnected.png");
 
     // The run comes back on the same address: the page reconnects by itself.
@@ -679,6 +728,36 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "the banner gone and a notification of the reconnection",
         200,
         "return document.getElementById('banner').hidden && document.getElementById('toasts').textContent.includes('reconnected')",
+    );
+    // Its time began again: the page's history is the new run's alone, in order (the
+    // timeline, trails and plots would otherwise draw the old run's end into the new one).
+    b.wait(
+        "the history starts afresh",
+        100,
+        "return frames.length > 5 && frames[frames.length - 1].t === dash.state.t
+            && frames.every((f, i) => i === 0 || f.t > frames[i - 1].t)",
+    );
+}
+
+#[test]
+fn in_sim_a_controller_is_shown_unused_not_waiting() {
+    // examples/grsim.xml has a GrSimController; `sim` drives its robot itself.
+    let (_sim, addr) = serve(Path::new("examples/grsim.xml"));
+    let b = Browser::start();
+    b.open(&format!("http://{addr}/"));
+    let row = "document.querySelector('#controllers .row')";
+    b.wait(
+        "the controller's row",
+        100,
+        &format!("return !!{row} && {row}.textContent.includes('grsim')"),
+    );
+    b.wait(
+        "shown not used, with a grey dot",
+        20,
+        &format!(
+            "return {row}.querySelector('.health').textContent === 'not used in sim'
+                && {row}.querySelector('.dot').className === 'dot'"
+        ),
     );
 }
 
@@ -780,6 +859,13 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         100,
         &format!("const r = {row}; return r.querySelector('.state').textContent === 'failed' && r.querySelector('.err').textContent.includes('boom: the script gave up')"),
     );
+    // It failed before the page opened: the page tells so all the same.
+    b.wait(
+        "a notification of the failure from before the page opened",
+        50,
+        "return [...document.querySelectorAll('.toast.bad')].some(t => t.textContent.startsWith('behaviour boom failed') && t.textContent.includes('boom: the script gave up'))",
+    );
+    b.js("for (const t of [...document.querySelectorAll('.toast')]) t.remove(); recentNotes.clear(); return true");
     // Switched on again it fails again, and this time the page was there to be told.
     b.click("[data-behaviour=boom] .switch");
     b.wait(
@@ -831,6 +917,12 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
     assert!(
         toasts.as_str().unwrap().contains("loaded other"),
         "{toasts}"
+    );
+    // A replacement is notified, as the page's own load is.
+    b.wait(
+        "a notification that other runs",
+        50,
+        "return document.getElementById('toasts').textContent.includes('application other running')",
     );
 
     // A refused switch flips back and says why: square on (a loaded file starts with every
@@ -933,6 +1025,14 @@ fn behind_a_token_the_pages_are_served_without_it_and_the_page_uses_the_one_in_i
         100,
         "const b = document.getElementById('banner'); return !b.hidden && b.textContent.includes('?token=')",
     );
+    // Said once: what was refused, then what to do.
+    let text = b.js("return document.getElementById('banner').textContent");
+    let text = text.as_str().unwrap();
+    assert!(
+        text.starts_with("this API needs a bearer token — open the page as /?token=TOKEN"),
+        "{text}"
+    );
+    assert_eq!(text.matches("given with --token").count(), 1, "{text}");
     b.open(&format!("http://{addr}/?token=s3cret"));
     b.wait(
         "states with the token",
@@ -1020,6 +1120,16 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     );
     b.click("#speed option[value='1']");
     b.wait("speed 1", 50, "return dash.state.sim.speed === 1");
+    // Set by a script meanwhile: the select, chosen from a moment ago, follows the clock.
+    let (status, body) = http(&addr, "POST", "/api/sim/clock", Some(&json!({"speed": 2})));
+    assert_eq!(status, 200, "{body}");
+    b.wait(
+        "the select shows 2×",
+        50,
+        "return dash.state.sim.speed === 2 && document.getElementById('speed').value === '2'",
+    );
+    b.click("#speed option[value='1']");
+    b.wait("speed 1 again", 50, "return dash.state.sim.speed === 1");
 
     // Drag the ball from where it lies, (1, 0.5), to (0, -1): the vision then sees it there.
     let from = b.js("const e = dash.state.entities.find(e => e.id === 'ball'); return [px(e.pose[0]), py(e.pose[1])]");

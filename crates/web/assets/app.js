@@ -43,7 +43,9 @@ async function api(method, path, body) {
     } catch (_) {
       parsed = null;
     }
-    needToken = r.status === 401 ? why({ status: 401, body: parsed }) : needToken && !r.ok ? needToken : null;
+    // The message alone: the banner adds its own help (the API's says the same, for scripts).
+    const refused = parsed && parsed.error && parsed.error.message;
+    needToken = r.status === 401 ? refused || "HTTP 401" : needToken && !r.ok ? needToken : null;
     return { ok: r.ok, status: r.status, body: parsed };
   } catch (e) {
     return { ok: false, status: 0, body: { error: { message: `no answer from the API: ${e.message}` } } };
@@ -133,8 +135,15 @@ function record(s) {
   }
   const f = toFrame(s);
   const last = frames[frames.length - 1];
-  // Paused (or time going back after a load): the newest frame is replaced, not added.
-  if (last && f.t <= last.t) frames[frames.length - 1] = f;
+  // Time going back on a new connection is another run (restarted on this address; a load
+  // keeps the time): its history starts afresh, else the timeline, trails and plots would
+  // mix the two runs. (An older state on the same connection was dropped in onState.)
+  if (last && f.t < last.t) {
+    frames = [];
+    playhead = null;
+  }
+  // Paused: the newest frame is replaced, not added.
+  if (frames.length && f.t === frames[frames.length - 1].t) frames[frames.length - 1] = f;
   else frames.push(f);
   const oldest = f.t - HISTORY_SECONDS;
   let cut = 0;
@@ -185,7 +194,9 @@ function onEvent(e) {
   switch (e.event) {
     case "application":
       $("app-name").textContent = e.name || "";
-      notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
+      // A connection's first message names what runs (the header shows it); later ones are
+      // a replacement, worth a notification.
+      if (greeted) notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
       break;
     case "behaviour":
       if (e.state === "failed") notify("bad", `behaviour ${e.behaviour} failed`, e.error, `beh:${e.behaviour}:failed`);
@@ -212,7 +223,13 @@ function onEvent(e) {
 
 /** Failures seen as state transitions (for what happened while no event reached us). */
 function diffStates(prev, s) {
-  if (!prev || epochKey(prev) !== epochKey(s)) return;
+  if (!prev || epochKey(prev) !== epochKey(s)) {
+    // A page opened after a behaviour failed was not there for its event: told now.
+    for (const b of s.behaviours) {
+      if (b.state === "failed") notify("bad", `behaviour ${b.id} failed`, b.error, `beh:${b.id}:failed`);
+    }
+    return;
+  }
   s.behaviours.forEach((b, i) => {
     if (b.state === "failed" && prev.behaviours[i].state !== "failed") {
       notify("bad", `behaviour ${b.id} failed`, b.error, `beh:${b.id}:failed`);
@@ -236,6 +253,8 @@ const rates = new Map(); // sensor id → rate_hz from its last report
 let socket = null;
 let backoff = 500;
 let everConnected = false;
+let reconnected = false; // a connection opened again, its first state not seen yet
+let greeted = false; // this connection's first message has come
 
 function banner(text, level) {
   const b = $("banner");
@@ -255,9 +274,13 @@ function connect() {
     return;
   }
   socket = ws;
+  greeted = false;
   ws.onopen = () => {
     backoff = 500;
-    if (everConnected) notify("ok", "reconnected to the run", null, "conn");
+    if (everConnected) {
+      notify("ok", "reconnected to the run", null, "conn");
+      reconnected = true;
+    }
     everConnected = true;
     banner(null);
   };
@@ -271,6 +294,7 @@ function connect() {
     if (msg.type === "state") onState(msg.state);
     else if (msg.type === "event") onEvent(msg);
     else if (msg.type === "lagged") dash.lagged += msg.missed;
+    greeted = true;
   };
   ws.onclose = () => {
     if (socket !== ws) return;
@@ -297,6 +321,10 @@ function onState(s) {
   // A message of another shape (another version of the API) is ignored, not half drawn.
   const lists = ["entities", "robots", "sensors", "behaviours", "controllers"];
   if (!s || typeof s.t !== "number" || !lists.every((k) => Array.isArray(s[k]))) return;
+  // Older than the newest on this connection (overtaken, e.g. by the fresh state after a lag):
+  // stale, dropped. Only a reconnection may bring time back (another run).
+  if (latest && s.t < latest.t && !reconnected) return;
+  reconnected = false;
   diffStates(latest, s);
   latest = s;
   dash.states++;
@@ -340,6 +368,8 @@ $("step").addEventListener("click", async () => {
 });
 $("speed").addEventListener("change", (e) => {
   const v = e.target.value;
+  // Left focused, the select would stop following the clock (a script's change, a refusal).
+  e.target.blur();
   setClock({ speed: v === "max" ? null : Number(v) });
 });
 $("save-scene").addEventListener("click", async () => {
@@ -428,7 +458,10 @@ function behaviourRow(b) {
   box.dataset.toggle = b.id;
   box.addEventListener("change", async () => {
     const verb = box.checked ? "activate" : "deactivate";
+    // Until the answer, states taken before the switch would flip it back: they are not shown.
+    box.dataset.pending = "1";
     const r = await api("POST", `/api/strategies/${encodeURIComponent(b.id)}/${verb}`);
+    delete box.dataset.pending;
     if (!r.ok) {
       box.checked = !box.checked;
       notify("bad", `cannot ${verb} ${b.id}: ${why(r)}`);
@@ -445,7 +478,8 @@ function fillBehaviour(row, b) {
   st.textContent = b.state;
   st.className = `state ${b.state}`;
   const box = row.querySelector("input");
-  if (document.activeElement !== box) box.checked = b.state === "active";
+  // Not "unless focused": a clicked switch keeps the focus, and then showed on after a stop.
+  if (!box.dataset.pending) box.checked = b.state === "active";
   const parts = [b.kind, b.controlled && b.controlled.length ? `→ ${b.controlled.join(", ")}` : null,
     `${b.ticks} ticks`, b.status].filter(Boolean);
   const sub = row.querySelector(".sub");
@@ -550,6 +584,14 @@ function controllerRow(c) {
 }
 
 function fillController(row, c) {
+  // In sim the simulator moves the robots and no link is started: not a link to wait for.
+  if (latest && latest.mode === "sim" && !c.reported) {
+    row.querySelector(".dot").className = "dot";
+    row.querySelector(".health").textContent = "not used in sim";
+    row.querySelector(".sub").textContent = "the simulator drives its robots; the link runs in `run`";
+    row.querySelector(".err").textContent = "";
+    return;
+  }
   const state = !c.reported ? "waiting" : c.connected ? "connected" : "disconnected";
   row.querySelector(".dot").className = `dot ${!c.reported ? "warn" : c.connected ? "ok" : "bad"}`;
   row.querySelector(".health").textContent = state;
@@ -1099,7 +1141,8 @@ $("live").addEventListener("click", goLive);
 
 connect();
 api("GET", "/api/state").then((r) => {
-  if (r.ok) onState(r.body);
+  // Only if the stream has not been quicker: an older state would look like a restarted run.
+  if (r.ok && !latest) onState(r.body);
   else if (needToken) banner(`${needToken} — ${TOKEN_HELP}`);
 });
 requestAnimationFrame(draw);

@@ -36,6 +36,9 @@ pub(crate) struct Subscription {
 pub(crate) struct Hub {
     clients: Mutex<Vec<Client>>,
     latest: Mutex<Option<Message>>,
+    /// The newest `application` event: every client's first message, so that a page opened
+    /// after the start still learns what runs.
+    application: Mutex<Option<Message>>,
     queue: usize,
     closed: AtomicBool,
     /// Lag notices owed, summed over all clients ever (health).
@@ -53,15 +56,20 @@ impl Hub {
         Hub {
             clients: Mutex::new(Vec::new()),
             latest: Mutex::new(None),
+            application: Mutex::new(None),
             queue: queue.max(1),
             closed: AtomicBool::new(false),
             lagged: AtomicU64::new(0),
         }
     }
 
-    /// A new client; its first message is the newest state, when there is one.
+    /// A new client; its first messages are the running application's event and the newest
+    /// state, when there are.
     pub(crate) fn subscribe(&self) -> Subscription {
         let (tx, rx) = mpsc::channel(self.queue);
+        if let Some(a) = self.application.lock().ok().and_then(|a| a.clone()) {
+            let _ = tx.try_send(a);
+        }
         if let Some(s) = self.latest() {
             let _ = tx.try_send(s);
         }
@@ -110,6 +118,18 @@ impl Hub {
     }
 }
 
+/// When the state after the one due at `due` (and taken at `now`) is due: on a fixed grid, not
+/// `now + period`, which let the time each question takes slow the rate below 30 Hz (29.4–29.9
+/// states a second). After a stall the grid starts again from `now`, with no burst to catch up.
+fn next_tick(due: Instant, now: Instant, period: std::time::Duration) -> Instant {
+    let next = due + period;
+    if next <= now {
+        now + period
+    } else {
+        next
+    }
+}
+
 /// The fan-out loop: until the hub closes. One event per pass, so a flood of events cannot
 /// hold back the next state.
 pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
@@ -118,7 +138,7 @@ pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
     while !hub.closed.load(Ordering::Relaxed) {
         let now = Instant::now();
         if now >= next_state {
-            next_state = now + crate::STATE_PERIOD;
+            next_state = next_tick(next_state, now, crate::STATE_PERIOD);
             // No client, no question: the control loop is not asked on nobody's behalf. When
             // the driver has ended, clients keep the last state.
             if hub.clients() > 0 {
@@ -146,7 +166,37 @@ pub(crate) fn run(hub: &Hub, inbox: &Inbox, events: &Events) {
             _ => {}
         }
         if let Some(v) = app.as_deref().and_then(|a| json::event(a, &e)) {
-            hub.broadcast(&v.to_string().into());
+            let m: Message = v.to_string().into();
+            if matches!(e.kind, EventKind::Application(_)) {
+                if let Ok(mut a) = hub.application.lock() {
+                    *a = Some(m.clone());
+                }
+            }
+            hub.broadcast(&m);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn states_are_due_on_a_fixed_grid_whatever_the_question_took() {
+        let p = Duration::from_micros(33_333);
+        let t0 = Instant::now();
+        // Taken 2 ms late: the next is still due one period after the last was due, so 30 in
+        // a second, not 30 × 33.3 / 35.3.
+        assert_eq!(next_tick(t0, t0 + Duration::from_millis(2), p), t0 + p);
+        // Thirty in a row, each taken 2 ms late, end 30 periods on.
+        let mut due = t0;
+        for _ in 0..30 {
+            due = next_tick(due, due + Duration::from_millis(2), p);
+        }
+        assert_eq!(due, t0 + p * 30);
+        // A stall of 1 s: the next is a period from now, not a burst of the 29 missed.
+        let late = t0 + Duration::from_secs(1);
+        assert_eq!(next_tick(t0, late, p), late + p);
     }
 }

@@ -672,6 +672,16 @@ fn load_only_takes_files_under_the_applications_directory() {
     }
     let r = load("sub/missing.xml");
     assert_eq!(r.status, 404, "{}", r.text());
+    // Nothing close in sub/: the help lists what is there.
+    assert_eq!(
+        r.json()["error"]["help"],
+        "known application files: `other.xml`"
+    );
+    // A typo of a file that is there: the 404 says which one was meant.
+    let r = load("sub/ohter.xml");
+    assert_eq!(r.status, 404, "{}", r.text());
+    assert_eq!(r.error().0, "not_found");
+    assert_eq!(r.json()["error"]["help"], "did you mean `other.xml`?");
     // Inside: allowed, but a real-time plant without a loader cannot take another
     // application (`run` gives it one; tests/e2e/actuation.rs).
     let r = load("sub/other.xml");
@@ -870,6 +880,22 @@ fn the_event_stream_sends_states_and_behaviour_events() {
     let r = run.get("/api/events");
     assert_eq!(r.status, 400, "{}", r.text());
     assert_eq!(r.error().0, "bad_request");
+}
+
+#[test]
+fn a_client_that_connects_later_is_told_first_which_application_runs() {
+    let run = Run::start(XML, |_| {});
+    // One client reads states, so the start's `application` event is long broadcast.
+    let mut early = Ws::connect(run.addr());
+    early.until("state", 10, |_| true);
+    early.until("state", 100, |_| true);
+    // A page opened now learns the name before any state.
+    let mut late = Ws::connect(run.addr());
+    let first = late.next();
+    assert_eq!(first["type"], "event", "{first}");
+    assert_eq!(first["event"], "application");
+    assert_eq!(first["name"], "api");
+    assert_eq!(late.next()["type"], "state");
 }
 
 /// Many entities, so that a state message is a few kilobytes and a stalled client's buffers
