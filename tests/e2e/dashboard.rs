@@ -1072,9 +1072,17 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
         "sim controls are shown in sim"
     );
 
-    // Pause: simulated time stands still while states keep coming.
+    // Pause: simulated time stands still while states keep coming. The controls do not move
+    // when the badge says "paused" (a user's next click lands where they aimed).
+    let step_x = "return document.getElementById('step').getBoundingClientRect().left";
+    let x_running = b.js(step_x);
     b.click("#pause");
     b.wait("paused", 50, "return dash.state.sim.paused === true");
+    assert_eq!(
+        b.js(step_x),
+        x_running,
+        "the Step button moved at the pause"
+    );
     let t0 = page_t(&b);
     let n = b.js("return dash.states").as_u64().unwrap();
     b.wait(
@@ -1097,7 +1105,11 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
         100,
         &format!("return dash.states >= {}", n + 10),
     );
-    assert_eq!(page_t(&b), t1, "time moved after the step");
+    assert_eq!(
+        (page_t(&b), b.js("return dash.state.sim.paused")),
+        (t1, json!(true)),
+        "time moved after the step"
+    );
 
     // Space resumes (and the button says Pause again), even with the Step button focused,
     // which would otherwise take the key as a click of its own.
