@@ -94,7 +94,9 @@ fn serve_on(file: &Path, listen: &str) -> (Reaped, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
         .arg("sim")
         .arg(file)
-        .args(["--ui", "--listen", listen, "--for", "10min"])
+        // Long enough that "as fast as possible" (hundreds of times real time here) cannot
+        // reach the end while a test runs, yet bounded should the guard never kill it.
+        .args(["--ui", "--listen", listen, "--for", "1000h"])
         .current_dir(root())
         .env("NO_COLOR", "1")
         .stdout(Stdio::null())
