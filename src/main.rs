@@ -734,12 +734,15 @@ fn sim(
     let app = session.runtime().app().clone();
     let summary = report::sim_summary(&app, &session, &tracks, wall);
     out(&summary);
-    let failed: Vec<String> = session
-        .runtime()
-        .behaviours()
-        .into_iter()
+    none_failed(&session.runtime().behaviours())
+}
+
+/// The end of a run: status 1 naming the behaviours that failed, if any did.
+fn none_failed(behaviours: &[easyrobots_runtime::BehaviourReport]) -> Result<(), Failure> {
+    let failed: Vec<String> = behaviours
+        .iter()
         .filter(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)))
-        .map(|b| report::short(&b.id).into_owned())
+        .map(|b| format!("{:?}", report::short(&b.id)))
         .collect();
     if failed.is_empty() {
         Ok(())
@@ -747,7 +750,7 @@ fn sim(
         Err(Failure::failed(format!(
             "{} failed: {}",
             text::plural(failed.len(), "behaviour"),
-            text::list(failed.iter().map(|id| format!("{id:?}")), 8)
+            text::list(failed.iter(), 8)
         )))
     }
 }

@@ -26,7 +26,7 @@ use easyrobots_io::net::{self, LocalClock};
 use easyrobots_io::RealTime;
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
 use easyrobots_runtime::registry::Registry;
-use easyrobots_runtime::{BehaviourState, Generation, Runtime, WheelSink};
+use easyrobots_runtime::{Generation, Runtime, WheelSink};
 use easyrobots_user::offload::Timing;
 
 use crate::{create_parent, load, start_behaviours, Failure};
@@ -545,19 +545,5 @@ pub fn run(
         summary.push('\n');
     }
     crate::out(&summary);
-    let failed: Vec<String> = status
-        .behaviours
-        .iter()
-        .filter(|b| matches!(b.state, BehaviourState::Failed(_)))
-        .map(|b| report::short(&b.id).into_owned())
-        .collect();
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Failure::failed(format!(
-            "{} failed: {}",
-            text::plural(failed.len(), "behaviour"),
-            text::list(failed.iter().map(|id| format!("{id:?}")), 8)
-        )))
-    }
+    crate::none_failed(&status.behaviours)
 }
