@@ -91,10 +91,14 @@ pub fn start(
     let server = easyrobots_web::serve(config, inbox, events)
         .map_err(|e| Failure::usage(e.to_string(), None))?;
     match server.token() {
-        Some(t) => eprintln!(
-            "API on http://{} (Authorization: Bearer {t})",
-            server.addr()
-        ),
+        Some(t) => {
+            eprintln!(
+                "API on http://{} (Authorization: Bearer {t})",
+                server.addr()
+            );
+            // The page cannot be given a header: it takes the token from its address once.
+            eprintln!("dashboard: http://{}/?token={t}", server.addr());
+        }
         None => eprintln!("API on http://{}", server.addr()),
     }
     Ok(Some(server))

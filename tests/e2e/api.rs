@@ -295,3 +295,40 @@ fn sim_ui_without_for_runs_until_ctrl_c() {
         .unwrap_or_else(|| panic!("no simulated time in\n{stdout}"));
     assert!(simulated > 15.0, "{stdout}");
 }
+
+/// Behind a token, start-up also prints the dashboard's address with the token in it, the one
+/// way a browser page can be given it.
+#[test]
+fn behind_a_token_the_dashboard_address_with_its_token_is_printed() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
+        .args(["sim", "examples/chase.xml", "--ui", "--for", "60s"])
+        .args(["--listen", "0.0.0.0:0", "--token", "s3cret"])
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starts");
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut lines = Vec::new();
+    while lines.len() < 50 && !lines.iter().any(|l: &String| l.starts_with("dashboard: ")) {
+        let mut line = String::new();
+        if stderr.read_line(&mut line).unwrap() == 0 {
+            break;
+        }
+        lines.push(line.trim().to_owned());
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let api = lines
+        .iter()
+        .find_map(|l| l.strip_prefix("API on http://"))
+        .unwrap_or_else(|| panic!("no API line in {lines:?}"));
+    let (host, rest) = api.split_once(' ').unwrap();
+    assert_eq!(rest, "(Authorization: Bearer s3cret)");
+    assert!(host.starts_with("0.0.0.0:"), "{host}");
+    assert!(
+        lines.contains(&format!("dashboard: http://{host}/?token=s3cret")),
+        "{lines:?}"
+    );
+}
