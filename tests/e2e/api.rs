@@ -34,35 +34,7 @@ pub(crate) fn http_with(addr: &str, method: &str, path: &str, body: &str) -> (u1
 
 #[test]
 fn sim_ui_serves_the_api_a_stop_and_a_load_through_it_show_in_the_summary() {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_easyrobots"))
-        .args([
-            "sim",
-            "examples/chase.xml",
-            "--ui",
-            "--listen",
-            "127.0.0.1:0",
-            "--for",
-            "60s",
-        ])
-        .current_dir(root())
-        .env("NO_COLOR", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starts");
-    let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut addr = None;
-    for _ in 0..100 {
-        let mut line = String::new();
-        if stderr.read_line(&mut line).unwrap() == 0 {
-            break;
-        }
-        if let Some(a) = line.trim().strip_prefix("API on http://") {
-            addr = Some(a.to_owned());
-            break;
-        }
-    }
-    let addr = addr.expect("the address is printed");
+    let (mut child, addr, _stderr) = sim_ui(&[]);
     let (status, body) = http(&addr, "GET", "/api/state");
     assert_eq!(status, 200, "{body}");
     let state: serde_json::Value = serde_json::from_str(&body).unwrap();
@@ -75,17 +47,7 @@ fn sim_ui_serves_the_api_a_stop_and_a_load_through_it_show_in_the_summary() {
     assert_eq!(status, 200, "{body}");
     let (status, body) = http(&addr, "POST", "/api/strategies/square/activate");
     assert_eq!(status, 200, "{body}");
-    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
-    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM).unwrap();
-    let mut stdout = String::new();
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(status.success(), "{status:?}\n{stdout}");
+    let stdout = signal_and_summary(&mut child, nix::sys::signal::Signal::SIGTERM);
     assert!(!stdout.contains("chaseBall"), "{stdout}");
     let row = stdout
         .lines()
@@ -157,6 +119,23 @@ fn listen_takes_localhost_and_says_what_an_address_is_and_apps_must_be_a_directo
         "{stderr}"
     );
     assert!(!stderr.contains("API on"), "{stderr}");
+}
+
+/// Sends `signal` to the child and returns what it printed on stdout (its summary), after
+/// checking that it ended with status 0.
+fn signal_and_summary(child: &mut std::process::Child, signal: nix::sys::signal::Signal) -> String {
+    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
+    nix::sys::signal::kill(pid, signal).unwrap();
+    let mut stdout = String::new();
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(status.success(), "{status:?}\n{stdout}");
+    stdout
 }
 
 /// The rest of a child's stderr, kept open so that it can go on writing.
@@ -277,17 +256,7 @@ fn sim_ui_without_for_runs_until_ctrl_c() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    let pid = nix::unistd::Pid::from_raw(child.id() as i32);
-    nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGINT).unwrap();
-    let mut stdout = String::new();
-    child
-        .stdout
-        .take()
-        .unwrap()
-        .read_to_string(&mut stdout)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(status.success(), "{status:?}\n{stdout}");
+    let stdout = signal_and_summary(&mut child, nix::sys::signal::Signal::SIGINT);
     let simulated: f64 = stdout
         .split_once("simulated ")
         .and_then(|(_, rest)| rest.split_once(" s"))

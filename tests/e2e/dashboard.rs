@@ -225,6 +225,18 @@ struct Browser {
 const ELEMENT: &str = "element-6066-11e4-a52e-4f735466cecf";
 
 impl Browser {
+    /// A browser on the dashboard at `addr`, once the page has taken in a few states.
+    fn dashboard(addr: &str) -> Browser {
+        let b = Browser::start();
+        b.open(&format!("http://{addr}/"));
+        b.wait(
+            "the page got states",
+            200,
+            "return !!window.dash && dash.states > 3",
+        );
+        b
+    }
+
     fn start() -> Browser {
         let chromedriver = program("chromedriver");
         let chromium = program("chromium");
@@ -470,13 +482,7 @@ fn wait_sim(b: &Browser, t0: f64, dt: f64) {
 fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everything() {
     let file = TempFile::with("twelve.xml", &twelve());
     let (mut sim, addr) = serve(file.path());
-    let b = Browser::start();
-    b.open(&format!("http://{addr}/"));
-    b.wait(
-        "the page got states",
-        200,
-        "return !!window.dash && dash.states > 3",
-    );
+    let b = Browser::dashboard(&addr);
 
     // Smoothness: rAF frames counted over a few seconds of twelve robots moving. Recorded
     // (docs/PERFORMANCE.md), not asserted against a threshold: a busy machine is slower.
@@ -846,13 +852,7 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         ),
     );
     let (_sim, addr) = serve(&main);
-    let b = Browser::start();
-    b.open(&format!("http://{addr}/"));
-    b.wait(
-        "the page got states",
-        200,
-        "return !!window.dash && dash.states > 3",
-    );
+    let b = Browser::dashboard(&addr);
 
     // The script fails at its first tick: its row says failed, and why.
     let row = "document.querySelector('[data-behaviour=boom]')";
@@ -1061,13 +1061,7 @@ fn the_simulation_controls_pause_step_drag_and_save_the_scene() {
     let dir = TempDir::new("sim");
     let main = dir.file("main.xml", &one_robot("main", ""));
     let (_sim, addr) = serve(&main);
-    let b = Browser::start();
-    b.open(&format!("http://{addr}/"));
-    b.wait(
-        "the page got states",
-        200,
-        "return !!window.dash && dash.states > 3",
-    );
+    let b = Browser::dashboard(&addr);
     assert_eq!(
         b.js("return document.getElementById('sim-controls').hidden"),
         json!(false),
@@ -1201,13 +1195,7 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
 "#,
     );
     let (_run, addr) = serve_run(&file);
-    let b = Browser::start();
-    b.open(&format!("http://{addr}/"));
-    b.wait(
-        "the page got states",
-        200,
-        "return !!window.dash && dash.states > 3",
-    );
+    let b = Browser::dashboard(&addr);
     assert_eq!(
         b.js("return document.getElementById('mode').textContent"),
         json!("run")
@@ -1308,13 +1296,7 @@ fn a_controller_link_coming_up_and_going_down_shows_in_its_panel_and_is_notified
         ),
     );
     let (_run, addr) = serve_run(&file);
-    let b = Browser::start();
-    b.open(&format!("http://{addr}/"));
-    b.wait(
-        "the page got states",
-        200,
-        "return !!window.dash && dash.states > 3",
-    );
+    let b = Browser::dashboard(&addr);
     let health = "document.querySelector('#controllers .row .health').textContent";
     b.wait(
         "nxt shown disconnected, with the refusal",

@@ -263,12 +263,15 @@ fn decode_utf16(
     })
 }
 
-/// The application files in a directory, by name, for the hint when a directory is given.
-fn application_files_in(dir: &Path) -> Vec<String> {
+/// The application files in a directory (those of a registered format), by name, sorted: for
+/// the hint when a directory or a missing file is given. Empty when it cannot be read; a huge
+/// directory costs at most 10,000 entries.
+pub fn application_files_in(dir: &Path) -> Vec<String> {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return Vec::new();
     };
     let mut names: Vec<String> = entries
+        .take(10_000)
         .filter_map(|e| e.ok())
         .map(|e| e.path())
         .filter(|p| p.is_file() && format_for(p).is_some())

@@ -424,19 +424,12 @@ fn normalise(path: &FsPath) -> PathBuf {
     out
 }
 
-/// For a file that is not there: a did-you-mean among the application files (`.xml`) beside
-/// where it was looked for, or the ones there are. `None` when that directory cannot be read.
+/// For a file that is not there: a did-you-mean among the application files beside where it
+/// was looked for, or the ones there are.
 fn similar_file(wanted: &FsPath) -> Option<String> {
     let dir = wanted.parent()?;
     let name = wanted.file_name()?.to_str()?;
-    // Bounded: a huge directory costs at most this many entries.
-    let mut known: Vec<String> = std::fs::read_dir(dir)
-        .ok()?
-        .take(10_000)
-        .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.ends_with(".xml"))
-        .collect();
-    known.sort();
+    let known = easyrobots_config::application_files_in(dir);
     Some(easyrobots_core::text::did_you_mean(
         name,
         known.iter().map(String::as_str),

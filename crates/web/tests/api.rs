@@ -253,31 +253,26 @@ fn dechunk(mut b: &[u8]) -> Vec<u8> {
     out
 }
 
-fn entity<'a>(state: &'a Value, id: &str) -> &'a Value {
-    state["entities"]
+/// The member of the state's list `list` ("entities", "robots", …) whose id is `id`.
+fn by_id<'a>(state: &'a Value, list: &str, id: &str) -> &'a Value {
+    state[list]
         .as_array()
         .unwrap()
         .iter()
         .find(|e| e["id"] == id)
-        .unwrap_or_else(|| panic!("no entity {id} in {state}"))
+        .unwrap_or_else(|| panic!("no {id} in the {list} of {state}"))
+}
+
+fn entity<'a>(state: &'a Value, id: &str) -> &'a Value {
+    by_id(state, "entities", id)
 }
 
 fn robot<'a>(state: &'a Value, id: &str) -> &'a Value {
-    state["robots"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["id"] == id)
-        .unwrap_or_else(|| panic!("no robot {id} in {state}"))
+    by_id(state, "robots", id)
 }
 
 fn behaviour<'a>(state: &'a Value, id: &str) -> &'a Value {
-    state["behaviours"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["id"] == id)
-        .unwrap_or_else(|| panic!("no behaviour {id} in {state}"))
+    by_id(state, "behaviours", id)
 }
 
 fn push(run: &Run, entity: &str, pose: [f64; 3]) {
