@@ -14,7 +14,6 @@ use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use easyrobots_core::model::Application;
-use easyrobots_core::text;
 use easyrobots_runtime::BehaviourState;
 use easyrobots_sim::Session;
 use easyrobots_user::offload::Timing;
@@ -135,15 +134,7 @@ pub fn run(b: &Batch) -> Result<(), Failure> {
     if let Some(f) = first_error {
         return Err(f);
     }
-    if failed.is_empty() {
-        Ok(())
-    } else {
-        Err(Failure::failed(format!(
-            "{} failed: {}",
-            text::plural(failed.len(), "behaviour"),
-            text::list(failed.iter().cloned(), 8)
-        )))
-    }
+    crate::failed_behaviours(&failed)
 }
 
 /// The CSV's columns: the run, then per robot its distance and final pose, per behaviour its

@@ -251,12 +251,19 @@ fn main() -> ExitCode {
             vision_out,
             ui,
             ideal,
-            runs: Some(runs),
+            runs,
             jobs,
             csv,
         } => (
             false,
-            batch::refuse_with_runs(trace.is_some(), plot.is_some(), realtime, &vision_out, &ui)
+            match runs {
+                Some(runs) => batch::refuse_with_runs(
+                    trace.is_some(),
+                    plot.is_some(),
+                    realtime,
+                    &vision_out,
+                    &ui,
+                )
                 .and_then(|()| {
                     batch::run(&batch::Batch {
                         file: &file,
@@ -269,35 +276,22 @@ fn main() -> ExitCode {
                         csv: csv.as_deref(),
                     })
                 }),
-        ),
-        Command::Sim {
-            file,
-            activate,
-            duration,
-            seed,
-            trace,
-            plot,
-            realtime,
-            vision_out,
-            ui,
-            ideal,
-            ..
-        } => (
-            false,
-            sim(
-                &file,
-                &activate,
-                // Someone steering from the browser decides when it ends.
-                duration.unwrap_or(if ui.ui { Duration::MAX } else { SIM_FOR }),
-                seed,
-                trace.as_deref(),
-                plot.as_deref(),
-                // Someone watching and steering wants the robots at their real pace.
-                vision_out::realtime(realtime, &vision_out) || (ui.ui && realtime != Some(false)),
-                &vision_out,
-                &ui,
-                ideal,
-            ),
+                None => sim(
+                    &file,
+                    &activate,
+                    // Someone steering from the browser decides when it ends.
+                    duration.unwrap_or(if ui.ui { Duration::MAX } else { SIM_FOR }),
+                    seed,
+                    trace.as_deref(),
+                    plot.as_deref(),
+                    // Someone watching and steering wants the robots at their real pace.
+                    vision_out::realtime(realtime, &vision_out)
+                        || (ui.ui && realtime != Some(false)),
+                    &vision_out,
+                    &ui,
+                    ideal,
+                ),
+            },
         ),
         Command::Run {
             file,
@@ -744,6 +738,11 @@ fn none_failed(behaviours: &[easyrobots_runtime::BehaviourReport]) -> Result<(),
         .filter(|b| matches!(b.state, easyrobots_runtime::BehaviourState::Failed(_)))
         .map(|b| format!("{:?}", report::short(&b.id)))
         .collect();
+    failed_behaviours(&failed)
+}
+
+/// Status 1 listing `failed` (each a behaviour as the message should name it), if any.
+fn failed_behaviours(failed: &[String]) -> Result<(), Failure> {
     if failed.is_empty() {
         Ok(())
     } else {

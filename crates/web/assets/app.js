@@ -510,15 +510,21 @@ function fillRobot(row, r, i) {
   plotWheels(row.querySelector(".plot"), i);
 }
 
-/** The robot's limited wheel speeds over the last seconds, one line per wheel. */
-function plotWheels(c, robot) {
+/** Sizes a canvas's pixels to its box on screen at the display's density; its box in CSS pixels. */
+function fitCanvas(c) {
   const dpr = window.devicePixelRatio || 1;
   const w = c.clientWidth;
   const h = c.clientHeight;
-  if (c.width !== Math.round(w * dpr)) {
+  if (c.width !== Math.round(w * dpr) || c.height !== Math.round(h * dpr)) {
     c.width = Math.round(w * dpr);
     c.height = Math.round(h * dpr);
   }
+  return { w, h, dpr };
+}
+
+/** The robot's limited wheel speeds over the last seconds, one line per wheel. */
+function plotWheels(c, robot) {
+  const { w, h, dpr } = fitCanvas(c);
   const g = c.getContext("2d");
   g.setTransform(dpr, 0, 0, dpr, 0, 0);
   g.clearRect(0, 0, w, h);
@@ -659,13 +665,7 @@ function fieldBounds() {
 }
 
 function layout() {
-  const dpr = window.devicePixelRatio || 1;
-  const w = canvas.clientWidth;
-  const h = canvas.clientHeight;
-  if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
-    canvas.width = Math.round(w * dpr);
-    canvas.height = Math.round(h * dpr);
-  }
+  const { w, h, dpr } = fitCanvas(canvas);
   bounds = fieldBounds();
   const margin = 0.35; // metres of surround, for the walls and the labels
   const bw = bounds.x1 - bounds.x0 + 2 * margin;
@@ -1053,13 +1053,7 @@ function tlRange() {
 }
 
 function drawTimeline() {
-  const dpr = window.devicePixelRatio || 1;
-  const w = tl.clientWidth;
-  const h = tl.clientHeight;
-  if (tl.width !== Math.round(w * dpr)) {
-    tl.width = Math.round(w * dpr);
-    tl.height = Math.round(h * dpr);
-  }
+  const { w, h, dpr } = fitCanvas(tl);
   tg.setTransform(dpr, 0, 0, dpr, 0, 0);
   tg.clearRect(0, 0, w, h);
   if (!epoch || frames.length < 2) return;
