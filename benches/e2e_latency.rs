@@ -417,6 +417,12 @@ fn main() {
         ("onData", None, "tick=onData, full speed"),
         ("period", None, "tick=period (16 ms), full speed"),
     ] {
+        // `E2E_ONLY=full` (any part of a mode's name) runs only the modes that match.
+        if let Ok(only) = std::env::var("E2E_ONLY") {
+            if !name.contains(only.as_str()) {
+                continue;
+            }
+        }
         let r = measure(frames, gap, tick);
         if !bench {
             assert!(!r.relay.is_empty(), "{name}: the relay answered nothing");

@@ -2,8 +2,9 @@
 //! declares (docs/cli.md, docs/ARCHITECTURE.md "Threads").
 //!
 //! The main thread becomes the control thread: it owns the driver, which owns the runtime.
-//! Each network sensor gets a receiver thread that decodes datagrams and puts measurements on
-//! the driver's inbox; Ctrl-C (or SIGTERM) puts a shutdown there; on a terminal, a status
+//! Its plant polls the network sensors' sockets beside the driver's inbox, and reads and
+//! decodes each datagram on the control thread, so that a frame and the tick it makes due share
+//! one wake-up; Ctrl-C (or SIGTERM) puts a shutdown on the inbox; on a terminal, a status
 //! thread asks the driver for a snapshot four times a second and redraws one line. The driver's
 //! sink is a `Router`: each robot's commands go into its controller's latest-value slots, and
 //! each physical controller (NXT, grSim) sends them from its own thread, reporting its health
@@ -23,7 +24,8 @@ use easyrobots_core::model::{
 use easyrobots_core::text;
 use easyrobots_io::actuate::{ControllerThread, Route, Router, Slots};
 use easyrobots_io::net::{self, LocalClock};
-use easyrobots_io::RealTime;
+use easyrobots_io::realtime::Loaded;
+use easyrobots_io::{Listener, RealTime};
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
 use easyrobots_runtime::registry::Registry;
 use easyrobots_runtime::{Generation, Runtime, WheelSink};
@@ -71,12 +73,11 @@ fn notes(app: &Application) -> Vec<String> {
     notes
 }
 
-/// A run's links to the world, the driver's sink: the receivers that feed the inbox, and the
-/// controllers behind the router. `POST /api/load` rebuilds them for the new file.
+/// A run's links to the world, the driver's sink: the controllers behind the router (the
+/// network sensors' intakes are the plant's). `POST /api/load` rebuilds them for the new file.
 struct Links {
     router: Router,
     controllers: Vec<ControllerThread>,
-    receivers: Vec<net::Receiver>,
     /// The hot-reload watcher of the running file's sources, and its stop flag.
     watching: Option<(Arc<AtomicBool>, std::thread::JoinHandle<()>)>,
 }
@@ -92,8 +93,8 @@ impl WheelSink for Links {
 }
 
 impl Links {
-    /// Starts the receivers, controllers and watcher of `app`; what cannot start is added to
-    /// `problems` and left out.
+    /// Opens the network sensors' sockets and starts the controllers and watcher of `app`;
+    /// what cannot start is added to `problems` and left out. The intakes are for the plant.
     fn start(
         app: &Arc<Application>,
         generation: Generation,
@@ -101,16 +102,16 @@ impl Links {
         inbox: &Inbox,
         registry: &Arc<Registry>,
         problems: &mut Vec<String>,
-    ) -> Links {
-        let receivers = receivers(app, generation, clock, inbox, problems);
+    ) -> (Links, Vec<Listener>) {
+        let listeners = listeners(app, generation, inbox, problems);
         let (router, controllers) = controllers(app, generation, clock, inbox, problems);
         let watching = watcher(app, registry.clone(), inbox.clone());
-        Links {
+        let links = Links {
             router,
             controllers,
-            receivers,
             watching,
-        }
+        };
+        (links, listeners)
     }
 
     /// Stops the watcher (it ends within one poll; nobody waits for it).
@@ -186,15 +187,14 @@ fn controllers(
     (Router::new(all_slots, routes), threads)
 }
 
-/// Starts one receiver per network sensor, each putting what it decodes on the inbox. A
+/// Opens one intake per network sensor, for the plant to read on the control thread. A
 /// sensor that cannot listen is added to `problems`; nothing feeds it.
-fn receivers(
+fn listeners(
     app: &Application,
     generation: Generation,
-    clock: LocalClock,
     inbox: &Inbox,
     problems: &mut Vec<String>,
-) -> Vec<net::Receiver> {
+) -> Vec<Listener> {
     let mut out = Vec::new();
     for (h, s) in app.sensors.iter() {
         let SensorKind::Global(source) = &s.kind else {
@@ -203,42 +203,10 @@ fn receivers(
         if matches!(source, GlobalSource::Bare) {
             continue;
         }
-        let to_driver = inbox.clone();
-        let mut field = None;
-        let deliver = Box::new(move |d: net::Delivery| {
-            // The field's size for the API, once and at every change.
-            let size = d.field.map(|f| (f.field_length_m, f.field_width_m));
-            if size.is_some() && size != field {
-                field = size;
-                if let Some(size) = size {
-                    to_driver.send(Input::Field { generation, size });
-                }
-            }
-            let counts = SourceCounts {
-                datagrams: d.stats.datagrams,
-                malformed: d.stats.malformed,
-                absurd: d.stats.absurd,
-                untracked: d.stats.untracked,
-                headless: d.stats.headless,
-                clock_resets: d.stats.clock_resets,
-            };
-            // Measurements first: the control thread wakes for them, and finds the counters
-            // already queued behind them when it drains the inbox, instead of waking twice.
-            if !d.measurements.is_empty() {
-                to_driver.send(Input::Measurements {
-                    generation,
-                    measurements: d.measurements,
-                    arrived: d.arrived,
-                });
-            }
-            to_driver.send(Input::Source {
-                generation,
-                sensor: d.sensor,
-                counts,
-            })
-        });
-        let r = match net::spawn(h, source, clock, deliver) {
-            Ok(r) => r,
+        let listener =
+            net::Intake::open(h, source).and_then(|intake| Listener::new(intake, generation));
+        let listener = match listener {
+            Ok(l) => l,
             Err(e) => {
                 problems.push(format!(
                     "sensor {:?} cannot listen: {e}",
@@ -266,10 +234,10 @@ fn receivers(
             eprintln!(
                 "listening: sensor {:?} on {}{how}",
                 report::short(&s.id),
-                r.local_addr()
+                listener.intake().local_addr()
             );
         }
-        out.push(r);
+        out.push(listener);
     }
     out
 }
@@ -364,9 +332,9 @@ fn watcher(
 
 /// `POST /api/load` in a run: after the old application's robots were sent zero, its links
 /// are taken down and the new file's started. The old controllers send their zeros once more
-/// and end on a thread of their own (a stuck link must not hold the control loop); the old
-/// receivers are stopped here, which takes up to their 50 ms read timeout, so that the new
-/// ones can bind the same ports. What cannot start is said on stderr and in the answer.
+/// and end on a thread of their own (a stuck link must not hold the control loop); the plant
+/// has closed the old sockets already, so that the new ones can bind the same ports. What
+/// cannot start is said on stderr and in the answer.
 fn loader(
     clock: LocalClock,
     inbox: Inbox,
@@ -376,18 +344,22 @@ fn loader(
         let old = std::mem::take(&mut links.controllers);
         std::thread::spawn(move || drop(old));
         let _ = links.stop_watching();
-        links.receivers.clear();
         eprintln!("loaded {:?}", app.name.as_deref().unwrap_or("(unnamed)"));
         for n in notes(app) {
             eprintln!("note: {n}");
         }
         let mut problems = Vec::new();
         let app = Arc::new(app.clone());
-        *links = Links::start(&app, generation, clock, &inbox, &registry, &mut problems);
+        let (new, listeners) =
+            Links::start(&app, generation, clock, &inbox, &registry, &mut problems);
+        *links = new;
         for p in &problems {
             eprintln!("error: {p}");
         }
-        problems
+        Loaded {
+            listeners,
+            problems,
+        }
     })
 }
 
@@ -422,7 +394,8 @@ pub fn run(
         eprintln!("note: {n}");
     }
     let clock = LocalClock::new();
-    let (inbox, rx) = Inbox::new();
+    let (inbox, mailbox) = easyrobots_io::realtime::inbox()
+        .map_err(|e| Failure::io(format!("cannot make the driver's inbox: {e}")))?;
     let mut runtime = Runtime::new(loaded.app);
     // User code never holds a tick: each tick uses its last completed result.
     let registry = Arc::new(crate::registry(Timing::REAL_TIME));
@@ -430,7 +403,7 @@ pub fn run(
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
     let mut problems = Vec::new();
-    let links = Links::start(
+    let (links, listeners) = Links::start(
         &app,
         runtime.generation(),
         clock,
@@ -449,7 +422,10 @@ pub fn run(
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
     }
     let api = crate::ui::start(ui_args, file, &mut runtime, inbox.clone())?;
-    let mut plant = RealTime::new(clock.instant(Duration::ZERO), inbox.clone(), rx, links);
+    let mut plant = RealTime::new(clock, inbox.clone(), mailbox, links);
+    for l in listeners {
+        plant.listen(l);
+    }
     if api.is_some() {
         plant = plant.with_loader(loader(clock, inbox.clone(), registry.clone()));
     }
@@ -498,11 +474,12 @@ pub fn run(
     // The application running at the end (another one if the API loaded it).
     let app = driver.runtime().app().clone();
     done.store(true, Ordering::Relaxed);
-    let receivers = std::mem::take(&mut driver.plant_mut().sink_mut().receivers);
-    let fields: Vec<String> = receivers
+    let fields: Vec<String> = driver
+        .plant()
+        .listeners()
         .iter()
-        .filter_map(|r| {
-            let f = r.field()?;
+        .filter_map(|l| {
+            let f = l.intake().field()?;
             // `sim --vision-out` sends no boundary: its walls are the field's edge.
             let boundary = match f.boundary_width_m {
                 b if b > 0.0 => format!("boundary {} m", text::significant(b, 3)),
@@ -515,7 +492,6 @@ pub fn run(
             ))
         })
         .collect();
-    drop(receivers);
     drop(driver);
     if let Some(t) = status_thread {
         let _ = t.join();

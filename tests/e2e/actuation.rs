@@ -437,7 +437,7 @@ fn stop_all_sends_every_robot_zero_at_once_and_deactivates_every_behaviour() {
     use easyrobots_core::Pose;
     use easyrobots_io::actuate::{Route, Router, Slots};
     use easyrobots_io::{grsim, LocalClock, RealTime};
-    use easyrobots_runtime::driver::{Command as Cmd, Driver, Inbox, Input};
+    use easyrobots_runtime::driver::{Command as Cmd, Driver, Input};
     use easyrobots_runtime::{BehaviourState, Runtime};
 
     let grsim_port = free_port();
@@ -497,11 +497,11 @@ fn stop_all_sends_every_robot_zero_at_once_and_deactivates_every_behaviour() {
         Box::new(|_| true),
     )
     .unwrap();
-    let (inbox, rx) = Inbox::new();
+    let (inbox, mailbox) = easyrobots::io::realtime::inbox().unwrap();
     let plant = RealTime::new(
-        clock.instant(Duration::ZERO),
+        clock,
         inbox.clone(),
-        rx,
+        mailbox,
         Router::new(vec![slots], routes),
     );
     let mut driver = Driver::new(runtime, plant);

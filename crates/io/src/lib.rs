@@ -31,4 +31,4 @@ pub mod ssl;
 mod proto_text;
 
 pub use net::{spawn, Delivery, LocalClock, Receiver, SourceStats};
-pub use realtime::RealTime;
+pub use realtime::{Listener, RealTime};

@@ -1,11 +1,17 @@
-//! The network vision receivers: one thread per network sensor, from a UDP socket to the
+//! The network vision sources: a network sensor's UDP socket, read into [`Delivery`]s for the
 //! driver.
 //!
-//! [`spawn`] opens the sensor's socket ([`bind`]) and starts a thread that reads datagrams,
-//! dates each with the shared [`LocalClock`] the moment it is read, hands it to the sensor's
-//! feed ([`crate::feed`]), and passes what came out to a closure as a [`Delivery`]. The driver's
-//! closure puts it on the control thread's channel; the receiver never touches the runtime.
-//! Dropping the [`Receiver`] stops the thread and joins it.
+//! An [`Intake`] is a sensor's socket ([`bind`]) and its feed ([`crate::feed`]): each datagram
+//! read is dated with the shared [`LocalClock`] the moment it is read and handed to the feed,
+//! and what came out is a [`Delivery`]. Who reads it is the caller's choice:
+//!
+//! - the real-time plant polls its intakes beside the driver's inbox and reads them on the
+//!   control thread ([`crate::RealTime::listen`]), what `easyrobots run` does;
+//! - [`spawn`] gives an intake a thread of its own that passes each delivery to a closure (a
+//!   driver whose plant waits on its inbox alone puts them there); dropping the [`Receiver`]
+//!   stops the thread and joins it.
+//!
+//! Either way the intake never touches the runtime.
 
 use crate::feed::{DoraemonFeed, SslFeed};
 use crate::ssl::FieldSize;
@@ -164,35 +170,26 @@ impl Drop for Receiver {
 /// or empty datagrams came since the last delivery (so the driver can publish the counters).
 /// When it returns false (the driver is gone) the thread ends. A bare source has no socket:
 /// `InvalidInput`.
+///
+/// `easyrobots run` does not use this thread: its plant reads the same [`Intake`] on the
+/// control thread itself ([`crate::RealTime::listen`]), one thread hand-off fewer between a
+/// datagram and the command it causes. A receiver thread is for a driver whose plant waits on
+/// its inbox alone.
 pub fn spawn(
     sensor: SensorHandle,
     source: &GlobalSource,
     clock: LocalClock,
     deliver: Box<dyn FnMut(Delivery) -> bool + Send>,
 ) -> io::Result<Receiver> {
-    let (endpoint, feed) = match source {
-        GlobalSource::Bare => {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidInput,
-                "a bare GlobalPositionSensor has no network endpoint to listen on",
-            ))
-        }
-        GlobalSource::SslVision { endpoint, tracks } => {
-            (endpoint, Feed::Ssl(Box::new(SslFeed::new(sensor, tracks))))
-        }
-        GlobalSource::Doraemon { endpoint, tracks } => {
-            (endpoint, Feed::Doraemon(DoraemonFeed::new(sensor, tracks)))
-        }
-    };
-    let socket = bind(endpoint)?;
-    let local_addr = socket.local_addr()?;
+    let intake = Intake::open(sensor, source)?;
+    let local_addr = intake.local_addr();
     let stop = Arc::new(AtomicBool::new(false));
     let shared = Arc::new(Mutex::new(Shared::default()));
     let thread = std::thread::Builder::new()
-        .name(format!("vision {endpoint}"))
+        .name(format!("vision {local_addr}"))
         .spawn({
             let (stop, shared) = (stop.clone(), shared.clone());
-            move || run(socket, sensor, feed, clock, deliver, &stop, &shared)
+            move || run(intake, clock, deliver, &stop, &shared)
         })?;
     Ok(Receiver {
         local_addr,
@@ -229,59 +226,163 @@ impl Feed {
     }
 }
 
-fn run(
+/// A network sensor's socket and its feed: what turns the datagrams read from the socket into
+/// [`Delivery`]s, whoever reads it. The thread of [`spawn`] blocks on it; the real-time plant
+/// polls it beside its inbox and reads it on the control thread ([`crate::RealTime::listen`]).
+#[derive(Debug)]
+pub struct Intake {
     socket: UdpSocket,
+    local_addr: SocketAddr,
     sensor: SensorHandle,
-    mut feed: Feed,
+    feed: Feed,
+    buf: Vec<u8>,
+    /// What the driver last heard, and when.
+    told: Shared,
+    told_at: Option<Duration>,
+}
+
+impl std::fmt::Debug for Feed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Feed::Ssl(_) => "Feed::Ssl",
+            Feed::Doraemon(_) => "Feed::Doraemon",
+        })
+    }
+}
+
+impl Intake {
+    /// Opens and binds the socket of `sensor`'s `source` ([`bind`]); a bare source has none:
+    /// `InvalidInput`. The socket waits [`READ_TIMEOUT`] in a receive.
+    pub fn open(sensor: SensorHandle, source: &GlobalSource) -> io::Result<Intake> {
+        let (endpoint, feed) = match source {
+            GlobalSource::Bare => {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "a bare GlobalPositionSensor has no network endpoint to listen on",
+                ))
+            }
+            GlobalSource::SslVision { endpoint, tracks } => {
+                (endpoint, Feed::Ssl(Box::new(SslFeed::new(sensor, tracks))))
+            }
+            GlobalSource::Doraemon { endpoint, tracks } => {
+                (endpoint, Feed::Doraemon(DoraemonFeed::new(sensor, tracks)))
+            }
+        };
+        let socket = bind(endpoint)?;
+        let local_addr = socket.local_addr()?;
+        Ok(Intake {
+            socket,
+            local_addr,
+            sensor,
+            feed,
+            buf: vec![0u8; BUFFER_BYTES],
+            told: Shared::default(),
+            told_at: None,
+        })
+    }
+
+    /// The address the socket is bound to (the group and port, for a multicast endpoint).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.local_addr
+    }
+
+    /// The sensor it feeds.
+    pub fn sensor(&self) -> SensorHandle {
+        self.sensor
+    }
+
+    /// The socket, to wait on it.
+    pub fn socket(&self) -> &UdpSocket {
+        &self.socket
+    }
+
+    /// The counters so far.
+    pub fn stats(&self) -> SourceStats {
+        self.feed.shared().stats
+    }
+
+    /// The field size of the latest geometry packet, once one came (SSL-Vision only).
+    pub fn field(&self) -> Option<FieldSize> {
+        self.feed.shared().field
+    }
+
+    /// Reads one datagram from the socket, dates it `clock.now()` the moment it is read, and
+    /// returns what the driver should hear of it. `Err` is the socket's: `WouldBlock` (or
+    /// `TimedOut`) when nothing came.
+    pub fn read(&mut self, clock: &LocalClock) -> io::Result<Option<Delivery>> {
+        let n = self.socket.recv(&mut self.buf)?;
+        let arrived = clock.now();
+        let measurements = self.feed.datagram(&self.buf[..n], arrived);
+        Ok(self.after(measurements, arrived))
+    }
+
+    /// What the driver should hear when no datagram came: the counters, when refused or empty
+    /// datagrams changed them and [`COUNTERS_EVERY`] passed since the last delivery.
+    pub fn idle(&mut self, now: Duration) -> Option<Delivery> {
+        self.after(Vec::new(), now)
+    }
+
+    /// When [`idle`](Intake::idle) will have counters to deliver, if it will.
+    pub fn counters_due(&self) -> Option<Duration> {
+        let now = self.feed.shared();
+        if now.stats == self.told.stats {
+            return None;
+        }
+        Some(self.told_at.map_or(Duration::ZERO, |t| t + COUNTERS_EVERY))
+    }
+
+    fn after(&mut self, measurements: Vec<Measurement>, now_local: Duration) -> Option<Delivery> {
+        let now = self.feed.shared();
+        let due = measurements.is_empty()
+            && now.stats != self.told.stats
+            && self
+                .told_at
+                .is_none_or(|t| now_local.saturating_sub(t) >= COUNTERS_EVERY);
+        if measurements.is_empty() && now.field == self.told.field && !due {
+            return None;
+        }
+        self.told = now;
+        self.told_at = Some(now_local);
+        Some(Delivery {
+            sensor: self.sensor,
+            measurements,
+            arrived: now.stats.last_datagram.unwrap_or_default(),
+            stats: now.stats,
+            field: now.field,
+        })
+    }
+}
+
+fn run(
+    mut intake: Intake,
     clock: LocalClock,
     mut deliver: Box<dyn FnMut(Delivery) -> bool + Send>,
     stop: &AtomicBool,
     shared: &Mutex<Shared>,
 ) {
-    let mut buf = vec![0u8; BUFFER_BYTES];
-    // What the driver last heard, and when.
-    let mut told = Shared::default();
-    let mut told_at: Option<Duration> = None;
     while !stop.load(Ordering::Relaxed) {
-        let measurements = match socket.recv(&mut buf) {
-            Ok(n) => {
-                let arrived = clock.now();
-                feed.datagram(&buf[..n], arrived)
-            }
+        let delivery = match intake.read(&clock) {
+            Ok(d) => d,
             Err(e)
                 if matches!(
                     e.kind(),
                     io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
                 ) =>
             {
-                Vec::new()
+                intake.idle(clock.now())
             }
             // E.g. an ICMP "port unreachable" that Windows reports on a later receive: nothing
             // to do but go on, without spinning if it repeats.
             Err(_) => {
                 std::thread::sleep(Duration::from_millis(10));
-                Vec::new()
+                intake.idle(clock.now())
             }
         };
-        let now = feed.shared();
-        *shared.lock().unwrap_or_else(PoisonError::into_inner) = now;
-        let due = measurements.is_empty()
-            && now.stats != told.stats
-            && told_at.is_none_or(|t| clock.now().saturating_sub(t) >= COUNTERS_EVERY);
-        if measurements.is_empty() && now.field == told.field && !due {
-            continue;
-        }
-        let delivery = Delivery {
-            sensor,
-            measurements,
-            arrived: now.stats.last_datagram.unwrap_or_default(),
-            stats: now.stats,
-            field: now.field,
-        };
-        told = now;
-        told_at = Some(clock.now());
-        if !deliver(delivery) {
-            return;
+        *shared.lock().unwrap_or_else(PoisonError::into_inner) = intake.feed.shared();
+        if let Some(d) = delivery {
+            if !deliver(d) {
+                return;
+            }
         }
     }
 }

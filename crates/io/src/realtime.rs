@@ -1,41 +1,180 @@
 //! The driver's plant on the wall clock: a real run.
 //!
-//! [`RealTime`] waits by blocking on the driver's inbox until the next due instant, so the
-//! control thread sleeps while nothing is due and wakes the moment an input arrives: a
-//! receiver thread's measurements, a command, a shutdown. Its clock is the time since it was
-//! made, the same [`Instant`] the receivers stamp arrivals with. Given a [`Loader`], it can
-//! also take another application (`POST /api/load`): the loader rebuilds the sink's links —
-//! receivers, controllers — for the new file.
+//! [`RealTime`] waits in one `ppoll` on the driver's inbox and on the network sensors' sockets
+//! until the next due instant, so the control thread sleeps while nothing is due and wakes the
+//! moment an input arrives. A datagram is read, dated and decoded on the control thread itself
+//! (its [`Intake`]), so that the behaviour it makes due runs in the same wake-up: no thread
+//! hand-off lies between a camera's frame and the command it causes. Inputs from other threads
+//! (commands, controller reports, Ctrl-C) come on the inbox's channel, whose every input rings
+//! a doorbell, a socket in the same poll. Its clock is the time since it was made, the same
+//! [`Instant`] the intakes stamp arrivals with. Given a [`Loader`], it can also take another
+//! application (`POST /api/load`): the loader rebuilds the sink's links and the intakes for the
+//! new file.
+//!
+//! What a wait reads is bounded ([`READS_PER_WAIT`] datagrams a socket), so a flood of
+//! datagrams delays the driver's due work by at most that many decodes.
 
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::io;
+use std::os::fd::AsFd;
+use std::os::unix::net::UnixDatagram;
+use std::sync::atomic::{fence, AtomicBool, Ordering};
+use std::sync::mpsc::Receiver;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use nix::poll::{PollFd, PollFlags};
+
 use easyrobots_core::model::Application;
-use easyrobots_runtime::driver::{Inbox, Input, Plant};
+use easyrobots_runtime::driver::{Bell, Inbox, Input, Plant, SourceCounts};
 use easyrobots_runtime::{Generation, WheelSink};
 
-/// Rebuilds a run's sink for another application of the given generation, after the old
-/// application's robots were sent zero; returns, in words, what could not be started.
-pub type Loader<S> = Box<dyn FnMut(&mut S, &Application, Generation) -> Vec<String> + Send>;
+use crate::net::{Delivery, Intake, LocalClock};
 
-/// The wall-clock plant: the inbox, a clock, and the sink that wheel speeds go to.
+/// Datagrams read from one socket in one wait, at most; what is left is read in the next.
+pub const READS_PER_WAIT: usize = 64;
+
+/// Rebuilds a run's sink for another application of the given generation, after the old
+/// application's robots were sent zero and its intakes closed.
+pub type Loader<S> = Box<dyn FnMut(&mut S, &Application, Generation) -> Loaded + Send>;
+
+/// What a [`Loader`] started for the new application.
+#[derive(Debug, Default)]
+pub struct Loaded {
+    /// The new application's network sensors, for the plant to read.
+    pub listeners: Vec<Listener>,
+    /// What could not be started, in words.
+    pub problems: Vec<String>,
+}
+
+/// A network sensor's intake as the plant reads it: what it delivers becomes the driver's
+/// inputs for the application of `generation`.
+#[derive(Debug)]
+pub struct Listener {
+    intake: Intake,
+    generation: Generation,
+    /// The field size last told, so it is told once and at every change.
+    field: Option<(f64, f64)>,
+}
+
+impl Listener {
+    /// Inputs from `intake`'s sensor of the application of `generation`. Its socket is made
+    /// non-blocking: the plant reads it only when the poll says it is readable, until empty.
+    pub fn new(intake: Intake, generation: Generation) -> io::Result<Listener> {
+        intake.socket().set_nonblocking(true)?;
+        Ok(Listener {
+            intake,
+            generation,
+            field: None,
+        })
+    }
+
+    /// The intake.
+    pub fn intake(&self) -> &Intake {
+        &self.intake
+    }
+
+    /// The driver's inputs for one delivery: the measurements first, then the counters (and a
+    /// new field size).
+    fn inputs(&mut self, d: Delivery, out: &mut Vec<Input>) {
+        let generation = self.generation;
+        let counts = counts(&d);
+        let size = d.field.map(|f| (f.field_length_m, f.field_width_m));
+        if size.is_some() && size != self.field {
+            self.field = size;
+            if let Some(size) = size {
+                out.push(Input::Field { generation, size });
+            }
+        }
+        if !d.measurements.is_empty() {
+            out.push(Input::Measurements {
+                generation,
+                measurements: d.measurements,
+                arrived: d.arrived,
+            });
+        }
+        out.push(Input::Source {
+            generation,
+            sensor: d.sensor,
+            counts,
+        });
+    }
+}
+
+/// A delivery's counters, as the driver keeps them.
+fn counts(d: &Delivery) -> SourceCounts {
+    SourceCounts {
+        datagrams: d.stats.datagrams,
+        malformed: d.stats.malformed,
+        absurd: d.stats.absurd,
+        untracked: d.stats.untracked,
+        headless: d.stats.headless,
+        clock_resets: d.stats.clock_resets,
+    }
+}
+
+/// The inbox's doorbell: a datagram on a socket pair, sent only while the plant sleeps.
+#[derive(Debug)]
+struct Doorbell {
+    asleep: AtomicBool,
+    ring: UnixDatagram,
+}
+
+impl Bell for Doorbell {
+    fn ring(&self) {
+        // The input is in the channel before the flag is read (the plant raises the flag, then
+        // looks at the channel once more): either it sees the input, or we see the flag.
+        fence(Ordering::SeqCst);
+        if self.asleep.swap(false, Ordering::SeqCst) {
+            // The pair's buffer holds many; a full one already has a wake-up in it.
+            let _ = self.ring.send(&[1]);
+        }
+    }
+}
+
+/// The receiving end of a real-time plant's inbox: the channel and the doorbell's other end.
+#[derive(Debug)]
+pub struct Mailbox {
+    inputs: Receiver<Input>,
+    bell: Arc<Doorbell>,
+    hear: UnixDatagram,
+}
+
+/// An inbox for a [`RealTime`] plant, and its receiving end.
+pub fn inbox() -> io::Result<(Inbox, Mailbox)> {
+    let (ring, hear) = UnixDatagram::pair()?;
+    ring.set_nonblocking(true)?;
+    hear.set_nonblocking(true)?;
+    let bell = Arc::new(Doorbell {
+        asleep: AtomicBool::new(false),
+        ring,
+    });
+    let (inbox, inputs) = Inbox::with_bell(bell.clone());
+    Ok((inbox, Mailbox { inputs, bell, hear }))
+}
+
+/// The wall-clock plant: the inbox, the network sensors' intakes, a clock, and the sink that
+/// wheel speeds go to.
 pub struct RealTime<S: WheelSink> {
     start: Instant,
-    inbox: Receiver<Input>,
+    clock: LocalClock,
+    mailbox: Mailbox,
     /// A sender of our own, so the inbox never reads as closed while we wait on it.
     _keep: Inbox,
+    listeners: Vec<Listener>,
     sink: S,
     loader: Option<Loader<S>>,
 }
 
 impl<S: WheelSink> RealTime<S> {
-    /// A plant whose clock starts at `start`, waiting on `inbox` (made with [`Inbox::new`]
-    /// alongside `sender`), sending wheel speeds to `sink`.
-    pub fn new(start: Instant, sender: Inbox, inbox: Receiver<Input>, sink: S) -> RealTime<S> {
+    /// A plant whose clock is `clock`, waiting on `mailbox` (made with [`inbox`] alongside
+    /// `sender`), sending wheel speeds to `sink`.
+    pub fn new(clock: LocalClock, sender: Inbox, mailbox: Mailbox, sink: S) -> RealTime<S> {
         RealTime {
-            start,
-            inbox,
+            start: clock.instant(Duration::ZERO),
+            clock,
+            mailbox,
             _keep: sender,
+            listeners: Vec::new(),
             sink,
             loader: None,
         }
@@ -45,6 +184,16 @@ impl<S: WheelSink> RealTime<S> {
     pub fn with_loader(mut self, loader: Loader<S>) -> RealTime<S> {
         self.loader = Some(loader);
         self
+    }
+
+    /// Reads `listener`'s socket from now on, in every wait.
+    pub fn listen(&mut self, listener: Listener) {
+        self.listeners.push(listener);
+    }
+
+    /// The intakes it reads.
+    pub fn listeners(&self) -> &[Listener] {
+        &self.listeners
     }
 
     /// The sink.
@@ -60,8 +209,64 @@ impl<S: WheelSink> RealTime<S> {
     /// What is waiting on the inbox, taken without waiting (the reports that come in after a
     /// run ended, for its summary).
     pub fn pending(&mut self) -> Vec<Input> {
-        self.inbox.try_iter().collect()
+        self.mailbox.inputs.try_iter().collect()
     }
+
+    /// Sleeps in one `ppoll` on the doorbell and every socket, at most `timeout`; says which
+    /// sockets are readable. An input put in the channel before the doorbell was armed is
+    /// found by the second look at the channel, and no sleep happens.
+    fn sleep(&mut self, timeout: Duration, inputs: &mut Vec<Input>) -> Vec<bool> {
+        let bell = &self.mailbox.bell;
+        let armed = !timeout.is_zero();
+        if armed {
+            bell.asleep.store(true, Ordering::SeqCst);
+            fence(Ordering::SeqCst);
+            let before = inputs.len();
+            inputs.extend(self.mailbox.inputs.try_iter());
+            if inputs.len() > before {
+                bell.asleep.store(false, Ordering::SeqCst);
+                return vec![true; self.listeners.len()];
+            }
+        }
+        let mut fds = Vec::with_capacity(1 + self.listeners.len());
+        fds.push(PollFd::new(self.mailbox.hear.as_fd(), PollFlags::POLLIN));
+        for l in &self.listeners {
+            fds.push(PollFd::new(l.intake.socket().as_fd(), PollFlags::POLLIN));
+        }
+        // Interrupted by a signal (Ctrl-C's handler runs on a thread of its own, but another
+        // may land here): the wait ends early, which the contract allows.
+        let _ = poll(&mut fds, timeout);
+        let ready: Vec<bool> = fds
+            .iter()
+            .map(|f| f.revents().is_some_and(|r| !r.is_empty()))
+            .collect();
+        if armed {
+            bell.asleep.store(false, Ordering::SeqCst);
+        }
+        if ready[0] {
+            let mut buf = [0u8; 64];
+            while self.mailbox.hear.recv(&mut buf).is_ok() {}
+        }
+        ready[1..].to_vec()
+    }
+}
+
+/// `ppoll`, whose timeout is exact to the microsecond where the system has it; `poll`, whose
+/// timeout is whole milliseconds (rounded up, so a wait never ends before its deadline),
+/// elsewhere.
+#[cfg(any(target_os = "linux", target_os = "android", target_os = "freebsd"))]
+fn poll(fds: &mut [PollFd], timeout: Duration) -> nix::Result<nix::libc::c_int> {
+    nix::poll::ppoll(
+        fds,
+        Some(nix::sys::time::TimeSpec::from_duration(timeout)),
+        None,
+    )
+}
+
+#[cfg(not(any(target_os = "linux", target_os = "android", target_os = "freebsd")))]
+fn poll(fds: &mut [PollFd], timeout: Duration) -> nix::Result<nix::libc::c_int> {
+    let ms = timeout.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
+    nix::poll::poll(fds, nix::poll::PollTimeout::try_from(ms).unwrap_or(nix::poll::PollTimeout::MAX))
 }
 
 impl<S: WheelSink> Plant for RealTime<S> {
@@ -71,18 +276,31 @@ impl<S: WheelSink> Plant for RealTime<S> {
 
     fn wait(&mut self, deadline: Duration, inputs: &mut Vec<Input>) {
         let now = self.now();
-        if deadline > now {
-            // `recv_timeout` treats a timeout too large for the clock as no timeout.
-            match self.inbox.recv_timeout(deadline - now) {
-                Ok(input) => inputs.push(input),
-                Err(RecvTimeoutError::Timeout) => {}
-                // Cannot happen while we hold a sender; a plain sleep keeps the contract.
-                Err(RecvTimeoutError::Disconnected) => {
-                    std::thread::sleep(deadline.saturating_sub(self.now()))
+        // A source's counters are due too: refused datagrams are told within
+        // `COUNTERS_EVERY` even when nothing follows them.
+        let until = self
+            .listeners
+            .iter()
+            .filter_map(|l| l.intake.counters_due())
+            .fold(deadline, Duration::min);
+        let ready = self.sleep(until.saturating_sub(now), inputs);
+        for (l, ready) in self.listeners.iter_mut().zip(ready) {
+            if ready {
+                for _ in 0..READS_PER_WAIT {
+                    match l.intake.read(&self.clock) {
+                        Ok(Some(d)) => l.inputs(d, inputs),
+                        Ok(None) => {}
+                        // Nothing more (`WouldBlock`), or an error the socket reports once
+                        // (an ICMP "port unreachable"): the next wait polls again.
+                        Err(_) => break,
+                    }
                 }
             }
+            if let Some(d) = l.intake.idle(self.clock.now()) {
+                l.inputs(d, inputs);
+            }
         }
-        inputs.extend(self.inbox.try_iter());
+        inputs.extend(self.mailbox.inputs.try_iter());
     }
 
     fn sink(&mut self) -> &mut dyn WheelSink {
@@ -94,9 +312,13 @@ impl<S: WheelSink> Plant for RealTime<S> {
     }
 
     fn load(&mut self, app: &Application, generation: Generation) -> Vec<String> {
-        match self.loader.as_mut() {
-            Some(load) => load(&mut self.sink, app, generation),
-            None => Vec::new(),
-        }
+        let Some(load) = self.loader.as_mut() else {
+            return Vec::new();
+        };
+        // The old sockets close first, so that the new file can bind the same ports.
+        self.listeners.clear();
+        let loaded = load(&mut self.sink, app, generation);
+        self.listeners = loaded.listeners;
+        loaded.problems
     }
 }

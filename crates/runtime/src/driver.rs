@@ -21,6 +21,7 @@
 //! stops every robot through that sink before the driver lets go.
 
 use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
 use std::time::Duration;
 
 use easyrobots_core::model::{ControllerHandle, Measurement, SensorHandle};
@@ -356,19 +357,56 @@ pub struct Status {
 }
 
 /// The sending side of a driver's inbox: clone it for every source of inputs.
-#[derive(Debug, Clone)]
-pub struct Inbox(Sender<Input>);
+#[derive(Clone)]
+pub struct Inbox {
+    tx: Sender<Input>,
+    bell: Option<Arc<dyn Bell>>,
+}
+
+impl std::fmt::Debug for Inbox {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Inbox")
+            .field("bell", &self.bell.is_some())
+            .finish()
+    }
+}
+
+/// What wakes a plant that waits on more than its inbox (the real-time plant also polls the
+/// vision sockets): rung after every input put in. A plant that blocks on the channel itself
+/// needs none.
+pub trait Bell: Send + Sync {
+    /// An input was just put in.
+    fn ring(&self);
+}
 
 impl Inbox {
     /// A new inbox and its receiving end, which the plant keeps.
     pub fn new() -> (Inbox, Receiver<Input>) {
         let (tx, rx) = std::sync::mpsc::channel();
-        (Inbox(tx), rx)
+        (Inbox { tx, bell: None }, rx)
+    }
+
+    /// A new inbox whose every input also rings `bell`, and its receiving end.
+    pub fn with_bell(bell: Arc<dyn Bell>) -> (Inbox, Receiver<Input>) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        (
+            Inbox {
+                tx,
+                bell: Some(bell),
+            },
+            rx,
+        )
     }
 
     /// Puts an input in; false once the driver is gone (a source should stop then).
     pub fn send(&self, input: Input) -> bool {
-        self.0.send(input).is_ok()
+        let sent = self.tx.send(input).is_ok();
+        if sent {
+            if let Some(bell) = &self.bell {
+                bell.ring();
+            }
+        }
+        sent
     }
 
     /// Sends a command and waits for its answer; `None` if the driver ended first.

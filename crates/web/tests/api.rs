@@ -75,9 +75,14 @@ impl Run {
         let mut runtime = Runtime::new(app);
         let generation = runtime.generation();
         let events = runtime.subscribe_filtered(1024, easyrobots_web::streamed);
-        let (inbox, rx) = Inbox::new();
+        let (inbox, mailbox) = easyrobots_io::realtime::inbox().expect("an inbox");
         let sent = Sent::default();
-        let plant = RealTime::new(Instant::now(), inbox.clone(), rx, Recorder(sent.clone()));
+        let plant = RealTime::new(
+            easyrobots_io::LocalClock::new(),
+            inbox.clone(),
+            mailbox,
+            Recorder(sent.clone()),
+        );
         let mut driver = Driver::new(runtime, plant);
         let thread = std::thread::spawn(move || {
             driver.run_until(Duration::from_secs(3600), |_| {});
