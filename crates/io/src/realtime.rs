@@ -266,7 +266,10 @@ fn poll(fds: &mut [PollFd], timeout: Duration) -> nix::Result<nix::libc::c_int> 
 #[cfg(not(any(target_os = "linux", target_os = "android", target_os = "freebsd")))]
 fn poll(fds: &mut [PollFd], timeout: Duration) -> nix::Result<nix::libc::c_int> {
     let ms = timeout.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
-    nix::poll::poll(fds, nix::poll::PollTimeout::try_from(ms).unwrap_or(nix::poll::PollTimeout::MAX))
+    nix::poll::poll(
+        fds,
+        nix::poll::PollTimeout::try_from(ms).unwrap_or(nix::poll::PollTimeout::MAX),
+    )
 }
 
 impl<S: WheelSink> Plant for RealTime<S> {

@@ -5,6 +5,7 @@
 mod bad;
 mod doraemon;
 mod lifecycle;
+mod plant;
 mod ssl;
 mod wire;
 
