@@ -30,6 +30,9 @@ use easyrobots_runtime::{Generation, WheelSink};
 
 use crate::net::{Delivery, Intake, LocalClock};
 
+/// The longest one sleep lasts; a wait for longer ends early, and the driver waits again.
+const LONGEST_SLEEP: Duration = Duration::from_secs(24 * 3600);
+
 /// Datagrams read from one socket in one wait, at most; what is left is read in the next.
 pub const READS_PER_WAIT: usize = 64;
 
@@ -234,8 +237,10 @@ impl<S: WheelSink> RealTime<S> {
             fds.push(PollFd::new(l.intake.socket().as_fd(), PollFlags::POLLIN));
         }
         // Interrupted by a signal (Ctrl-C's handler runs on a thread of its own, but another
-        // may land here): the wait ends early, which the contract allows.
-        let _ = poll(&mut fds, timeout);
+        // may land here): the wait ends early, which the contract allows. So does a wait for
+        // "never" (`Duration::MAX`, no behaviour due), cut to a day that the system's timeout
+        // can hold.
+        let _ = poll(&mut fds, timeout.min(LONGEST_SLEEP));
         let ready: Vec<bool> = fds
             .iter()
             .map(|f| f.revents().is_some_and(|r| !r.is_empty()))

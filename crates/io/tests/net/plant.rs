@@ -226,6 +226,24 @@ fn a_flood_is_read_a_bounded_number_a_wait_in_order_and_whole() {
     }
 }
 
+/// `Duration::MAX` is what a driver with nothing due waits for.
+#[test]
+fn a_wait_for_ever_still_ends_with_a_datagram() {
+    let (mut plant, to, clock) = plant("127.0.0.1");
+    let s = sender(to);
+    let start = plant.now();
+    let send = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(30));
+        s.send_to(&frame(&clock, 1.0), to).unwrap();
+    });
+    let mut inputs = Vec::new();
+    while xs(&inputs).is_empty() && plant.now() < start + WAIT {
+        plant.wait(Duration::MAX, &mut inputs);
+    }
+    assert_eq!(xs(&inputs).len(), 1, "{inputs:?}");
+    send.join().unwrap();
+}
+
 #[test]
 fn with_nothing_arriving_a_wait_lasts_until_its_deadline() {
     let (mut plant, _to, _clock) = plant("127.0.0.1");
