@@ -1194,7 +1194,7 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
 </application>
 "#,
     );
-    let (_run, addr) = serve_run(&file);
+    let (run, addr) = serve_run(&file);
     let b = Browser::dashboard(&addr);
     assert_eq!(
         b.js("return document.getElementById('mode').textContent"),
@@ -1241,6 +1241,20 @@ fn in_run_mode_the_sim_controls_are_hidden_and_a_sensor_going_stale_is_notified(
          return d[0] > 90 && d[0] < 160",
     );
     b.screenshot("run-stale.png");
+
+    // Ctrl-C ends the run cleanly: the page says it ended, not that a cable was cut (a killed
+    // process says that, in the first test), and keeps trying for the next run.
+    let status = Command::new("kill")
+        .args(["-INT", &run.0.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    b.wait(
+        "a banner that says the run ended",
+        100,
+        "const b = document.getElementById('banner');
+         return !b.hidden && b.textContent.startsWith('the run ended — reconnecting in')",
+    );
 }
 
 /// `easyrobots run FILE --ui` on a free loopback port: the process and its address.

@@ -229,7 +229,6 @@ impl Feed {
 /// A network sensor's socket and its feed: what turns the datagrams read from the socket into
 /// [`Delivery`]s, whoever reads it. The thread of [`spawn`] blocks on it; the real-time plant
 /// polls it beside its inbox and reads it on the control thread ([`crate::RealTime::listen`]).
-#[derive(Debug)]
 pub struct Intake {
     socket: UdpSocket,
     local_addr: SocketAddr,
@@ -239,6 +238,17 @@ pub struct Intake {
     /// What the driver last heard, and when.
     told: Shared,
     told_at: Option<Duration>,
+}
+
+impl std::fmt::Debug for Intake {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Intake")
+            .field("local_addr", &self.local_addr)
+            .field("sensor", &self.sensor)
+            .field("feed", &self.feed)
+            .field("stats", &self.stats())
+            .finish_non_exhaustive()
+    }
 }
 
 impl std::fmt::Debug for Feed {

@@ -296,10 +296,13 @@ function connect() {
     else if (msg.type === "lagged") dash.lagged += msg.missed;
     greeted = true;
   };
-  ws.onclose = () => {
+  ws.onclose = (ev) => {
     if (socket !== ws) return;
     socket = null;
-    retry(everConnected ? "connection to the run lost" : "cannot reach the run");
+    // A run that ends says so in its closing handshake (1001, "the run ended"); anything
+    // else is a cut: a killed process, a network gone.
+    if (ev.code === 1001 && ev.reason) retry(ev.reason);
+    else retry(everConnected ? "connection to the run lost" : "cannot reach the run");
   };
 }
 

@@ -123,10 +123,12 @@ impl Server {
     }
 
     fn stop_threads(&mut self) {
+        // The hub first: each WebSocket writer sees its queue end and closes its connection
+        // saying the run ended, while the server still runs.
+        self.hub.close();
         if let Some(stop) = self.stop.take() {
             let _ = stop.send(());
         }
-        self.hub.close();
         if let Some(h) = self.http.take() {
             let _ = h.join();
         }
@@ -151,6 +153,9 @@ fn generate_token() -> String {
 
 /// Starts the API: binds now (so a bad address is an error here), then serves on a thread of
 /// its own, with a fan-out thread reading `events` (subscribe it with [`streamed`] as the
+/// How long the end of a run waits for the WebSocket clients to be told it ended.
+const GOODBYE: Duration = Duration::from_secs(1);
+
 /// filter). Requests go to `inbox`.
 pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, WebError> {
     let token = match config.token.clone() {
@@ -180,11 +185,13 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
             .spawn(move || fanout::run(&hub, &inbox, &events))
             .map_err(WebError::Runtime)?
     };
+    let (alive, mut gone) = tokio::sync::mpsc::channel::<()>(1);
     let shared = Arc::new(routes::Shared {
         inbox,
         token: token.clone(),
         apps: config.apps.clone(),
         hub: hub.clone(),
+        _alive: alive,
     });
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let http = std::thread::Builder::new()
@@ -205,6 +212,9 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
                         let _ = stopped.await;
                     })
                     .await;
+                // The WebSocket writers are sending their goodbyes: a second at most, so a
+                // client that does not read cannot hold the end of the run.
+                let _ = tokio::time::timeout(GOODBYE, gone.recv()).await;
             });
         })
         .map_err(WebError::Runtime)?;

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use axum::extract::ws::{close_code, CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{DefaultBodyLimit, Path, Request, State};
 use axum::http::{header, HeaderMap, Method, StatusCode, Uri};
 use axum::middleware::{self, Next};
@@ -29,6 +29,9 @@ pub(crate) struct Shared {
     pub(crate) token: Option<String>,
     pub(crate) apps: Option<PathBuf>,
     pub(crate) hub: Arc<Hub>,
+    /// Held by every handler and WebSocket writer: the server's thread waits, at the end, until
+    /// the writers have said goodbye (all dropped it), at most a second.
+    pub(crate) _alive: tokio::sync::mpsc::Sender<()>,
 }
 
 type S = State<Arc<Shared>>;
@@ -575,6 +578,9 @@ async fn events(
     }
 }
 
+/// The reason of the closing handshake when the run ends (code 1001, "going away").
+pub const RUN_ENDED: &str = "the run ended";
+
 /// One WebSocket client's writer: its queue out, in order; after a lag, a notice and a fresh
 /// state in place of the backlog.
 async fn client(mut socket: WebSocket, s: Arc<Shared>) {
@@ -582,7 +588,16 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>) {
     loop {
         tokio::select! {
             m = rx.recv() => {
-                let Some(mut m) = m else { break };
+                let Some(mut m) = m else {
+                    // The hub closed: the run is ending. Said in the closing handshake, so
+                    // that a page tells the end of a run from a lost connection.
+                    let bye = CloseFrame {
+                        code: close_code::AWAY,
+                        reason: RUN_ENDED.into(),
+                    };
+                    let _ = socket.send(Message::Close(Some(bye))).await;
+                    break;
+                };
                 let n = missed.swap(0, Ordering::Relaxed);
                 if n > 0 {
                     // What is still queued is older than the state that follows: dropped too.
