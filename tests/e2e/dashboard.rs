@@ -558,6 +558,21 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         100,
         "const r = dash.state.robots.find(r => r.id === 'r1'); return r.owner === null && r.limited.every(w => w === 0)",
     );
+    // Moved 2 m from the tour's first waypoint (-2, -1), whatever it reached while the page
+    // opened: on again, it must come nearer (a robot already at that waypoint would go on to
+    // the next one, away from it).
+    let (status, body) = http(
+        &addr,
+        "POST",
+        "/api/sim/entities/r1/pose",
+        Some(&json!({"pose": [0.0, -1.0, 0.0]})),
+    );
+    assert_eq!(status, 200, "{body}");
+    b.wait(
+        "r1 seen where it was put",
+        100,
+        "const p = dash.state.entities.find(e => e.id === 'r1').pose; return !!p && Math.hypot(p[0], p[1] + 1) < 0.05",
+    );
     let t0 = page_t(&b);
     let (x0, y0, _, _) = robot(&b, "r1");
     wait_sim(&b, t0, 0.5);

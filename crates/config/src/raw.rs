@@ -92,6 +92,8 @@ pub(crate) struct SyntaxError {
     pub at_end: bool,
     /// The text holds no element at all (it is empty, blank, or only a prolog and comments).
     pub no_root: bool,
+    /// `offset` is a `--` inside a comment.
+    pub comment_dash: bool,
 }
 
 /// Parses XML text into the raw tree of its root element.
@@ -108,6 +110,7 @@ pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
             offset,
             at_end: false,
             no_root: false,
+            comment_dash: false,
         }),
         Err(e) => Err(syntax_error(text, &e)),
     }
@@ -120,17 +123,39 @@ const MAX_DEPTH: usize = 64;
 fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
     let pos = e.pos();
     let full = e.to_string();
-    // roxmltree ends its messages with " at ROW:COL"; the diagnostic shows the place itself.
-    let suffix = format!(" at {pos}");
-    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_owned();
+    // roxmltree puts " at ROW:COL" in its messages, mostly at the end; the diagnostic shows
+    // the place itself.
+    let message = full.replacen(&format!(" at {pos}"), "", 1);
+    let mut offset = offset_of(text, pos.row as usize, pos.col as usize);
+    // roxmltree points at the comment's start; the `--` itself is the mistake.
+    let dash = match e {
+        roxmltree::Error::InvalidComment(_) => double_dash(text, offset),
+        _ => None,
+    };
+    if let Some(at) = dash {
+        offset = at;
+    }
     SyntaxError {
         message,
-        offset: offset_of(text, pos.row as usize, pos.col as usize),
+        offset,
+        comment_dash: dash.is_some(),
         at_end: matches!(
             e,
             roxmltree::Error::UnclosedRootNode | roxmltree::Error::UnexpectedEndOfStream
         ),
         no_root: matches!(e, roxmltree::Error::NoRootNode),
+    }
+}
+
+/// The first `--` inside the comment that opens at `start`, other than its closing `-->`.
+fn double_dash(text: &str, start: usize) -> Option<usize> {
+    let body = start + text.get(start..)?.strip_prefix("<!--").map(|_| 4)?;
+    let end = text[body..].find("-->").map_or(text.len(), |i| body + i);
+    match text[body..end].find("--") {
+        Some(i) => Some(body + i),
+        // `--->`: the dash before the closing one.
+        None if end > body && text[..end].ends_with('-') => Some(end - 1),
+        None => None,
     }
 }
 
@@ -261,6 +286,27 @@ fn own_text(source: &str, node: roxmltree::Node) -> Option<Spanned> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The offset of a `--` in a comment, found by hand in each text.
+    #[test]
+    fn a_double_dash_in_a_comment_is_pointed_at_itself() {
+        for (src, at) in [
+            ("<a><!-- x -- y --></a>", 10),
+            // `--->`: the first of its three dashes.
+            ("<a><!-- x ---></a>", 10),
+            ("<a>\n  <!----></a>", usize::MAX),
+        ] {
+            match parse_xml(src) {
+                Err(e) if at != usize::MAX => {
+                    assert!(e.comment_dash, "{src}: {}", e.message);
+                    assert_eq!(e.offset, at, "{src}");
+                    assert_eq!(&src[at..at + 2], "--");
+                }
+                Err(e) => panic!("{src}: {}", e.message),
+                Ok(_) => assert_eq!(at, usize::MAX, "{src} parsed"),
+            }
+        }
+    }
 
     #[test]
     fn keeps_spans_of_names_values_and_text() {
