@@ -46,7 +46,8 @@ pub struct SensorStats {
     pub out_of_order: u64,
     /// Measurements refused because their pose was not finite.
     pub non_finite: u64,
-    /// When the last measurement was taken in.
+    /// When the last measurement was taken in; for a fusion or a predictor, the capture time
+    /// of the newest data behind its last output that was fresh (not `stale_after` old).
     pub last_delivery: Option<Duration>,
 }
 
@@ -272,6 +273,7 @@ impl Sensing {
             stats.future_stamped += 1;
             m.measured_at = arrived;
         }
+        let computed = valid_at.is_some();
         let valid_at = valid_at.unwrap_or(m.measured_at).min(arrived);
         // A Kalman fusion takes every measurement, even one older than this sensor's latest:
         // it files it in its place in time.
@@ -316,9 +318,20 @@ impl Sensing {
             rate: estimated,
         });
         stats.delivered += 1;
-        stats.last_delivery = Some(arrived);
-        if !std::mem::replace(&mut self.healthy[s], true) {
-            self.health_changes.push((m.sensor, true, arrived));
+        // A fusion or a predictor runs on its own period whatever its inputs do, so what tells
+        // its health is the age of the data behind its output, not that it ran: a predictor
+        // whose source went quiet goes unhealthy when its base is `stale_after` old, though
+        // it goes on extrapolating.
+        let fresh_since = if computed { m.measured_at } else { arrived };
+        if arrived.saturating_sub(fresh_since) <= app.safety.stale_after {
+            stats.last_delivery = Some(
+                stats
+                    .last_delivery
+                    .map_or(fresh_since, |d| d.max(fresh_since)),
+            );
+            if !std::mem::replace(&mut self.healthy[s], true) {
+                self.health_changes.push((m.sensor, true, arrived));
+            }
         }
         if app.entities[m.entity].sensor != m.sensor {
             return taken;

@@ -1084,6 +1084,58 @@ fn a_predictor_from_a_kalman_fusion_extrapolates_from_the_estimates_instant() {
 }
 
 #[test]
+fn a_predictor_whose_source_went_quiet_goes_unhealthy_when_its_base_goes_stale() {
+    // `ahead` predicts the ball from `near` every 10 ms; staleAfter 100 ms. `near` captures the
+    // ball every 10 ms up to 1000 ms (arriving 30 ms later) and then nothing until one capture
+    // at 1990 ms. The predictor runs on, but what it extrapolates from was captured at
+    // 1000 ms: unhealthy just after 1100 ms, healthy again when `near` speaks at 2000 ms.
+    let mut a = computed_app(SensorKind::Plain, R2);
+    a.safety.stale_after = ms(100);
+    let predictor = a.sensors.insert(Sensor {
+        id: "ahead".into(),
+        confidence: 1.0,
+        period: ms(10),
+        kind: SensorKind::Prediction(Prediction {
+            managed: BALL,
+            reference: Some(NEAR),
+        }),
+    });
+    a.entities.get_mut(BALL).sensor = predictor;
+    let mut rt = Runtime::new(a);
+    let events = rt.subscribe(4096);
+    feed_late_ball(&mut rt, 1000);
+    for t in 1031..=2000 {
+        if t == 2000 {
+            measure(&mut rt, NEAR, BALL, ball_x(1990), ms(1990), ms(2000));
+        }
+        rt.advance(ms(t), &mut NoSinkRecorder);
+        if t == 1999 {
+            assert!(!rt.sensor_healthy(predictor));
+            // Still extrapolating, and as old as its base.
+            assert_eq!(rt.observation(BALL).unwrap().measured_at, ms(1000));
+        }
+    }
+    assert!(rt.sensor_healthy(predictor));
+    let health: Vec<(bool, Duration)> = events
+        .drain()
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::SensorHealth { sensor, healthy } if sensor == predictor => {
+                Some((healthy, e.t))
+            }
+            _ => None,
+        })
+        .collect();
+    let just_after = |t: u64| ms(t) + Duration::from_nanos(1);
+    assert!(health[0].0 && health[0].1 <= ms(40), "{health:?}");
+    assert_eq!(
+        health[1..],
+        [(false, just_after(1100)), (true, ms(2000))],
+        "{health:?}"
+    );
+}
+
+#[test]
 fn sensor_health_is_stamped_at_the_instant_it_changed_not_at_the_next_step() {
     // staleAfter 100 ms; the driver steps every 16 ms. `vision` measures at 37 ms (between two
     // steps) and again at 250 ms: healthy from 37 ms, unhealthy once its last measurement is
