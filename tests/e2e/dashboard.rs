@@ -784,6 +784,40 @@ fn in_sim_a_controller_is_shown_unused_not_waiting() {
     );
 }
 
+#[test]
+fn a_slow_camera_between_two_frames_is_shown_healthy_not_late() {
+    // A 5 Hz camera: its last measurement is up to 200 ms old between frames, which is normal
+    // for it; "late" is three of its periods.
+    let dir = TempDir::new("slow");
+    let file = dir.file(
+        "slow.xml",
+        &one_robot("slow", "").replace(r#"period="16ms""#, r#"period="200ms""#),
+    );
+    let (_sim, addr) = serve(&file);
+    let b = Browser::dashboard(&addr);
+    let dot = "document.querySelector('[data-sensor=vision] .dot').className";
+    b.wait(
+        "the camera's rate reported (once a second)",
+        100,
+        "return rates.get('vision') > 0",
+    );
+    let mut seen_old = 0;
+    for _ in 0..30 {
+        // The panel redrawn now, from the newest state, whatever the phase of its 5 Hz refresh
+        // (in step with a 5 Hz camera, it could keep seeing one age).
+        let v = b.js(&format!(
+            "updatePanels(); return [{dot}, latest.sensors.find(s => s.id === 'vision').age]"
+        ));
+        assert_eq!(v[0], json!("dot ok"), "{v}");
+        if v[1].as_f64().unwrap() > 0.1 {
+            seen_old += 1;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(40));
+    }
+    // Shown green at ages over 100 ms, where a fixed 100 ms rule would say late.
+    assert!(seen_old > 0, "never saw the camera's age over 100 ms");
+}
+
 /// A directory of its own in the temporary directory, removed when dropped.
 struct TempDir(PathBuf);
 

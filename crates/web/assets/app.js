@@ -572,8 +572,17 @@ function sensorRow(x) {
   return row;
 }
 
+// Late: no measurement for three of the sensor's own frame periods, and at least 100 ms, so a
+// 5 Hz camera between two frames is not called late. The report's rate counts measurements,
+// one per entity seen, so the frame rate is that over the entities it sees.
+function lateAfter(x) {
+  const rate = rates.get(x.id);
+  const seen = Math.max(1, (x.detections || []).length);
+  return rate > 0 ? Math.max(0.1, (3 * seen) / rate) : 0.1;
+}
+
 function fillSensor(row, x, i) {
-  const late = x.age !== null && x.age > 0.1;
+  const late = x.age !== null && x.age > lateAfter(x);
   row.querySelector(".dot").className = `dot ${!x.healthy ? "bad" : late ? "warn" : "ok"}`;
   row.querySelector(".health").textContent = !x.healthy ? "stale" : late ? "late" : "healthy";
   const rate = rates.get(x.id);
