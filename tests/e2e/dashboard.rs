@@ -964,16 +964,46 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         100,
         "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square,second'",
     );
+    b.wait(
+        "the answer to the page's load notified",
+        50,
+        "return document.getElementById('toasts').textContent.includes('loaded other')",
+    );
+    // Said once: the `application` event of the page's own load adds no second notification
+    // (given the event time to come).
+    std::thread::sleep(std::time::Duration::from_millis(500));
     let toasts = b.js("return document.getElementById('toasts').textContent");
     assert!(
-        toasts.as_str().unwrap().contains("loaded other"),
+        !toasts
+            .as_str()
+            .unwrap()
+            .contains("application other running"),
         "{toasts}"
     );
-    // A replacement is notified, as the page's own load is.
+    // A replacement asked by someone else (another page, a script) is notified from its event.
+    let (status, body) = http(
+        &addr,
+        "POST",
+        "/api/load",
+        Some(&json!({"path": "main.xml"})),
+    );
+    assert_eq!(status, 200, "{body}");
     b.wait(
-        "a notification that other runs",
+        "a notification that main runs again",
         50,
-        "return document.getElementById('toasts').textContent.includes('application other running')",
+        "return document.getElementById('toasts').textContent.includes('application main running')",
+    );
+    let (status, body) = http(
+        &addr,
+        "POST",
+        "/api/load",
+        Some(&json!({"path": "other.xml"})),
+    );
+    assert_eq!(status, 200, "{body}");
+    b.wait(
+        "other's behaviour in the panel again",
+        100,
+        "return [...document.querySelectorAll('#behaviours [data-behaviour]')].map(r => r.dataset.behaviour).join() === 'square,second'",
     );
 
     // A refused switch flips back and says why: square on (a loaded file starts with every

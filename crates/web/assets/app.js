@@ -190,13 +190,24 @@ function notify(level, text, detail, key) {
   setTimeout(() => el.remove(), level === "bad" ? 15000 : 7000);
 }
 
+// This page's own load, for a few seconds: its `application` event may come before the answer
+// (file not known yet) or after it.
+let loading = null;
+
+function ownLoad(file) {
+  const mine = loading && performance.now() - loading.at < 5000 && (loading.file === null || loading.file === file);
+  if (mine) loading = null;
+  return mine;
+}
+
 function onEvent(e) {
   switch (e.event) {
     case "application":
       $("app-name").textContent = e.name || "";
       // A connection's first message names what runs (the header shows it); later ones are
-      // a replacement, worth a notification.
-      if (greeted) notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
+      // a replacement, worth a notification, unless this page asked for it: the answer to
+      // its load says it already.
+      if (greeted && !ownLoad(e.file)) notify("info", `application ${e.name} running`, e.file, `app:${e.file}`);
       break;
     case "behaviour":
       if (e.state === "failed") notify("bad", `behaviour ${e.behaviour} failed`, e.error, `beh:${e.behaviour}:failed`);
@@ -408,7 +419,11 @@ $("load-form").addEventListener("submit", async (e) => {
     notify("warn", "type the path of an application file to load, e.g. square-tour.xml");
     return;
   }
+  const mine = { at: performance.now(), file: null };
+  loading = mine;
   const r = await api("POST", "/api/load", { path });
+  if (r.ok) mine.file = r.body.loaded;
+  else if (loading === mine) loading = null;
   if (r.ok) notify("ok", `loaded ${r.body.name} (${r.body.loaded})`);
   else notify("bad", `cannot load ${path}: ${why(r)}`, r.body && r.body.error && r.body.error.diagnostics);
 });
