@@ -1060,22 +1060,27 @@ fn a_late_camera_in_a_kalman_fusion_is_filed_in_its_place_in_time() {
     assert_eq!((counts.rejected, counts.too_late), (0, 0));
 }
 
-#[test]
-fn a_predictor_from_a_kalman_fusion_extrapolates_from_the_estimates_instant() {
-    // The predictor reads the fusion's estimate, which is already the ball at the fusion's
-    // run; extrapolating it from the 30 ms older capture time would put the ball 15 mm ahead.
-    let mut a = computed_app(kalman_fusion(BALL), R2);
-    let kalman = SensorHandle::from_index(3);
+/// Adds `ahead`, a predictor of the ball from `reference` every 10 ms, as the ball's sensor.
+fn ball_predicted_from(a: &mut Application, reference: SensorHandle) -> SensorHandle {
     let predictor = a.sensors.insert(Sensor {
         id: "ahead".into(),
         confidence: 1.0,
         period: ms(10),
         kind: SensorKind::Prediction(Prediction {
             managed: BALL,
-            reference: Some(kalman),
+            reference: Some(reference),
         }),
     });
     a.entities.get_mut(BALL).sensor = predictor;
+    predictor
+}
+
+#[test]
+fn a_predictor_from_a_kalman_fusion_extrapolates_from_the_estimates_instant() {
+    // The predictor reads the fusion's estimate, which is already the ball at the fusion's
+    // run; extrapolating it from the 30 ms older capture time would put the ball 15 mm ahead.
+    let mut a = computed_app(kalman_fusion(BALL), R2);
+    ball_predicted_from(&mut a, SensorHandle::from_index(3));
     let mut rt = Runtime::new(a);
     feed_late_ball(&mut rt, 1000);
     let obs = rt.observation(BALL).unwrap();
@@ -1091,16 +1096,7 @@ fn a_predictor_whose_source_went_quiet_goes_unhealthy_when_its_base_goes_stale()
     // 1000 ms: unhealthy just after 1100 ms, healthy again when `near` speaks at 2000 ms.
     let mut a = computed_app(SensorKind::Plain, R2);
     a.safety.stale_after = ms(100);
-    let predictor = a.sensors.insert(Sensor {
-        id: "ahead".into(),
-        confidence: 1.0,
-        period: ms(10),
-        kind: SensorKind::Prediction(Prediction {
-            managed: BALL,
-            reference: Some(NEAR),
-        }),
-    });
-    a.entities.get_mut(BALL).sensor = predictor;
+    let predictor = ball_predicted_from(&mut a, NEAR);
     let mut rt = Runtime::new(a);
     let events = rt.subscribe(4096);
     feed_late_ball(&mut rt, 1000);
