@@ -1075,8 +1075,11 @@ fn a_simulation_loads_another_application_through_the_api() {
         (x - 1.5).abs() < 0.05 && (y - 0.5).abs() < 0.05,
         "({x}, {y})"
     );
-    // The stream says so, with the new ids.
-    let e = ws.until("event", 1000, |m| m["event"] == "application");
+    // The stream says so, with the new ids. (The connection's first message named the old
+    // application; a loaded machine may not have read it yet.)
+    let e = ws.until("event", 1000, |m| {
+        m["event"] == "application" && m["name"] != "api"
+    });
     assert_eq!(e["name"], "other");
     let r = post("/api/strategies/sweepLeft/activate", "");
     assert_eq!(r.status, 200, "{}", r.text());
