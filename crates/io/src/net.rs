@@ -316,12 +316,11 @@ impl Intake {
         self.feed.shared().field
     }
 
-    /// Reads one datagram from the socket, dates it `clock.now()` the moment it is read, and
+    /// Reads one datagram from the socket, dates its arrival on `clock` ([`recv_dated`]), and
     /// returns what the driver should hear of it. `Err` is the socket's: `WouldBlock` (or
     /// `TimedOut`) when nothing came.
     pub fn read(&mut self, clock: &LocalClock) -> io::Result<Option<Delivery>> {
-        let n = self.socket.recv(&mut self.buf)?;
-        let arrived = clock.now();
+        let (n, arrived) = recv_dated(&self.socket, &mut self.buf, clock)?;
         let measurements = self.feed.datagram(&self.buf[..n], arrived);
         Ok(self.after(measurements, arrived))
     }
@@ -397,6 +396,60 @@ fn run(
     }
 }
 
+/// The longest a datagram may have waited in its socket for the kernel's receive time to be
+/// believed; longer, and it is dated when read. A wall clock stepped between the kernel's
+/// stamp and our read misdates one datagram by at most this.
+pub const MAX_KERNEL_DELAY: Duration = Duration::from_millis(500);
+
+/// Reads one datagram into `buf`: its length and when it arrived, local time. Where the system
+/// gives a receive time (Linux: `SO_TIMESTAMPNS`, asked for by [`bind`]), that is the arrival,
+/// so a datagram read late — a backlog left by a long control-thread turn — keeps the instant
+/// it came; elsewhere, or when the stamp is missing or implausible, the moment it is read.
+pub fn recv_dated(
+    socket: &UdpSocket,
+    buf: &mut [u8],
+    clock: &LocalClock,
+) -> io::Result<(usize, Duration)> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use nix::sys::socket::{recvmsg, ControlMessageOwned, MsgFlags, SockaddrStorage};
+        use std::os::fd::AsRawFd;
+        let mut iov = [io::IoSliceMut::new(buf)];
+        let mut space = nix::cmsg_space!(nix::sys::time::TimeSpec);
+        let msg = recvmsg::<SockaddrStorage>(
+            socket.as_raw_fd(),
+            &mut iov,
+            Some(&mut space),
+            MsgFlags::empty(),
+        )
+        .map_err(io::Error::from)?;
+        // The kernel stamps with the wall clock: how long ago, by the wall clock now, is how
+        // long before now on ours.
+        let (now, wall) = (clock.now(), std::time::SystemTime::now());
+        let waited = msg.cmsgs().ok().and_then(|mut c| {
+            c.find_map(|c| match c {
+                ControlMessageOwned::ScmTimestampns(ts) => {
+                    let secs = u64::try_from(ts.tv_sec()).ok()?;
+                    let stamp = std::time::UNIX_EPOCH
+                        + Duration::new(secs, u32::try_from(ts.tv_nsec()).ok()?);
+                    wall.duration_since(stamp).ok()
+                }
+                _ => None,
+            })
+        });
+        let arrived = match waited {
+            Some(w) if w <= MAX_KERNEL_DELAY => now.saturating_sub(w),
+            _ => now,
+        };
+        Ok((msg.bytes, arrived))
+    }
+    #[cfg(not(any(target_os = "linux", target_os = "android")))]
+    {
+        let n = socket.recv(buf)?;
+        Ok((n, clock.now()))
+    }
+}
+
 /// Opens and binds the UDP socket of `endpoint`, with a read timeout of [`READ_TIMEOUT`].
 ///
 /// - An IPv4 multicast group: `SO_REUSEADDR` (and `SO_REUSEPORT` on Unix), so several programs
@@ -411,7 +464,8 @@ fn run(
 /// - Any other address (unicast, `0.0.0.0`, `::`): bound as it is, without address reuse, so
 ///   another program holding the port is an error rather than a silent split of the datagrams.
 ///
-/// A receive buffer of [`RECEIVE_BUFFER_BYTES`] is asked for. Every error names the endpoint:
+/// A receive buffer of [`RECEIVE_BUFFER_BYTES`] is asked for, and on Linux the kernel's
+/// receive time of each datagram ([`recv_dated`]). Every error names the endpoint:
 /// "cannot bind 0.0.0.0:10100: address in use (another program listens on it)".
 pub fn bind(endpoint: &Endpoint) -> io::Result<UdpSocket> {
     let addr = SocketAddr::new(endpoint.address, endpoint.port);
@@ -463,6 +517,14 @@ pub fn bind(endpoint: &Endpoint) -> io::Result<UdpSocket> {
     socket
         .set_read_timeout(Some(READ_TIMEOUT))
         .map_err(fail(format!("cannot set a read timeout on {addr}")))?;
+    // The kernel's receive time with each datagram ([`recv_dated`]); without it, the moment
+    // of reading.
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    let _ = nix::sys::socket::setsockopt(
+        &socket,
+        nix::sys::socket::sockopt::ReceiveTimestampns,
+        &true,
+    );
     Ok(socket.into())
 }
 

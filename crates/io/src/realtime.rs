@@ -76,8 +76,8 @@ impl Listener {
         &self.intake
     }
 
-    /// The driver's inputs for one delivery: the measurements first, then the counters (and a
-    /// new field size).
+    /// The driver's inputs for one delivery: a new field size, the measurements, then the
+    /// counters.
     fn inputs(&mut self, d: Delivery, out: &mut Vec<Input>) {
         let generation = self.generation;
         let counts = counts(&d);
@@ -240,7 +240,13 @@ impl<S: WheelSink> RealTime<S> {
         // may land here): the wait ends early, which the contract allows. So does a wait for
         // "never" (`Duration::MAX`, no behaviour due), cut to a day that the system's timeout
         // can hold.
-        let _ = poll(&mut fds, timeout.min(LONGEST_SLEEP));
+        if let Err(e) = poll(&mut fds, timeout.min(LONGEST_SLEEP)) {
+            // No known cause with these descriptors; should one come back at every call, a
+            // short sleep keeps the loop from spinning.
+            if e != nix::errno::Errno::EINTR {
+                std::thread::sleep(timeout.min(Duration::from_millis(1)));
+            }
+        }
         let ready: Vec<bool> = fds
             .iter()
             .map(|f| f.revents().is_some_and(|r| !r.is_empty()))

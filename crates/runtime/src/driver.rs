@@ -13,8 +13,9 @@
 //! - the simulator's plant (`easyrobots_sim::Session`) "waits" by moving its world to the
 //!   deadline and returns the measurements its simulated cameras delivered on the way, so a
 //!   run takes as long as the computation and the same seed gives the same run;
-//! - the real-time plant (`easyrobots_io::RealTime`) blocks on the inbox until the deadline
-//!   on the wall clock, where network receivers put what they decode.
+//! - the real-time plant (`easyrobots_io::RealTime`) sleeps until the deadline on the wall
+//!   clock or the first input: a datagram on a vision socket, which it reads and decodes
+//!   itself, or an input on the inbox.
 //!
 //! Either way the loop is this one, and the sink that wheel speeds go to is the plant's.
 //! Ending — a [`Input::Shutdown`] (Ctrl-C), or the end of [`run_until`](Driver::run_until) —
@@ -425,7 +426,8 @@ pub trait Plant {
     fn now(&self) -> Duration;
 
     /// Waits until `deadline` or the first input, whichever comes first, moving the plant's
-    /// clock, and appends the inputs that arrived meanwhile to `inputs`, in arrival order. A
+    /// clock, and appends the inputs that arrived meanwhile to `inputs`, in arrival order for
+    /// each source. A
     /// plant may return earlier than `deadline` with no input (a simulated world moves in
     /// bounded steps) but never later.
     fn wait(&mut self, deadline: Duration, inputs: &mut Vec<Input>);

@@ -78,6 +78,33 @@ fn a_datagram_ends_the_wait_that_reads_and_decodes_it() {
     assert!(matches!(inputs[0], Input::Measurements { .. }));
 }
 
+/// The control thread busy for 80 ms when a frame comes: read late, it is still dated when it
+/// arrived (the kernel's receive time), not when it was read.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_datagram_read_late_keeps_the_instant_it_arrived() {
+    let (mut plant, to, clock) = plant("127.0.0.1");
+    std::thread::sleep(Duration::from_millis(20));
+    let s = sender(to);
+    let sent = clock.now();
+    s.send_to(&frame(&clock, 250.0), to).unwrap();
+    std::thread::sleep(Duration::from_millis(80));
+    let read = clock.now();
+    let mut inputs = Vec::new();
+    plant.wait(plant.now(), &mut inputs);
+    let arrived = inputs
+        .iter()
+        .find_map(|i| match i {
+            Input::Measurements { arrived, .. } => Some(*arrived),
+            _ => None,
+        })
+        .expect("the frame");
+    assert!(
+        arrived >= sent && arrived < sent + Duration::from_millis(20),
+        "sent at {sent:?}, read at {read:?}, dated {arrived:?}"
+    );
+}
+
 #[test]
 fn an_input_from_another_thread_ends_a_wait_on_silent_sockets() {
     let clock = LocalClock::new();
