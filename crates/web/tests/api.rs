@@ -1395,6 +1395,8 @@ fn ctrl_c_ends_a_paused_simulation_at_once() {
     let t = sim.t();
     // The driver is blocked on its inbox; the shutdown wakes it and it ends where it stood.
     let session = sim.finish();
+    // Exactly: the state's time is printed and parsed back without loss (serde_json's
+    // `float_roundtrip`).
     assert_eq!(session.now().as_secs_f64(), t);
     assert!(session.driver().is_shut_down());
 }
@@ -1944,5 +1946,27 @@ fn a_field_around_the_robot_itself_moves_with_it() {
     assert!(
         points.iter().all(|p| p[2] == 0.0 && p[3] == 0.0),
         "{points:?}"
+    );
+}
+
+/// Every time the API prints parses back to the same number: serde_json's default float
+/// parsing misses the last place for about 1 printed time in 1,500 (found by the sweep below;
+/// `1.0630393439999999` is one), which its `float_roundtrip` feature corrects.
+#[test]
+fn printed_times_parse_back_exactly() {
+    let mut off = Vec::new();
+    for k in 0..200_000u64 {
+        let t = Duration::from_nanos(k * 1_000_037 + 13).as_secs_f64();
+        let text = serde_json::to_string(&json!({ "t": t })).unwrap();
+        let back: Value = serde_json::from_str(&text).unwrap();
+        if back["t"].as_f64() != Some(t) {
+            off.push(text);
+        }
+    }
+    assert!(
+        off.is_empty(),
+        "{} parsed back off, e.g. {}",
+        off.len(),
+        off[0]
     );
 }
