@@ -981,25 +981,17 @@ fn the_dashboard_shows_a_failed_behaviour_and_loads_another_application_or_says_
         "{toasts}"
     );
     // A replacement asked by someone else (another page, a script) is notified from its event.
-    let (status, body) = http(
-        &addr,
-        "POST",
-        "/api/load",
-        Some(&json!({"path": "main.xml"})),
-    );
-    assert_eq!(status, 200, "{body}");
+    let load_by_api = |path: &str| {
+        let (status, body) = http(&addr, "POST", "/api/load", Some(&json!({ "path": path })));
+        assert_eq!(status, 200, "{body}");
+    };
+    load_by_api("main.xml");
     b.wait(
         "a notification that main runs again",
         50,
         "return document.getElementById('toasts').textContent.includes('application main running')",
     );
-    let (status, body) = http(
-        &addr,
-        "POST",
-        "/api/load",
-        Some(&json!({"path": "other.xml"})),
-    );
-    assert_eq!(status, 200, "{body}");
+    load_by_api("other.xml");
     b.wait(
         "other's behaviour in the panel again",
         100,

@@ -353,30 +353,26 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
                 .chars()
                 .next()
                 .map_or(e.offset, |c| e.offset + c.len_utf8());
-            let d = if e.comment_dash {
-                let d = cx.error(
+            let (span, message, label, fix) = if e.comment_dash {
+                (
                     e.offset..e.offset + 2,
-                    "malformed XML: a comment contains `--`",
+                    "malformed XML: a comment contains `--`".to_owned(),
                     "not allowed inside <!-- … -->",
-                );
-                d.help = Some(
                     "XML allows `--` only in the closing `-->`: write `-` or `—` instead, or end \
-                     the comment before it; nothing else is checked until the file parses"
-                        .into(),
-                );
-                d
+                     the comment before it",
+                )
             } else {
-                let d = cx.error(
+                (
                     e.offset..end,
                     format!("malformed XML: {}", e.message),
                     "the parser stopped here",
-                );
-                d.help = Some(
-                    "fix the XML syntax first; nothing else is checked until the file parses"
-                        .into(),
-                );
-                d
+                    "fix the XML syntax first",
+                )
             };
+            let d = cx.error(span, message, label);
+            d.help = Some(format!(
+                "{fix}; nothing else is checked until the file parses"
+            ));
             if e.no_root {
                 // roxmltree's "the document does not have a root node" says too little.
                 let blank = text.trim_start_matches('\u{FEFF}').trim().is_empty();

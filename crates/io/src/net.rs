@@ -296,11 +296,6 @@ impl Intake {
         self.local_addr
     }
 
-    /// The sensor it feeds.
-    pub fn sensor(&self) -> SensorHandle {
-        self.sensor
-    }
-
     /// The socket, to wait on it.
     pub fn socket(&self) -> &UdpSocket {
         &self.socket

@@ -6,8 +6,8 @@
 //! (its [`Intake`]), so that the behaviour it makes due runs in the same wake-up: no thread
 //! hand-off lies between a camera's frame and the command it causes. Inputs from other threads
 //! (commands, controller reports, Ctrl-C) come on the inbox's channel, whose every input rings
-//! a doorbell, a socket in the same poll. Its clock is the time since it was made, the same
-//! [`Instant`] the intakes stamp arrivals with. Given a [`Loader`], it can also take another
+//! a doorbell, a socket in the same poll. Its clock is the [`LocalClock`] it is given, the one
+//! the intakes stamp arrivals with. Given a [`Loader`], it can also take another
 //! application (`POST /api/load`): the loader rebuilds the sink's links and the intakes for the
 //! new file.
 //!
@@ -20,7 +20,7 @@ use std::os::unix::net::UnixDatagram;
 use std::sync::atomic::{fence, AtomicBool, Ordering};
 use std::sync::mpsc::Receiver;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use nix::poll::{PollFd, PollFlags};
 
@@ -158,12 +158,14 @@ pub fn inbox() -> io::Result<(Inbox, Mailbox)> {
 /// The wall-clock plant: the inbox, the network sensors' intakes, a clock, and the sink that
 /// wheel speeds go to.
 pub struct RealTime<S: WheelSink> {
-    start: Instant,
     clock: LocalClock,
     mailbox: Mailbox,
     /// A sender of our own, so the inbox never reads as closed while we wait on it.
     _keep: Inbox,
     listeners: Vec<Listener>,
+    /// Which listeners' sockets the last sleep found readable (kept, so a wait allocates
+    /// nothing for it).
+    readable: Vec<bool>,
     sink: S,
     loader: Option<Loader<S>>,
 }
@@ -173,11 +175,11 @@ impl<S: WheelSink> RealTime<S> {
     /// `sender`), sending wheel speeds to `sink`.
     pub fn new(clock: LocalClock, sender: Inbox, mailbox: Mailbox, sink: S) -> RealTime<S> {
         RealTime {
-            start: clock.instant(Duration::ZERO),
             clock,
             mailbox,
             _keep: sender,
             listeners: Vec::new(),
+            readable: Vec::new(),
             sink,
             loader: None,
         }
@@ -215,10 +217,11 @@ impl<S: WheelSink> RealTime<S> {
         self.mailbox.inputs.try_iter().collect()
     }
 
-    /// Sleeps in one `ppoll` on the doorbell and every socket, at most `timeout`; says which
-    /// sockets are readable. An input put in the channel before the doorbell was armed is
-    /// found by the second look at the channel, and no sleep happens.
-    fn sleep(&mut self, timeout: Duration, inputs: &mut Vec<Input>) -> Vec<bool> {
+    /// Sleeps in one `ppoll` on the doorbell and every socket, at most `timeout`; notes in
+    /// `readable` which sockets are worth reading. An input put in the channel before the
+    /// doorbell was armed is found by the second look at the channel, and no sleep happens.
+    fn sleep(&mut self, timeout: Duration, inputs: &mut Vec<Input>) {
+        self.readable.clear();
         let bell = &self.mailbox.bell;
         let armed = !timeout.is_zero();
         if armed {
@@ -228,7 +231,8 @@ impl<S: WheelSink> RealTime<S> {
             inputs.extend(self.mailbox.inputs.try_iter());
             if inputs.len() > before {
                 bell.asleep.store(false, Ordering::SeqCst);
-                return vec![true; self.listeners.len()];
+                self.readable.resize(self.listeners.len(), true);
+                return;
             }
         }
         let mut fds = Vec::with_capacity(1 + self.listeners.len());
@@ -247,18 +251,17 @@ impl<S: WheelSink> RealTime<S> {
                 std::thread::sleep(timeout.min(Duration::from_millis(1)));
             }
         }
-        let ready: Vec<bool> = fds
-            .iter()
-            .map(|f| f.revents().is_some_and(|r| !r.is_empty()))
-            .collect();
+        let ready = |f: &PollFd| f.revents().is_some_and(|r| !r.is_empty());
+        let rung = ready(&fds[0]);
+        self.readable.extend(fds[1..].iter().map(ready));
+        drop(fds);
         if armed {
             bell.asleep.store(false, Ordering::SeqCst);
         }
-        if ready[0] {
+        if rung {
             let mut buf = [0u8; 64];
             while self.mailbox.hear.recv(&mut buf).is_ok() {}
         }
-        ready[1..].to_vec()
     }
 }
 
@@ -285,7 +288,7 @@ fn poll(fds: &mut [PollFd], timeout: Duration) -> nix::Result<nix::libc::c_int> 
 
 impl<S: WheelSink> Plant for RealTime<S> {
     fn now(&self) -> Duration {
-        self.start.elapsed()
+        self.clock.now()
     }
 
     fn wait(&mut self, deadline: Duration, inputs: &mut Vec<Input>) {
@@ -297,8 +300,8 @@ impl<S: WheelSink> Plant for RealTime<S> {
             .iter()
             .filter_map(|l| l.intake.counters_due())
             .fold(deadline, Duration::min);
-        let ready = self.sleep(until.saturating_sub(now), inputs);
-        for (l, ready) in self.listeners.iter_mut().zip(ready) {
+        self.sleep(until.saturating_sub(now), inputs);
+        for (l, &ready) in self.listeners.iter_mut().zip(&self.readable) {
             if ready {
                 for _ in 0..READS_PER_WAIT {
                     match l.intake.read(&self.clock) {
