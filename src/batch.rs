@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use easyrobots_core::model::Application;
 use easyrobots_runtime::BehaviourState;
 use easyrobots_sim::Session;
-use easyrobots_user::offload::Timing;
+use easyrobots_user::offload::{Cancel, Timing};
 
 use crate::{check_ids, create_parent, load, registry, start_behaviours, Failure};
 use easyrobots::report;
@@ -180,10 +180,11 @@ fn csv_field(s: &str) -> String {
 fn one_run(app: &Application, b: &Batch, k: usize, seed: u64) -> Result<Row, Failure> {
     let started = Instant::now();
     let mut session = Session::new(app.clone(), Some(seed));
+    let cancel = Cancel::default();
     session
         .runtime_mut()
-        .set_registry(Arc::new(registry(Timing::SIMULATED)));
-    start_behaviours(app, b.activate, |id| session.activate(id))?;
+        .set_registry(Arc::new(registry(Timing::SIMULATED, &cancel)));
+    start_behaviours(app, b.activate, session.runtime_mut(), &cancel)?;
     session.settle();
     let mut tracks = report::Tracks::distances_only(app, session.world());
     session.run_until(b.duration, |s| tracks.record(s.world()));

@@ -19,9 +19,9 @@ use easyrobots_core::model::Application;
 use easyrobots_core::text::{self, DefaultUnit};
 use easyrobots_core::Twist;
 use easyrobots_runtime::registry::{Placement, Registry};
-use easyrobots_runtime::RuntimeError;
+use easyrobots_runtime::{Runtime, RuntimeError};
 use easyrobots_sim::Session;
-use easyrobots_user::offload::Timing;
+use easyrobots_user::offload::{Cancel, Timing};
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -481,11 +481,16 @@ fn create_parent(path: &Path) -> Result<(), Failure> {
     }
 }
 
-/// The behaviour kinds this program runs: the built-in ones, and Java and scripts, which run
-/// off the control thread ([`Placement::Offloaded`]) as `timing` says.
-fn registry(timing: Timing) -> Registry {
+/// The behaviour kinds this program runs: the built-in ones, and Java and scripts, which are
+/// built and run off the control thread ([`Placement::Offloaded`]) as `timing` says; every
+/// wait for them gives up once `cancel` is set (Ctrl-C).
+fn registry(timing: Timing, cancel: &Cancel) -> Registry {
     let mut r = Registry::builtin();
-    r.set_offloader(easyrobots_user::offload::offloader(timing));
+    r.set_offloader(easyrobots_user::offload::offloader_with(
+        timing,
+        cancel.clone(),
+        easyrobots_user::offload::START_DEADLINE,
+    ));
     r.register(
         "JavaStrategy",
         Placement::Offloaded,
@@ -514,13 +519,16 @@ fn check_ids(app: &Application, activate: &[String]) -> Result<(), Failure> {
 }
 
 /// Activates the behaviours asked for, or, when none is, every behaviour in file order,
-/// noting those whose robots are already taken. A behaviour that cannot be built (a script's
-/// syntax error, a Java compile error, an unregistered Rust name) fails the command either
-/// way: a run that quietly leaves it out would exit 0 with its robots standing still.
+/// noting those whose robots are already taken, and waits for user code to start (off the
+/// control thread, before the loop turns). A behaviour that cannot be built (a script's syntax
+/// error, a Java compile error, an unregistered Rust name) fails the command either way: a run
+/// that quietly leaves it out would exit 0 with its robots standing still. A Ctrl-C meanwhile
+/// (`cancel`) ends the wait; the run then ends at its first turn, with its summary.
 fn start_behaviours(
     app: &Application,
     activate: &[String],
-    mut start: impl FnMut(&str) -> Result<(), RuntimeError>,
+    runtime: &mut Runtime,
+    cancel: &Cancel,
 ) -> Result<(), Failure> {
     let refused = |id: &str, e: RuntimeError| match e {
         RuntimeError::Conflict { .. } => Failure::failed(report::runtime_error(&e)),
@@ -532,7 +540,7 @@ fn start_behaviours(
     };
     if activate.is_empty() {
         for (_, b) in app.behaviours.iter() {
-            match start(&b.id) {
+            match runtime.activate(&b.id) {
                 Ok(()) => {}
                 Err(e @ RuntimeError::Conflict { .. }) => eprintln!(
                     "note: not activating {:?}: {}",
@@ -544,7 +552,17 @@ fn start_behaviours(
         }
     } else {
         for id in activate {
-            start(id).map_err(|e| refused(id, e))?;
+            runtime.activate(id).map_err(|e| refused(id, e))?;
+        }
+    }
+    // Bounded by each behaviour's start deadline (offload::START_DEADLINE).
+    while !cancel.is_cancelled() {
+        match runtime.wait_started(Duration::from_millis(100)) {
+            Ok(starting) if starting.is_empty() => break,
+            Ok(_) => {}
+            Err((id, why)) => {
+                return Err(refused(&id, RuntimeError::Unsupported(why)));
+            }
         }
     }
     Ok(())
@@ -574,9 +592,10 @@ fn sim(
     }
     let mut session = Session::new(loaded.app, seed);
     // User code waits for each of its results (up to 1 s of wall clock), so runs replay.
+    let cancel = Cancel::default();
     session
         .runtime_mut()
-        .set_registry(Arc::new(registry(Timing::SIMULATED)));
+        .set_registry(Arc::new(registry(Timing::SIMULATED, &cancel)));
     let app = session.runtime().app().clone();
     check_ids(&app, activate)?;
     // `--vision-out`: the socket is opened before anything runs; a bad one is a usage error.
@@ -594,7 +613,18 @@ fn sim(
         }
         None => None,
     };
-    start_behaviours(&app, activate, |id| session.activate(id))?;
+    {
+        // Ctrl-C ends the run as the end of `--for` does: robots stopped, summary printed. It
+        // also ends every wait for user code (a start, a tick), so it is heard within one.
+        let inbox = session.inbox();
+        let cancel = cancel.clone();
+        ctrlc::set_handler(move || {
+            cancel.cancel();
+            inbox.send(easyrobots_runtime::driver::Input::Shutdown);
+        })
+        .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
+    }
+    start_behaviours(&app, activate, session.runtime_mut(), &cancel)?;
     // The trace's first line is t = 0 under the rule of every line: the state once the
     // instant's work (the first ticks) is done, the world not yet moved.
     session.settle();
@@ -632,14 +662,6 @@ fn sim(
     let mut pace = (session.driver().clock().epoch, Duration::ZERO, started);
     let mut bar: Option<indicatif::ProgressBar> = None;
     let mut io_error = None;
-    {
-        // Ctrl-C ends the run as the end of `--for` does: robots stopped, summary printed.
-        let inbox = session.inbox();
-        ctrlc::set_handler(move || {
-            inbox.send(easyrobots_runtime::driver::Input::Shutdown);
-        })
-        .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
-    }
     let ended = session.run_until(duration, |s| {
         if s.runtime().generation() != generation {
             generation = s.runtime().generation();

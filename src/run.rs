@@ -29,7 +29,7 @@ use easyrobots_io::{Listener, RealTime};
 use easyrobots_runtime::driver::{Command, Driver, Ended, Inbox, Input, Logic, SourceCounts};
 use easyrobots_runtime::registry::Registry;
 use easyrobots_runtime::{Generation, Runtime, WheelSink};
-use easyrobots_user::offload::Timing;
+use easyrobots_user::offload::{Cancel, Timing};
 
 use crate::{create_parent, load, start_behaviours, Failure};
 
@@ -101,11 +101,12 @@ impl Links {
         clock: LocalClock,
         inbox: &Inbox,
         registry: &Arc<Registry>,
+        cancel: &Cancel,
         problems: &mut Vec<String>,
     ) -> (Links, Vec<Listener>) {
         let listeners = listeners(app, generation, inbox, problems);
         let (router, controllers) = controllers(app, generation, clock, inbox, problems);
-        let watching = watcher(app, registry.clone(), inbox.clone());
+        let watching = watcher(app, registry.clone(), inbox.clone(), cancel.clone());
         let links = Links {
             router,
             controllers,
@@ -274,6 +275,7 @@ fn watcher(
     app: &Arc<Application>,
     registry: Arc<Registry>,
     inbox: Inbox,
+    cancel: Cancel,
 ) -> Option<(Arc<AtomicBool>, std::thread::JoinHandle<()>)> {
     let files: Vec<(easyrobots_core::model::BehaviourHandle, std::path::PathBuf)> = app
         .behaviours
@@ -303,8 +305,24 @@ fn watcher(
                 *last = now;
                 let spec = &app.behaviours[*h];
                 let id = report::short(&spec.id).into_owned();
-                let logic = match registry.build(spec, &app) {
-                    Ok(logic) => logic,
+                // The new version starts on its own worker; it is swapped in once it runs, so
+                // the running version goes on meanwhile, and for good if the new one fails.
+                let built = registry.build(spec, &app).and_then(|mut logic| {
+                    // Bounded by the logic's start deadline; a stop ends the wait.
+                    loop {
+                        match logic.wait_started(WATCH_EVERY) {
+                            Ok(true) => return Ok(Some(logic)),
+                            Ok(false) if done.load(Ordering::Relaxed) || cancel.is_cancelled() => {
+                                return Ok(None)
+                            }
+                            Ok(false) => {}
+                            Err(e) => return Err(e.to_string()),
+                        }
+                    }
+                });
+                let logic = match built {
+                    Ok(Some(logic)) => logic,
+                    Ok(None) => return,
                     Err(e) => {
                         eprintln!(
                             "{} changed but cannot be used; the running version goes on:\n  {e}",
@@ -339,6 +357,7 @@ fn loader(
     clock: LocalClock,
     inbox: Inbox,
     registry: Arc<Registry>,
+    cancel: Cancel,
 ) -> easyrobots_io::realtime::Loader<Links> {
     Box::new(move |links: &mut Links, app: &Application, generation| {
         let old = std::mem::take(&mut links.controllers);
@@ -350,8 +369,15 @@ fn loader(
         }
         let mut problems = Vec::new();
         let app = Arc::new(app.clone());
-        let (new, listeners) =
-            Links::start(&app, generation, clock, &inbox, &registry, &mut problems);
+        let (new, listeners) = Links::start(
+            &app,
+            generation,
+            clock,
+            &inbox,
+            &registry,
+            &cancel,
+            &mut problems,
+        );
         *links = new;
         for p in &problems {
             eprintln!("error: {p}");
@@ -361,6 +387,18 @@ fn loader(
             problems,
         }
     })
+}
+
+/// Joins `thread` if it ends within `patience`; else leaves it to end with the process.
+fn join_within(thread: std::thread::JoinHandle<()>, patience: Duration) {
+    let until = std::time::Instant::now() + patience;
+    // Bounded by `patience`.
+    while !thread.is_finished() && std::time::Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if thread.is_finished() {
+        let _ = thread.join();
+    }
 }
 
 /// The terminal's width from `COLUMNS`, or 100.
@@ -398,7 +436,8 @@ pub fn run(
         .map_err(|e| Failure::io(format!("cannot make the driver's inbox: {e}")))?;
     let mut runtime = Runtime::new(loaded.app);
     // User code never holds a tick: each tick uses its last completed result.
-    let registry = Arc::new(crate::registry(Timing::REAL_TIME));
+    let cancel = Cancel::default();
+    let registry = Arc::new(crate::registry(Timing::REAL_TIME, &cancel));
     runtime.set_registry(registry.clone());
     let app = runtime.app().clone();
     // Receivers before anything runs: a port in use is an error before a robot moves.
@@ -409,14 +448,16 @@ pub fn run(
         clock,
         &inbox,
         &registry,
+        &cancel,
         &mut problems,
     );
     if !problems.is_empty() {
         return Err(Failure::io(problems.join("\n")));
     }
     {
-        let inbox = inbox.clone();
+        let (inbox, cancel) = (inbox.clone(), cancel.clone());
         ctrlc::set_handler(move || {
+            cancel.cancel();
             inbox.send(Input::Shutdown);
         })
         .map_err(|e| Failure::io(format!("cannot catch Ctrl-C: {e}")))?;
@@ -427,10 +468,15 @@ pub fn run(
         plant.listen(l);
     }
     if api.is_some() {
-        plant = plant.with_loader(loader(clock, inbox.clone(), registry.clone()));
+        plant = plant.with_loader(loader(
+            clock,
+            inbox.clone(),
+            registry.clone(),
+            cancel.clone(),
+        ));
     }
     let mut driver = Driver::new(runtime, plant);
-    start_behaviours(&app, activate, |id| driver.runtime_mut().activate(id))?;
+    start_behaviours(&app, activate, driver.runtime_mut(), &cancel)?;
     driver.settle();
     let mut trace_out = trace_out.map(|buf| trace::Writer::new(buf, driver.runtime_mut()));
     let mut io_error = None;
@@ -496,8 +542,10 @@ pub fn run(
     if let Some(t) = status_thread {
         let _ = t.join();
     }
+    // The watcher ends within one look (it never waits long for anything); should it not, the
+    // run does not wait for it: the process ends with it.
     if let Some(t) = watching {
-        let _ = t.join();
+        join_within(t, Duration::from_secs(1));
     }
     if let Some(mut out) = trace_out {
         if let Err(e) = out.flush() {

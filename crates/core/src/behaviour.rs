@@ -117,6 +117,17 @@ pub trait BehaviourLogic: Send {
     fn interrupter(&self) -> Option<Interrupter> {
         None
     }
+
+    /// Waits up to `within` for logic that is built off the control thread (user code: a
+    /// script's top-level code, a JVM's start) to be ready: `Ok(true)` once it is, `Ok(false)`
+    /// while it is still starting, the reason when it could not start. Until it is ready its
+    /// ticks command nothing, so its robots are held at zero. Never called on a running
+    /// control loop with a non-zero `within`: a start-up, a watcher's thread and tests wait;
+    /// the loop only looks. Logic that is ready when made answers `Ok(true)` at once.
+    fn wait_started(&mut self, within: Duration) -> Result<bool, BehaviourError> {
+        let _ = within;
+        Ok(true)
+    }
 }
 
 /// Stops a hung [`BehaviourLogic::tick`] from another thread; after it, that tick returns (an

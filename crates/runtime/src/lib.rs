@@ -368,19 +368,58 @@ impl Runtime {
     /// Rebuilds an active behaviour's logic through the registry (its file was edited) and
     /// swaps it in, keeping its schedule and its robots. When the new logic cannot be built
     /// (a compile error), the running one goes on and the error is returned. An inactive
-    /// behaviour is left alone (it will be built afresh when activated).
+    /// behaviour is left alone (it will be built afresh when activated). This waits for user
+    /// code to start (up to its offloader's start deadline), so it is for tests and programs
+    /// without a loop to keep: a running loop's hot reload builds elsewhere and swaps the
+    /// result in with [`replace_logic`](Runtime::replace_logic).
     pub fn reload(&mut self, id: &str) -> Result<bool, RuntimeError> {
         let h = self.behaviour_by_id(id)?;
         if self.runners[h.index()].logic.is_none() {
             return Ok(false);
         }
         let spec = &self.app.behaviours[h];
-        let logic = self
+        let mut logic = self
             .registry
             .build(spec, &self.app)
             .map_err(RuntimeError::Unsupported)?;
+        // Bounded by the logic's own start deadline.
+        match logic.wait_started(Duration::MAX) {
+            Ok(true) => {}
+            Ok(false) => {
+                return Err(RuntimeError::Unsupported(
+                    "the new version was still starting when the wait was cancelled".into(),
+                ))
+            }
+            Err(e) => return Err(RuntimeError::Unsupported(e.to_string())),
+        }
         self.runners[h.index()].logic = Some(logic);
         Ok(true)
+    }
+
+    /// Waits for the active behaviours whose logic is still starting off the control thread
+    /// (user code, [`registry::Registry::build`]), each up to `within`: for the start of a run,
+    /// before its loop turns, so that a script's syntax error or a Java compile error ends the
+    /// command at once as it always did. Returns the ids of those still starting. The first
+    /// that could not start is stopped as failed (its robots, which it never moved, are sent
+    /// zero at the next flush) and its id and reason returned as the error.
+    pub fn wait_started(&mut self, within: Duration) -> Result<Vec<String>, (String, String)> {
+        let mut starting = Vec::new();
+        for h in self.app.clone().behaviours.handles() {
+            let Some(logic) = self.runners[h.index()].logic.as_mut() else {
+                continue;
+            };
+            match logic.wait_started(within) {
+                Ok(true) => {}
+                Ok(false) => starting.push(self.app.behaviours[h].id.clone()),
+                Err(e) => {
+                    let why = e.to_string();
+                    self.runners[h.index()].failures += 1;
+                    self.stop(h, BehaviourState::Failed(why.clone()));
+                    return Err((self.app.behaviours[h].id.clone(), why));
+                }
+            }
+        }
+        Ok(starting)
     }
 
     /// Swaps `logic` in for an active behaviour's, keeping its schedule and robots (hot reload

@@ -5,10 +5,11 @@
 //! … The built-in kinds are registered by [`Registry::builtin`]; a program adds the kinds it
 //! can run (the binary adds Java and scripts; a user's own program adds its Rust behaviours
 //! with [`Registry::register_native`]). A kind registered as [`Placement::Offloaded`] — all
-//! user code — is handed to the registry's [`Offloader`], which runs it off the control thread
-//! with a per-tick deadline (`easyrobots_user::offload`), so that a slow, hung or crashing user
-//! behaviour can never stall the control loop. The runtime itself starts no thread and reads
-//! no clock: the offloader is the program's.
+//! user code — is handed to the registry's [`Offloader`], which builds it and runs it off the
+//! control thread, with a start deadline and a per-tick deadline (`easyrobots_user::offload`),
+//! so that a slow, hung or crashing user behaviour can never stall the control loop: not while
+//! it ticks, and not while it starts (a script's top-level code, javac and a JVM's start). The
+//! runtime itself starts no thread and reads no clock: the offloader is the program's.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -38,10 +39,15 @@ struct Kind {
     factory: Factory,
 }
 
-/// Wraps user code so that it runs off the control thread: given the behaviour and the logic
-/// its factory built, returns the logic the runtime ticks (`easyrobots_user::offload`).
-pub type Offloader =
-    Arc<dyn Fn(&Behaviour, Box<dyn BehaviourLogic>) -> Box<dyn BehaviourLogic> + Send + Sync>;
+/// One activation's build of user code, to be run on the thread that will tick it: its kind's
+/// factory with the behaviour and the application it belongs to.
+pub type Build = Box<dyn FnOnce() -> Result<Box<dyn BehaviourLogic>, String> + Send>;
+
+/// Runs user code off the control thread: given the behaviour and its [`Build`], returns at
+/// once the logic the runtime ticks, which builds and runs it elsewhere
+/// (`easyrobots_user::offload`). Until the build is done that logic commands nothing, and
+/// [`BehaviourLogic::wait_started`] says how the start went.
+pub type Offloader = Arc<dyn Fn(&Behaviour, Build) -> Box<dyn BehaviourLogic> + Send + Sync>;
 
 /// The kinds of behaviour a runtime can build, by key, and how user code runs.
 #[derive(Clone, Default)]
@@ -97,27 +103,31 @@ impl Registry {
     }
 
     /// Builds a behaviour's logic, offloaded if its kind says so. An offloaded kind without an
-    /// offloader is refused: user code never runs on the control thread.
+    /// offloader is refused: user code never runs on the control thread. An offloaded kind's
+    /// factory is not called here but on the offloader's thread, so this returns at once; a
+    /// failure to build (a syntax error, a compile error) comes from the returned logic's
+    /// [`wait_started`](BehaviourLogic::wait_started) and, on the control loop, its first
+    /// ticks, which then fail the behaviour with that reason.
     pub fn build(
         &self,
         spec: &Behaviour,
-        app: &Application,
+        app: &Arc<Application>,
     ) -> Result<Box<dyn BehaviourLogic>, String> {
         let key = spec.kind.key();
         let Some(kind) = self.kinds.get(key.as_ref()) else {
             return Err(self.unknown(spec, &key));
         };
-        if kind.placement == Placement::Offloaded && self.offloader.is_none() {
-            return Err(format!(
+        match (kind.placement, &self.offloader) {
+            (Placement::Inline, _) => (kind.factory)(spec, app),
+            (Placement::Offloaded, Some(offload)) => {
+                let (factory, owned, app) = (kind.factory.clone(), spec.clone(), app.clone());
+                Ok(offload(spec, Box::new(move || factory(&owned, &app))))
+            }
+            (Placement::Offloaded, None) => Err(format!(
                 "behaviour {:?} is user code ({key}), and this program has set no way to run user code off the control thread",
                 spec.id
-            ));
+            )),
         }
-        let logic = (kind.factory)(spec, app)?;
-        Ok(match (kind.placement, &self.offloader) {
-            (Placement::Offloaded, Some(offload)) => offload(spec, logic),
-            _ => logic,
-        })
     }
 
     /// Why a kind cannot be built here.

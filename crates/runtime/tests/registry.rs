@@ -10,7 +10,7 @@ use easyrobots_core::model::*;
 use easyrobots_core::Twist;
 use easyrobots_runtime::registry::Registry;
 use easyrobots_runtime::{BehaviourState, NoSink, Runtime, RuntimeError};
-use easyrobots_user::offload::{offloader, Timing};
+use easyrobots_user::offload::{offloader, offloader_with, Cancel, Timing};
 
 fn ms(n: u64) -> Duration {
     Duration::from_millis(n)
@@ -288,9 +288,196 @@ fn an_offloaded_behaviour_reports_its_logic_s_own_status() {
     let (reg, _probe) = registry(Arc::new(AtomicU32::new(2)), Duration::ZERO);
     let mut rt = runtime("drive", reg, Timing::SIMULATED);
     rt.activate("user").unwrap();
+    // Built on its worker: until then it says so.
+    assert_eq!(status(&rt, "user").as_deref(), Some("starting"));
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     assert_eq!(status(&rt, "user").as_deref(), Some("ticked 0"));
     rt.advance(Duration::ZERO, &mut NoSink);
     assert_eq!(status(&rt, "user").as_deref(), Some("ticked 1"));
     rt.advance(ms(30), &mut NoSink);
     assert_eq!(status(&rt, "user").as_deref(), Some("ticked 4"));
+}
+
+/// A Rust behaviour whose build waits for the test's word (or 20 s), noting the thread it ran
+/// on and whether it was released; it then drives at 4 m/s, or fails to build when told to.
+struct Gate {
+    release: std::sync::Mutex<std::sync::mpsc::Receiver<bool>>,
+    built_on: std::sync::Mutex<Option<std::thread::ThreadId>>,
+}
+
+fn gated(
+    timing: Timing,
+    cancel: Cancel,
+    start: Duration,
+) -> (Runtime, std::sync::mpsc::Sender<bool>, Arc<Gate>) {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let gate = Arc::new(Gate {
+        release: std::sync::Mutex::new(rx),
+        built_on: std::sync::Mutex::new(None),
+    });
+    let g = gate.clone();
+    let mut registry = Registry::builtin();
+    registry.register_native("gated", move |_, _| {
+        *g.built_on.lock().unwrap() = Some(std::thread::current().id());
+        let word = g
+            .release
+            .lock()
+            .unwrap()
+            .recv_timeout(Duration::from_secs(20));
+        match word {
+            Ok(true) => Ok(Box::new(Drive1 {
+                vx: 4.0,
+                sleep: Duration::ZERO,
+                ticks: Arc::default(),
+                interrupted: Arc::default(),
+            }) as Box<dyn BehaviourLogic>),
+            Ok(false) => Err("gated.rs:9: it does not compile".into()),
+            Err(_) => Err("never released".into()),
+        }
+    });
+    registry.set_offloader(offloader_with(timing, cancel, start));
+    let mut rt = Runtime::new(app("gated"));
+    rt.set_registry(Arc::new(registry));
+    rt.push_pose(
+        "cam",
+        "r1",
+        easyrobots_core::Pose::new(0.0, 0.0, 0.0),
+        Duration::ZERO,
+    )
+    .unwrap();
+    (rt, tx, gate)
+}
+
+/// Issue 17, item 1: a behaviour's start (a script's top-level code, a JVM's) ran on the
+/// control thread inside `activate`, so one that hung froze the loop. Now `activate` returns
+/// before the build is done, the loop ticks on with the robot held at zero, and the behaviour
+/// drives once built.
+#[test]
+fn a_start_runs_off_the_control_thread_and_the_loop_ticks_on_meanwhile() {
+    let (mut rt, release, gate) = gated(
+        Timing::REAL_TIME,
+        Cancel::default(),
+        Duration::from_secs(60),
+    );
+    rt.activate("user").unwrap();
+    // Had `activate` run the build, it would have waited for the word that is only sent now
+    // (and then failed, "never released").
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while gate.built_on.lock().unwrap().is_none() {
+        assert!(std::time::Instant::now() < deadline, "the build never ran");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert_ne!(
+        *gate.built_on.lock().unwrap(),
+        Some(std::thread::current().id())
+    );
+    for t in 0..5 {
+        rt.advance(ms(t * 10), &mut NoSink);
+        assert_eq!(twist(&rt, "r1"), Twist::ZERO);
+        assert_eq!(state(&rt, "user"), BehaviourState::Active);
+        assert_eq!(status(&rt, "user").as_deref(), Some("starting"));
+    }
+    release.send(true).unwrap();
+    let mut t = 50;
+    while twist(&rt, "r1") == Twist::ZERO {
+        assert!(std::time::Instant::now() < deadline, "never drove");
+        std::thread::sleep(Duration::from_millis(2));
+        t += 1;
+        rt.push_pose(
+            "cam",
+            "r1",
+            easyrobots_core::Pose::new(0.0, 0.0, 0.0),
+            ms(t),
+        )
+        .unwrap();
+        rt.advance(ms(t), &mut NoSink);
+    }
+    assert_eq!(twist(&rt, "r1"), Twist::new(4.0, 0.0, 0.0));
+}
+
+#[test]
+fn a_build_that_fails_off_the_control_thread_fails_the_behaviour_with_its_reason() {
+    let (mut rt, release, _) = gated(
+        Timing::REAL_TIME,
+        Cancel::default(),
+        Duration::from_secs(60),
+    );
+    rt.activate("user").unwrap();
+    release.send(false).unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let mut t = 0;
+    while state(&rt, "user") == BehaviourState::Active {
+        assert!(std::time::Instant::now() < deadline, "never failed");
+        std::thread::sleep(Duration::from_millis(2));
+        t += 1;
+        rt.advance(ms(t), &mut NoSink);
+    }
+    assert_eq!(
+        state(&rt, "user"),
+        BehaviourState::Failed("gated.rs:9: it does not compile".into())
+    );
+    assert_eq!(twist(&rt, "r1"), Twist::ZERO);
+    // And the start-up wait gives the same reason (a run's start fails the command with it).
+    let (mut rt, release, _) = gated(
+        Timing::REAL_TIME,
+        Cancel::default(),
+        Duration::from_secs(60),
+    );
+    rt.activate("user").unwrap();
+    release.send(false).unwrap();
+    assert_eq!(
+        rt.wait_started(Duration::from_secs(10)),
+        Err(("user".into(), "gated.rs:9: it does not compile".into()))
+    );
+    assert_eq!(
+        state(&rt, "user"),
+        BehaviourState::Failed("gated.rs:9: it does not compile".into())
+    );
+}
+
+#[test]
+fn a_start_that_never_ends_fails_at_its_deadline_while_the_loop_runs() {
+    let (mut rt, release, _) = gated(
+        Timing::REAL_TIME,
+        Cancel::default(),
+        Duration::from_millis(200),
+    );
+    rt.activate("user").unwrap();
+    rt.activate("hold").unwrap();
+    let started = std::time::Instant::now();
+    let mut t = 0;
+    while state(&rt, "user") == BehaviourState::Active {
+        assert!(started.elapsed() < Duration::from_secs(10), "never failed");
+        std::thread::sleep(Duration::from_millis(5));
+        t += 1;
+        rt.advance(ms(t), &mut NoSink);
+    }
+    assert!(started.elapsed() >= Duration::from_millis(200));
+    assert_eq!(
+        state(&rt, "user"),
+        BehaviourState::Failed("it did not start within 200 ms (its build or start hung)".into())
+    );
+    assert_eq!(state(&rt, "hold"), BehaviourState::Active);
+    // The worker is released and ends.
+    let _ = release.send(true);
+}
+
+/// In simulation the first tick waits for the start (a run replays), but a cancelled run
+/// (Ctrl-C) waits for nothing.
+#[test]
+fn a_simulation_s_wait_for_a_start_ends_when_the_run_is_cancelled() {
+    let cancel = Cancel::default();
+    let (mut rt, release, _) = gated(Timing::SIMULATED, cancel.clone(), Duration::from_secs(60));
+    rt.activate("user").unwrap();
+    let c = cancel.clone();
+    let stopper = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(100));
+        c.cancel();
+    });
+    // Returns once cancelled (else after the 20 s the gate waits, with a failure).
+    rt.advance(ms(0), &mut NoSink);
+    stopper.join().unwrap();
+    assert_eq!(state(&rt, "user"), BehaviourState::Active);
+    assert_eq!(twist(&rt, "r1"), Twist::ZERO);
+    let _ = release.send(true);
 }

@@ -1,8 +1,9 @@
-//! User code off the control thread: each behaviour on a worker thread of its own, with a
-//! per-tick deadline. The runtime's registry hands every user-code kind to the [`offloader`]
-//! the program sets (`Registry::set_offloader`); the runtime itself starts no thread and reads
-//! no clock.
+//! User code off the control thread: each behaviour built and run on a worker thread of its
+//! own, with a start deadline and a per-tick deadline. The runtime's registry hands every
+//! user-code kind to the [`offloader`] the program sets (`Registry::set_offloader`); the
+//! runtime itself starts no thread and reads no clock.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -13,26 +14,66 @@ use easyrobots_core::behaviour::{
 use easyrobots_core::model::{Behaviour, EntityHandle};
 use easyrobots_core::text;
 
-/// What the runtime's registry takes as its offloader (`registry::Offloader`, the same type).
-pub type Offloader =
-    Arc<dyn Fn(&Behaviour, Box<dyn BehaviourLogic>) -> Box<dyn BehaviourLogic> + Send + Sync>;
+/// One activation's build, run on the worker (`registry::Build`, the same type).
+pub type Build = Box<dyn FnOnce() -> Result<Box<dyn BehaviourLogic>, String> + Send>;
 
-/// The registry's offloader for `timing`: every user-code behaviour in an [`Offloaded`].
+/// What the runtime's registry takes as its offloader (`registry::Offloader`, the same type).
+pub type Offloader = Arc<dyn Fn(&Behaviour, Build) -> Box<dyn BehaviourLogic> + Send + Sync>;
+
+/// The registry's offloader for `timing`: every user-code behaviour in an [`Offloaded`], with
+/// [`START_DEADLINE`] to start.
 pub fn offloader(timing: Timing) -> Offloader {
-    Arc::new(move |spec, logic| Box::new(Offloaded::new(&spec.id, logic, spec.period, timing)))
+    offloader_with(timing, Cancel::default(), START_DEADLINE)
+}
+
+/// [`offloader`] whose waits give up at once when `cancel` is set — a program sets it when
+/// its run is ending (Ctrl-C), so that no wait for user code holds the end of a run — and
+/// whose behaviours fail when not started within `start_deadline`.
+pub fn offloader_with(timing: Timing, cancel: Cancel, start_deadline: Duration) -> Offloader {
+    Arc::new(move |spec, build| {
+        Box::new(
+            Offloaded::new(&spec.id, build, spec.period, timing, cancel.clone())
+                .with_start_deadline(start_deadline),
+        )
+    })
+}
+
+/// How long user code has to start (a script's top-level code; javac and a JVM's start, which
+/// has its own 30 s deadline for the class to load and construct) before its behaviour fails.
+pub const START_DEADLINE: Duration = Duration::from_secs(60);
+
+/// How often a wait looks at its [`Cancel`].
+const SLICE: Duration = Duration::from_millis(50);
+
+/// Set once a run is ending: every wait for user code gives up at once (see [`offloader_with`]).
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(Arc<AtomicBool>);
+
+impl Cancel {
+    /// Sets it: from now on no wait for user code waits.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether it is set.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::SeqCst)
+    }
 }
 
 /// How an offloaded behaviour's results are waited for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timing {
     /// Simulated time: each tick waits for its own result, up to the deadline on the wall
-    /// clock (simulated time stands still meanwhile), so a run stays deterministic.
+    /// clock (simulated time stands still meanwhile), so a run stays deterministic. The first
+    /// tick also waits for the behaviour to start, up to [`START_DEADLINE`].
     Wait {
         /// How long a tick waits, on the wall clock.
         deadline: Duration,
     },
     /// Real time: a tick never waits. It hands the worker the new snapshot (if the worker is
     /// free) and uses the last completed result; a result later than `deadline` is a miss.
+    /// Until the behaviour has started, its ticks command nothing (its robots get zero).
     Latest {
         /// How long a result may take, on the wall clock (the behaviour's period if zero).
         deadline: Duration,
@@ -60,21 +101,45 @@ struct Request {
     controlled: Vec<EntityHandle>,
 }
 
-/// A tick's commands and the logic's status after it (its `print`, "waiting for …"): the
-/// logic lives on the worker, so its status travels with each result.
-type Reply = Result<(Commands, Option<String>), BehaviourError>;
+/// What the worker sends back: first how the build went (with the logic's first status and
+/// its interrupter), then each tick's commands and the logic's status after it (its `print`,
+/// "waiting for …"): the logic lives on the worker, so its status travels with each result.
+enum Reply {
+    Started(Result<(Option<String>, Option<Interrupter>), String>),
+    Tick(Result<(Commands, Option<String>), BehaviourError>),
+}
 
-/// User code on a worker thread of its own, behind the [`BehaviourLogic`] the runtime ticks.
+/// Where the build is.
+enum Start {
+    /// Building on the worker since then.
+    Pending(Instant),
+    Ready,
+    /// Could not start: why.
+    Failed(String),
+}
+
+/// How a wait for the worker ended without a reply.
+enum Waited {
+    Timeout,
+    Cancelled,
+    Disconnected,
+}
+
+/// User code built and run on a worker thread of its own, behind the [`BehaviourLogic`] the
+/// runtime ticks.
 ///
-/// The control thread never runs user code: each tick sends the worker an owned copy of the
-/// tick's snapshot and, as [`Timing`] says, waits for the result up to the deadline
-/// (simulation) or takes the last completed one (real time). A result that misses its
-/// deadline is a miss; [`MAX_MISSES`] in a row stop the behaviour with an error, and the
-/// runtime zeroes its robots and reports it. A worker whose code panicked or failed ends the
-/// behaviour the same way. Dropping it interrupts a hung tick (the logic's
-/// [`interrupter`](BehaviourLogic::interrupter), e.g. killing a child JVM) and lets the
-/// worker go; the worker is never joined, so a tick stuck in code that cannot be
-/// interrupted costs a thread, never the loop.
+/// The control thread never runs user code, not even its start: the worker first runs the
+/// [`Build`] (a script's top-level code, javac and the JVM's start), then serves ticks. Until
+/// the build is done, ticks command nothing (real time) or the first tick waits for it
+/// (simulation); a build that fails, or is not done within [`START_DEADLINE`], fails the
+/// behaviour with the reason. Each tick sends the worker an owned copy of the tick's snapshot
+/// and, as [`Timing`] says, waits for the result up to the deadline (simulation) or takes the
+/// last completed one (real time). A result that misses its deadline is a miss;
+/// [`MAX_MISSES`] in a row stop the behaviour with an error, and the runtime zeroes its robots
+/// and reports it. A worker whose code panicked or failed ends the behaviour the same way.
+/// Dropping it interrupts a hung tick (the logic's [`interrupter`](BehaviourLogic::interrupter),
+/// e.g. killing a child JVM) and lets the worker go; the worker is never joined, so a tick
+/// stuck in code that cannot be interrupted costs a thread, never the loop.
 pub struct Offloaded {
     id: String,
     to_worker: Option<Sender<Request>>,
@@ -82,6 +147,9 @@ pub struct Offloaded {
     interrupter: Option<Interrupter>,
     timing: Timing,
     deadline: Duration,
+    cancel: Cancel,
+    start: Start,
+    start_deadline: Duration,
     /// When the request in flight was sent, if one is.
     in_flight: Option<Instant>,
     last: Commands,
@@ -91,20 +159,26 @@ pub struct Offloaded {
 }
 
 impl Offloaded {
-    /// Starts `logic` on a worker thread named after the behaviour.
-    pub fn new(
-        id: &str,
-        mut logic: Box<dyn BehaviourLogic>,
-        period: Duration,
-        timing: Timing,
-    ) -> Self {
+    /// Starts a worker thread named after the behaviour that runs `build`, then its ticks.
+    pub fn new(id: &str, build: Build, period: Duration, timing: Timing, cancel: Cancel) -> Self {
         let (to_worker, requests) = mpsc::channel::<Request>();
         let (replies, from_worker) = mpsc::channel::<Reply>();
-        let interrupter = logic.interrupter();
-        let user_status = logic.status();
         let spawned = std::thread::Builder::new()
             .name(format!("behaviour {id}"))
             .spawn(move || {
+                let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(build))
+                    .unwrap_or_else(|p| Err(format!("panicked while starting: {}", message(&*p))));
+                let mut logic = match built {
+                    Ok(logic) => logic,
+                    Err(why) => {
+                        let _ = replies.send(Reply::Started(Err(why)));
+                        return;
+                    }
+                };
+                let started = Ok((logic.status(), logic.interrupter()));
+                if replies.send(Reply::Started(started)).is_err() {
+                    return;
+                }
                 let mut out = Commands::new();
                 for r in requests {
                     out.clear();
@@ -121,14 +195,11 @@ impl Offloaded {
                         Ok(Err(e)) => Err(e),
                         Err(p) => Err(BehaviourError::Failed(format!(
                             "panicked: {}",
-                            p.downcast_ref::<&str>()
-                                .map(|s| s.to_string())
-                                .or_else(|| p.downcast_ref::<String>().cloned())
-                                .unwrap_or_else(|| "unknown panic".to_owned())
+                            message(&*p)
                         ))),
                     };
                     let failed = reply.is_err();
-                    if replies.send(reply).is_err() || failed {
+                    if replies.send(Reply::Tick(reply)).is_err() || failed {
                         break;
                     }
                 }
@@ -140,17 +211,66 @@ impl Offloaded {
         };
         Offloaded {
             id: id.to_owned(),
-            // A thread that could not be made shows at the first tick, as a dead worker.
+            // A thread that could not be made shows at the first look, as a dead worker.
             to_worker: spawned.ok().map(|_| to_worker),
             from_worker,
-            interrupter,
+            interrupter: None,
             timing,
             deadline,
+            cancel,
+            start: Start::Pending(Instant::now()),
+            start_deadline: START_DEADLINE,
             in_flight: None,
             last: Commands::new(),
-            user_status,
+            user_status: None,
             misses: 0,
         }
+    }
+
+    /// The same, failing when not started within `deadline` ([`START_DEADLINE`] by default).
+    pub fn with_start_deadline(mut self, deadline: Duration) -> Self {
+        self.start_deadline = deadline;
+        self
+    }
+
+    /// The next reply, waiting until `until` at most, in slices that look at the cancel flag.
+    fn recv_until(&self, until: Instant) -> Result<Reply, Waited> {
+        loop {
+            if self.cancel.is_cancelled() {
+                return Err(Waited::Cancelled);
+            }
+            let now = Instant::now();
+            let slice = until.saturating_duration_since(now).min(SLICE);
+            match self.from_worker.recv_timeout(slice) {
+                Ok(reply) => return Ok(reply),
+                Err(RecvTimeoutError::Disconnected) => return Err(Waited::Disconnected),
+                Err(RecvTimeoutError::Timeout) if Instant::now() >= until => {
+                    return Err(Waited::Timeout)
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+            }
+        }
+    }
+
+    /// Takes the worker's word on the build.
+    fn started(
+        &mut self,
+        result: Result<(Option<String>, Option<Interrupter>), String>,
+    ) -> Result<bool, BehaviourError> {
+        match result {
+            Ok((status, interrupter)) => {
+                self.start = Start::Ready;
+                self.user_status = status;
+                self.interrupter = interrupter;
+                Ok(true)
+            }
+            Err(why) => Err(self.start_failed(why)),
+        }
+    }
+
+    fn start_failed(&mut self, why: String) -> BehaviourError {
+        self.start = Start::Failed(why.clone());
+        BehaviourError::Failed(why)
     }
 
     fn send(&mut self, tick: &Tick<'_>) -> Result<(), BehaviourError> {
@@ -173,6 +293,10 @@ impl Offloaded {
     }
 
     fn took(&mut self, reply: Reply) -> Result<(), BehaviourError> {
+        let Reply::Tick(reply) = reply else {
+            // The worker says how its start went once, before any tick is sent.
+            return Ok(());
+        };
         self.in_flight = None;
         (self.last, self.user_status) = reply?;
         self.misses = 0;
@@ -194,6 +318,14 @@ impl Offloaded {
 
 impl BehaviourLogic for Offloaded {
     fn tick(&mut self, tick: &Tick<'_>, out: &mut Commands) -> Result<(), BehaviourError> {
+        let patience = match self.timing {
+            Timing::Wait { .. } => self.start_deadline,
+            Timing::Latest { .. } => Duration::ZERO,
+        };
+        if !self.wait_started(patience)? {
+            // Still starting (or the run is ending): its robots get zero meanwhile.
+            return Ok(());
+        }
         // A result that came in since the last tick (a late one).
         match self.from_worker.try_recv() {
             Ok(reply) => self.took(reply)?,
@@ -204,10 +336,12 @@ impl BehaviourLogic for Offloaded {
             Timing::Wait { .. } => {
                 if self.in_flight.is_none() {
                     self.send(tick)?;
-                    match self.from_worker.recv_timeout(self.deadline) {
+                    match self.recv_until(Instant::now() + self.deadline) {
                         Ok(reply) => self.took(reply)?,
-                        Err(RecvTimeoutError::Timeout) => self.missed()?,
-                        Err(RecvTimeoutError::Disconnected) => return Err(self.ended()),
+                        Err(Waited::Timeout) => self.missed()?,
+                        // The run is ending: no more waits, and no miss either.
+                        Err(Waited::Cancelled) => return Ok(()),
+                        Err(Waited::Disconnected) => return Err(self.ended()),
                     }
                 } else {
                     // Still busy with a request that missed: this tick misses too.
@@ -225,6 +359,11 @@ impl BehaviourLogic for Offloaded {
     }
 
     fn status(&self) -> Option<String> {
+        match &self.start {
+            Start::Pending(_) => return Some("starting".into()),
+            Start::Failed(why) => return Some(format!("could not start: {why}")),
+            Start::Ready => {}
+        }
         if self.misses == 0 {
             return self.user_status.clone();
         }
@@ -233,6 +372,36 @@ impl BehaviourLogic for Offloaded {
             text::human_duration(self.deadline),
             text::plural(self.misses as usize, "time")
         ))
+    }
+
+    fn wait_started(&mut self, within: Duration) -> Result<bool, BehaviourError> {
+        let since = match &self.start {
+            Start::Ready => return Ok(true),
+            Start::Failed(why) => return Err(BehaviourError::Failed(why.clone())),
+            Start::Pending(since) => *since,
+        };
+        let limit = since + self.start_deadline;
+        let until = Instant::now()
+            .checked_add(within)
+            .unwrap_or(limit)
+            .min(limit);
+        match self.recv_until(until) {
+            Ok(Reply::Started(result)) => self.started(result),
+            // Ticks are sent only once it has started.
+            Ok(Reply::Tick(_)) => Ok(false),
+            Err(Waited::Disconnected) => {
+                let why = format!("the worker thread of {:?} ended while starting", self.id);
+                Err(self.start_failed(why))
+            }
+            Err(Waited::Timeout) if Instant::now() >= limit => {
+                let why = format!(
+                    "it did not start within {} (its build or start hung)",
+                    text::human_duration(self.start_deadline)
+                );
+                Err(self.start_failed(why))
+            }
+            Err(Waited::Timeout | Waited::Cancelled) => Ok(false),
+        }
     }
 }
 
@@ -246,4 +415,13 @@ impl Drop for Offloaded {
             }
         }
     }
+}
+
+/// A panic's message.
+fn message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_owned())
 }

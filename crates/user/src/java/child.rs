@@ -13,7 +13,8 @@ use std::time::Instant;
 use nix::errno::Errno;
 use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
 #[cfg(target_os = "linux")]
-use nix::sys::{prctl, signal::Signal};
+use nix::sys::prctl;
+use nix::sys::signal::Signal;
 use nix::unistd::{getppid, Pid};
 
 use super::protocol::MAX_LINE;
@@ -66,6 +67,30 @@ pub fn spawn(mut cmd: Command) -> io::Result<Child> {
         .map_err(|_| io::Error::other("the JVM spawner thread is not running"))?;
     rx.recv()
         .map_err(|_| io::Error::other("the JVM spawner thread stopped"))?
+}
+
+/// Ends `child`'s process group, which [`spawn`] made for it: the JVM and every process it
+/// started that did not leave the group. Call it before the child is reaped (a group's number
+/// stays its own while its leader is unreaped).
+pub fn kill_group(child: &Child) {
+    if let Ok(pid) = i32::try_from(child.id()) {
+        let _ = nix::sys::signal::killpg(Pid::from_raw(pid), Signal::SIGKILL);
+    }
+}
+
+/// Whether `child` has exited, without reaping it (so that its group can still be ended).
+pub fn exited(child: &Child) -> bool {
+    use nix::sys::wait::{waitid, Id, WaitPidFlag, WaitStatus};
+    let Ok(pid) = i32::try_from(child.id()) else {
+        return true;
+    };
+    let flags = WaitPidFlag::WEXITED | WaitPidFlag::WNOHANG | WaitPidFlag::WNOWAIT;
+    match waitid(Id::Pid(Pid::from_raw(pid)), flags) {
+        Ok(WaitStatus::StillAlive) => false,
+        Ok(_) => true,
+        // Reaped already, or not ours: nothing is left to wait for.
+        Err(_) => true,
+    }
 }
 
 /// Why a line could not be read.

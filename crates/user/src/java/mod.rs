@@ -202,10 +202,13 @@ struct Shared {
 }
 
 impl Shared {
-    /// Kills the child and reaps it.
+    /// Kills the child's whole process group (the JVM and anything it started: it runs in a
+    /// group of its own, `child::spawn`), then reaps the JVM. The group is signalled while the
+    /// JVM is not reaped yet, so its number cannot have been reused by another group.
     fn kill(&self) {
         let mut child = self.child.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(mut c) = child.take() {
+            child::kill_group(&c);
             let _ = c.kill();
             if let Ok(s) = c.wait() {
                 *self.status.lock().unwrap_or_else(|p| p.into_inner()) = Some(s);
@@ -214,19 +217,15 @@ impl Shared {
     }
 
     /// The child's exit status, waiting up to `patience` for it to exit on its own, then
-    /// killing it.
+    /// killing it. Either way its process group is ended too.
     fn exit_status(&self, patience: Duration) -> Option<ExitStatus> {
         {
             let mut child = self.child.lock().unwrap_or_else(|p| p.into_inner());
             if let Some(c) = child.as_mut() {
                 let until = Instant::now() + patience;
-                // Bounded by `patience`.
-                while Instant::now() < until {
-                    if let Ok(Some(s)) = c.try_wait() {
-                        *self.status.lock().unwrap_or_else(|p| p.into_inner()) = Some(s);
-                        *child = None;
-                        break;
-                    }
+                // Bounded by `patience`. The JVM is looked at without being reaped, so that its
+                // group can still be ended safely once it has exited.
+                while Instant::now() < until && !child::exited(c) {
                     std::thread::sleep(Duration::from_millis(5));
                 }
             }

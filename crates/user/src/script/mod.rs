@@ -9,7 +9,12 @@
 //! The sandbox is by construction: only the `math`, `string`, `table` and `utf8` libraries
 //! are opened (no `io`, `os`, `package`/`require`, `debug`, `coroutine`), and the base
 //! library's ways to reach files or bytecode (`dofile`, `loadfile`, `load`) are removed. An
-//! instruction hook enforces the per-tick `budget` and the Lua allocator the `memory` cap.
+//! instruction hook enforces the per-tick `budget` and the Lua allocator the `memory` cap; the
+//! library functions that work inside one long C call, where the hook cannot reach (pattern
+//! matching above all), are metered or guarded by [`metered`], so that no call escapes them.
+
+mod metered;
+mod pattern;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -97,7 +102,7 @@ pub enum ScriptError {
 /// script's flags, not from this value: a script's error handler can replace the error.
 #[derive(Debug, thiserror::Error)]
 #[error("stopped by the sandbox")]
-struct Halt;
+pub(crate) struct Halt;
 
 /// Entities a script names, each with its id, in declared order.
 pub type Ids = Vec<(EntityHandle, String)>;
@@ -166,9 +171,7 @@ pub struct Script {
     controlled: Ids,
     referenced: Ids,
     limits: Limits,
-    ops: Arc<AtomicU64>,
-    halted: Arc<AtomicBool>,
-    halt_line: Arc<AtomicU64>,
+    guard: Arc<metered::Guard>,
     interrupted: Arc<AtomicBool>,
     printed: Arc<Mutex<Option<String>>>,
     waiting: Option<String>,
@@ -207,14 +210,21 @@ impl Script {
             LuaOptions::default(),
         )
         .map_err(engine)?;
-        let ops = Arc::new(AtomicU64::new(0));
-        let halted = Arc::new(AtomicBool::new(false));
         let interrupted = Arc::new(AtomicBool::new(false));
         let printed = Arc::new(Mutex::new(None));
+        let guard = Arc::new(metered::Guard {
+            ops: AtomicU64::new(0),
+            halted: AtomicBool::new(false),
+            halt_line: AtomicU64::new(0),
+            interrupted: interrupted.clone(),
+            budget: limits.budget,
+            memory_bytes: limits.memory_bytes,
+            chunk: chunk.clone(),
+        });
         let globals = lua.globals();
-        let h = halted.clone();
+        let g = guard.clone();
         let f = lua
-            .create_function(move |_, ()| Ok(h.load(Ordering::Relaxed)))
+            .create_function(move |_, ()| Ok(g.halted.load(Ordering::Relaxed)))
             .map_err(engine)?;
         globals.set("__halted", f).map_err(engine)?;
         // `print` goes to the behaviour's status line, not to our terminal.
@@ -230,6 +240,7 @@ impl Script {
             })
             .map_err(engine)?;
         globals.set("print", f).map_err(engine)?;
+        metered::install(&lua, &guard).map_err(engine)?;
         lua.load(PRELUDE)
             .set_name("=(helpers)")
             .exec()
@@ -250,28 +261,16 @@ impl Script {
         // The memory cap counts from here: the helpers are ours, not the script's.
         lua.set_memory_limit(usize::try_from(limits.memory_bytes).unwrap_or(usize::MAX))
             .map_err(engine)?;
-        let halt_line = Arc::new(AtomicU64::new(0));
-        let (o, hl, i, at) = (
-            ops.clone(),
-            halted.clone(),
-            interrupted.clone(),
-            halt_line.clone(),
-        );
-        let (own, budget) = (chunk.clone(), limits.budget);
+        let g = guard.clone();
         lua.set_hook(
             HookTriggers::new().every_nth_instruction(STEP),
             move |_, debug| {
-                let spent = o.fetch_add(u64::from(STEP), Ordering::Relaxed) + u64::from(STEP);
-                if !i.load(Ordering::Relaxed) && spent <= budget {
+                if g.spend(u64::from(STEP)) {
                     return Ok(VmState::Continue);
                 }
                 // The first stop's line: where the loop was, in the user's file (0 if not).
-                if !hl.swap(true, Ordering::Relaxed) {
-                    let ours = debug.source().short_src.as_deref() == Some(own.as_str());
-                    let line = debug.current_line().filter(|_| ours).unwrap_or(0);
-                    at.store(line as u64, Ordering::Relaxed);
-                }
-                Err(mlua::Error::external(Halt))
+                let ours = debug.source().short_src.as_deref() == Some(g.chunk.as_str());
+                Err(g.halt(ours, debug.current_line()))
             },
         )
         .map_err(engine)?;
@@ -285,9 +284,7 @@ impl Script {
             controlled,
             referenced,
             limits,
-            ops,
-            halted,
-            halt_line,
+            guard,
             interrupted,
             printed,
             waiting: None,
@@ -338,8 +335,8 @@ impl Script {
 
     /// Resets the per-tick counters.
     fn begin(&self) {
-        self.ops.store(0, Ordering::Relaxed);
-        self.halted.store(false, Ordering::Relaxed);
+        self.guard.ops.store(0, Ordering::Relaxed);
+        self.guard.halted.store(false, Ordering::Relaxed);
     }
 
     /// Splits Lua's "chunk:line: message" into the line and the message.
@@ -362,8 +359,8 @@ impl Script {
         if self.interrupted.load(Ordering::Relaxed) {
             return (None, "the script was interrupted".into());
         }
-        if self.halted.load(Ordering::Relaxed) {
-            let line = self.halt_line.load(Ordering::Relaxed);
+        if self.guard.halted.load(Ordering::Relaxed) {
+            let line = self.guard.halt_line.load(Ordering::Relaxed);
             return (
                 usize::try_from(line).ok().filter(|&l| l > 0),
                 format!(
