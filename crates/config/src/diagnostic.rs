@@ -108,6 +108,29 @@ impl Diagnostic {
         out
     }
 
+    /// A diagnostic at `span` whose line and column are left at 0 for [`locate`] to fill: the
+    /// loader records many, keeps the first [`MAX_REPORTED`] and locates those in one pass.
+    pub(crate) fn unlocated(
+        severity: Severity,
+        file: &str,
+        source: &str,
+        span: Range<usize>,
+        message: impl Into<String>,
+        label: impl Into<String>,
+    ) -> Diagnostic {
+        Diagnostic {
+            severity,
+            message: message.into(),
+            file: file.to_owned(),
+            line: 0,
+            column: 0,
+            span: clamp_span(source, span),
+            label: label.into(),
+            help: None,
+            related: Vec::new(),
+        }
+    }
+
     /// "file:line:column", for one-line summaries.
     pub fn location(&self) -> String {
         format!("{}:{}:{}", self.file, self.line, self.column)
@@ -200,6 +223,12 @@ impl miette::Diagnostic for WithSource<'_> {
         Some(self.source)
     }
 }
+
+/// Most errors, and most warnings, a load reports: the first ones in file order. The rest are
+/// counted ([`LoadError::more_errors`], [`Loaded::more_warnings`](crate::Loaded)), not kept: a
+/// generated file with a mistake on every line would otherwise print (and hold in memory) one
+/// diagnostic per line, and nobody reads past the first screens before fixing and rerunning.
+pub const MAX_REPORTED: usize = 100;
 
 /// Lines longer than this many bytes are cut around their labels when rendered.
 pub const MAX_LINE: usize = 120;
@@ -515,17 +544,36 @@ pub enum LoadError {
         /// The extensions that can be loaded, with their dot.
         known: Vec<String>,
     },
+    /// The path names something that is not a regular file (a FIFO, a device, a socket):
+    /// reading it could block forever or never end.
+    #[error("{} is {what}, not an application file: give the path of a regular file", path.display())]
+    NotAFile {
+        /// The path as given.
+        path: PathBuf,
+        /// What it is, with its article: "a FIFO (named pipe)", "a character device", ….
+        what: &'static str,
+    },
+    /// The file is larger than [`MAX_FILE_BYTES`](crate::MAX_FILE_BYTES).
+    #[error("{} is larger than {} MiB, the most an application file may be: is it the right file?", path.display(), crate::MAX_FILE_BYTES >> 20)]
+    TooLarge {
+        /// The path as given.
+        path: PathBuf,
+    },
     /// The file was read but is not a valid application.
-    #[error("{}: {} loading the application", file, plural(errors.len(), "error"))]
+    #[error("{}: {} loading the application", file, plural(errors.len() + more_errors, "error"))]
     Invalid {
         /// The file's name as given.
         file: String,
         /// The whole source text, which the diagnostics' spans point into.
         source_text: String,
-        /// Every error found, in source order (never empty).
+        /// The first [`MAX_REPORTED`] errors found, in source order (never empty).
         errors: Vec<Diagnostic>,
-        /// Warnings found along the way.
+        /// The first [`MAX_REPORTED`] warnings found along the way.
         warnings: Vec<Diagnostic>,
+        /// Errors found after the first [`MAX_REPORTED`], counted but not kept.
+        more_errors: usize,
+        /// Warnings found after the first [`MAX_REPORTED`], counted but not kept.
+        more_warnings: usize,
     },
 }
 
@@ -557,6 +605,8 @@ impl LoadError {
             LoadError::Invalid { .. } => ErrorKind::Invalid,
             LoadError::Io { .. }
             | LoadError::IsDirectory { .. }
+            | LoadError::NotAFile { .. }
+            | LoadError::TooLarge { .. }
             | LoadError::UnknownFormat { .. } => ErrorKind::Input,
         }
     }
@@ -577,6 +627,22 @@ impl LoadError {
         }
     }
 
+    /// Errors past the first [`MAX_REPORTED`]: counted, not in [`LoadError::errors`].
+    pub fn more_errors(&self) -> usize {
+        match self {
+            LoadError::Invalid { more_errors, .. } => *more_errors,
+            _ => 0,
+        }
+    }
+
+    /// Warnings past the first [`MAX_REPORTED`]: counted, not in [`LoadError::warnings`].
+    pub fn more_warnings(&self) -> usize {
+        match self {
+            LoadError::Invalid { more_warnings, .. } => *more_warnings,
+            _ => 0,
+        }
+    }
+
     /// The source text the diagnostics point into, when the file was read.
     pub fn source_text(&self) -> Option<&str> {
         match self {
@@ -585,12 +651,15 @@ impl LoadError {
         }
     }
 
-    /// Every error, then every warning, then a count, as compiler-style text.
+    /// The errors kept, then the warnings kept, then what was left out and the totals, as
+    /// compiler-style text.
     pub fn render(&self, color: bool) -> String {
         let LoadError::Invalid {
             source_text,
             errors,
             warnings,
+            more_errors,
+            more_warnings,
             ..
         } = self
         else {
@@ -601,10 +670,12 @@ impl LoadError {
             out.push_str(&d.render(source_text, color));
             out.push('\n');
         }
-        out.push_str(&plural(errors.len(), "error"));
-        if !warnings.is_empty() {
+        out.push_str(&not_shown(*more_errors, *more_warnings));
+        let warnings = warnings.len() + more_warnings;
+        out.push_str(&plural(errors.len() + more_errors, "error"));
+        if warnings > 0 {
             out.push_str(", ");
-            out.push_str(&plural(warnings.len(), "warning"));
+            out.push_str(&plural(warnings, "warning"));
         }
         out.push('\n');
         out
@@ -631,6 +702,51 @@ impl miette::Diagnostic for LoadError {
             )),
             _ => None,
         }
+    }
+}
+
+/// The line saying what was left out past [`MAX_REPORTED`], if anything was; else empty.
+pub(crate) fn not_shown(more_errors: usize, more_warnings: usize) -> String {
+    let mut parts = Vec::new();
+    for (n, noun) in [(more_errors, "error"), (more_warnings, "warning")] {
+        if n > 0 {
+            let noun = match n {
+                1 => noun.to_owned(),
+                _ => easyrobots_core::text::plural_noun(noun),
+            };
+            parts.push(format!("{n} more {noun}"));
+        }
+    }
+    if parts.is_empty() {
+        return String::new();
+    }
+    format!(
+        "… and {} not shown: only the first {MAX_REPORTED} of each kind are, in file order; fix those and check again\n",
+        parts.join(" and ")
+    )
+}
+
+/// Fills in the line and column of each diagnostic from its span, in one pass over the
+/// source: O(source length + n log n), where locating each from the start of the source
+/// would cost O(source length) apiece, quadratic for a file with an error on every line.
+pub(crate) fn locate(source: &str, diagnostics: &mut [Diagnostic]) {
+    let mut order: Vec<usize> = (0..diagnostics.len()).collect();
+    order.sort_by_key(|&i| diagnostics[i].span.start);
+    let (mut at, mut line, mut column) = (0, 1, 1);
+    for i in order {
+        let d = &mut diagnostics[i];
+        d.span = clamp_span(source, d.span.clone());
+        let gap = &source[at..d.span.start];
+        match gap.rfind('\n') {
+            Some(nl) => {
+                line += gap.matches('\n').count();
+                column = gap[nl + 1..].chars().count() + 1;
+            }
+            None => column += gap.chars().count(),
+        }
+        at = d.span.start;
+        d.line = line;
+        d.column = column;
     }
 }
 
@@ -675,6 +791,20 @@ mod tests {
         assert_eq!(line_column(src, 3), (2, 1));
         // "é" is two bytes but one column.
         assert_eq!(line_column(src, 6), (2, 3));
+    }
+
+    #[test]
+    fn one_pass_locates_like_line_column_in_any_order() {
+        let src = "ab\ncé d\n\n\u{1F600}x\r\n  é";
+        let offsets = [14, 0, 3, 6, 9, 10, 3, 17, 2, 99, 7];
+        let mut ds: Vec<Diagnostic> = offsets
+            .iter()
+            .map(|&o| Diagnostic::unlocated(Severity::Error, "f", src, o..o, "m", "l"))
+            .collect();
+        locate(src, &mut ds);
+        for (d, &o) in ds.iter().zip(&offsets) {
+            assert_eq!((d.line, d.column), line_column(src, o), "offset {o}");
+        }
     }
 
     #[test]

@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 
 use easyrobots_core::model::Application;
 
-pub use diagnostic::{Diagnostic, ErrorKind, LoadError, Severity, MAX_LINE};
+pub use diagnostic::{Diagnostic, ErrorKind, LoadError, Severity, MAX_LINE, MAX_REPORTED};
 
 /// Where a text came from: the name shown in diagnostics and the directory relative paths in
 /// it are resolved against.
@@ -66,21 +66,25 @@ pub struct Loaded {
     /// The validated, linked application.
     pub app: Application,
     /// Things that load but are probably not what was meant (periods written without a unit
-    /// that look like seconds, …).
+    /// that look like seconds, …): the first [`MAX_REPORTED`], in file order.
     pub warnings: Vec<Diagnostic>,
+    /// Warnings past the first [`MAX_REPORTED`], counted but not kept.
+    pub more_warnings: usize,
     /// The text the warnings point into: the file as decoded (a UTF-16 file's text is not its
     /// bytes, so render from this rather than from a second read of the file).
     pub source_text: String,
 }
 
 impl Loaded {
-    /// Every warning as compiler-style text, each followed by a blank line.
+    /// Every warning kept as compiler-style text, each followed by a blank line, then a line
+    /// counting those left out, if any were.
     pub fn render_warnings(&self, color: bool) -> String {
         let mut out = String::new();
         for w in &self.warnings {
             out.push_str(&w.render(&self.source_text, color));
             out.push('\n');
         }
+        out.push_str(&diagnostic::not_shown(0, self.more_warnings));
         out
     }
 }
@@ -130,12 +134,24 @@ pub fn format_for(path: &Path) -> Option<&'static dyn Format> {
         .find(|f| f.extensions().contains(&ext.as_str()))
 }
 
+/// The largest application file [`load`] reads: 16 MiB. A 10,000-robot application of
+/// three-wheel omni robots with speed limits and behaviours is about 6 MB (the `load` bench's
+/// file is 600 bytes a robot), so this leaves room for more than twice that; anything larger is
+/// far more likely a wrong path (a log, an image, a disk) than an application.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
 /// Reads an application file and loads it with the format its extension names.
 ///
 /// The file may be UTF-8 (with or without a byte-order mark) or UTF-16 with its byte-order mark
-/// (see [`decode`]). A path that is a directory, cannot be read or has an unknown extension is
-/// an error of [`ErrorKind::Input`].
+/// (see [`decode`]). A path that is a directory or anything else that is not a regular file (a
+/// FIFO, a device), a file larger than [`MAX_FILE_BYTES`], one that cannot be read or one with
+/// an unknown extension is an error of [`ErrorKind::Input`]. What is not a regular file is
+/// refused before it is opened for reading, so a FIFO never blocks the load.
 pub fn load(path: &Path) -> Result<Loaded, LoadError> {
+    let io = |source| LoadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     if path.is_dir() {
         return Err(LoadError::IsDirectory {
             path: path.to_path_buf(),
@@ -153,15 +169,89 @@ pub fn load(path: &Path) -> Result<Loaded, LoadError> {
                 .collect(),
         });
     };
-    let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    regular_file(path, &std::fs::metadata(path).map_err(io)?)?;
+    let bytes = read_capped(path)?;
     let origin = Origin::file(path);
     let text = decode(&bytes, &origin.name)?;
     let mut loaded = format.parse(&text, &origin)?;
     loaded.app.origin = Some(path.to_path_buf());
     Ok(loaded)
+}
+
+/// Refuses what `meta` says is not a regular file, or is one over [`MAX_FILE_BYTES`].
+fn regular_file(path: &Path, meta: &std::fs::Metadata) -> Result<(), LoadError> {
+    let kind = meta.file_type();
+    if kind.is_dir() {
+        return Err(LoadError::IsDirectory {
+            path: path.to_path_buf(),
+            candidates: application_files_in(path),
+        });
+    }
+    if !kind.is_file() {
+        return Err(LoadError::NotAFile {
+            path: path.to_path_buf(),
+            what: file_kind(&kind),
+        });
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(LoadError::TooLarge {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(())
+}
+
+/// What a file that is neither a regular file nor a directory is, for the message.
+fn file_kind(kind: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if kind.is_char_device() {
+            return "a character device";
+        }
+        if kind.is_block_device() {
+            return "a block device";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = kind;
+    "not a regular file"
+}
+
+/// The bytes of a regular file of at most [`MAX_FILE_BYTES`]. The path was checked before
+/// (`regular_file`); it is opened without blocking (`O_NONBLOCK`: a FIFO put in its place since
+/// opens at once instead of waiting for a writer), checked again on the open file, and read
+/// through a bound, so a file that grows while it is read is refused too.
+fn read_capped(path: &Path) -> Result<Vec<u8>, LoadError> {
+    use std::io::Read;
+    let io = |source| LoadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(io)?;
+    regular_file(path, &file.metadata().map_err(io)?)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(LoadError::TooLarge {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(bytes)
 }
 
 /// The pure twin of [`load`] for XML: decodes the bytes of a file (see [`decode`]) and parses
@@ -260,6 +350,8 @@ fn decode_utf16(
         source_text: text,
         errors,
         warnings: Vec::new(),
+        more_errors: 0,
+        more_warnings: 0,
     })
 }
 
@@ -311,6 +403,8 @@ fn not_utf8(file: &str, e: std::string::FromUtf8Error) -> LoadError {
         source_text,
         errors: vec![d],
         warnings: Vec::new(),
+        more_errors: 0,
+        more_warnings: 0,
     }
 }
 
@@ -329,13 +423,7 @@ fn declared_encoding(text: &str) -> Option<&str> {
 ///
 /// Reports every error it finds, sorted by position; never panics, whatever the text.
 pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
-    let mut cx = reader::Cx {
-        file: &origin.name,
-        source: text,
-        base_dir: origin.base_dir.as_deref(),
-        diagnostics: Vec::new(),
-        refs: Vec::new(),
-    };
+    let mut cx = reader::Cx::new(&origin.name, text, origin.base_dir.as_deref());
     let app = match parse_tolerating_undeclared_xsi(text) {
         Ok((root, patched)) => {
             if patched {
@@ -398,8 +486,6 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
                     d.message = format!("`<{name}>` opened at {line}:{column} is never closed");
                     d.label = "opened here".into();
                     d.span = open.start - 1..open.end;
-                    d.line = line;
-                    d.column = column;
                     // At the last visible character: a label after the final newline would
                     // not be shown.
                     let end = text.trim_end().len();
@@ -420,22 +506,21 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
             None
         }
     };
-    let mut diagnostics = cx.diagnostics;
-    diagnostics.sort_by_key(|d| (d.span.start, d.severity == Severity::Warning));
-    let (errors, warnings): (Vec<_>, Vec<_>) = diagnostics
-        .into_iter()
-        .partition(|d| d.severity == Severity::Error);
+    let found = cx.finish();
     match app {
-        Some(app) if errors.is_empty() => Ok(Loaded {
+        Some(app) if found.errors.is_empty() => Ok(Loaded {
             app,
-            warnings,
+            warnings: found.warnings,
+            more_warnings: found.more_warnings,
             source_text: text.to_owned(),
         }),
         _ => Err(LoadError::Invalid {
             file: origin.name.clone(),
             source_text: text.to_owned(),
-            errors,
-            warnings,
+            errors: found.errors,
+            warnings: found.warnings,
+            more_errors: found.more_errors,
+            more_warnings: found.more_warnings,
         }),
     }
 }

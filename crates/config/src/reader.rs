@@ -10,24 +10,92 @@ use std::path::Path;
 use std::time::Duration;
 
 use crate::build::Want;
-use crate::diagnostic::{Diagnostic, Severity};
+use crate::diagnostic::{self, Diagnostic, Severity, MAX_REPORTED};
 use crate::raw::{Attr, Element, Spanned};
 use easyrobots_core::text::did_you_mean;
 
 use crate::values::{self, Bound};
 
 /// Where diagnostics go, with what they need to be located.
+///
+/// Only the first [`MAX_REPORTED`] errors and warnings in file order are kept, the rest
+/// counted: `diagnostics` is cut back to them whenever it grows to a few times that, so a file
+/// with a million mistakes costs memory for a few hundred, and time O(n log n) in sorting.
+/// Lines and columns are found at the end ([`Cx::finish`]), for the kept ones only, in one pass.
 pub(crate) struct Cx<'s> {
     pub file: &'s str,
     pub source: &'s str,
     pub base_dir: Option<&'s Path>,
+    /// A superset of the first [`MAX_REPORTED`] of each severity; the last one is the one
+    /// recorded last (so `last_mut` after a push is that diagnostic).
     pub diagnostics: Vec<Diagnostic>,
     /// Every reference read, with what it must name, so that references inside elements that
     /// failed to load are still checked.
     pub refs: Vec<(Spanned, Want, &'static str)>,
+    /// Errors and warnings recorded, kept or not.
+    errors: usize,
+    warnings: usize,
+}
+
+/// What a load found: the first [`MAX_REPORTED`] errors and warnings, located, in file order,
+/// and how many more of each there were.
+pub(crate) struct Found {
+    pub errors: Vec<Diagnostic>,
+    pub warnings: Vec<Diagnostic>,
+    pub more_errors: usize,
+    pub more_warnings: usize,
+}
+
+/// The order diagnostics are reported in: by position, an error before a warning at the same
+/// place, and otherwise as recorded (the sorts are stable).
+fn report_order(d: &Diagnostic) -> (usize, bool) {
+    (d.span.start, d.severity == Severity::Warning)
 }
 
 impl<'s> Cx<'s> {
+    /// A context with nothing recorded yet.
+    pub fn new(file: &'s str, source: &'s str, base_dir: Option<&'s Path>) -> Cx<'s> {
+        Cx {
+            file,
+            source,
+            base_dir,
+            diagnostics: Vec::new(),
+            refs: Vec::new(),
+            errors: 0,
+            warnings: 0,
+        }
+    }
+
+    /// Keeps only the first [`MAX_REPORTED`] of each severity, in report order.
+    fn prune(&mut self) {
+        self.diagnostics.sort_by_key(report_order);
+        let (mut errors, mut warnings) = (0, 0);
+        self.diagnostics.retain(|d| {
+            let n = match d.severity {
+                Severity::Error => &mut errors,
+                Severity::Warning => &mut warnings,
+            };
+            *n += 1;
+            *n <= MAX_REPORTED
+        });
+    }
+
+    /// The diagnostics to report, located, and the counts of those left out.
+    pub fn finish(mut self) -> Found {
+        self.prune();
+        diagnostic::locate(self.source, &mut self.diagnostics);
+        let (errors, warnings): (Vec<_>, Vec<_>) = self
+            .diagnostics
+            .into_iter()
+            .partition(|d| d.severity == Severity::Error);
+        Found {
+            more_errors: self.errors - errors.len(),
+            more_warnings: self.warnings - warnings.len(),
+            errors,
+            warnings,
+        }
+    }
+
     /// Records an error and returns it for optional help or related spans.
     pub fn error(
         &mut self,
@@ -55,16 +123,22 @@ impl<'s> Cx<'s> {
         message: impl Into<String>,
         label: impl Into<String>,
     ) -> &mut Diagnostic {
-        let d = Diagnostic::new(severity, self.file, self.source, span, message, label);
+        // Before the push, never after: the caller edits the one it gets back.
+        if self.diagnostics.len() >= 4 * MAX_REPORTED {
+            self.prune();
+        }
+        match severity {
+            Severity::Error => self.errors += 1,
+            Severity::Warning => self.warnings += 1,
+        }
+        let d = Diagnostic::unlocated(severity, self.file, self.source, span, message, label);
         self.diagnostics.push(d);
         self.diagnostics.last_mut().expect("just pushed")
     }
 
     /// True once any error has been recorded.
     pub fn has_errors(&self) -> bool {
-        self.diagnostics
-            .iter()
-            .any(|d| d.severity == Severity::Error)
+        self.errors > 0
     }
 }
 
@@ -418,5 +492,33 @@ fn parse_duration(cx: &mut Cx, v: &Spanned, name: &str, positive: bool) -> Optio
             .help = bad.help;
             None
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Issue 17: recording 10,000 errors, last position first, holds at most a few hundred at
+    /// any time, and what is left is the first 100 by position, located.
+    #[test]
+    fn at_most_a_few_hundred_diagnostics_are_held_however_many_are_recorded() {
+        let src = "x".repeat(10_000);
+        let mut cx = Cx::new("f.xml", &src, None);
+        let mut most = 0;
+        for i in (0..10_000).rev() {
+            cx.error(i..i + 1, "m", "l");
+            most = most.max(cx.diagnostics.len());
+        }
+        cx.warning(5..6, "w", "l");
+        assert!(most <= 4 * MAX_REPORTED + 1, "{most} held");
+        let found = cx.finish();
+        assert_eq!(found.errors.len(), MAX_REPORTED);
+        assert_eq!(found.more_errors, 10_000 - MAX_REPORTED);
+        let starts: Vec<usize> = found.errors.iter().map(|d| d.span.start).collect();
+        assert_eq!(starts, (0..MAX_REPORTED).collect::<Vec<_>>());
+        assert_eq!((found.errors[99].line, found.errors[99].column), (1, 100));
+        assert_eq!(found.warnings.len(), 1);
+        assert_eq!(found.more_warnings, 0);
     }
 }

@@ -4,6 +4,7 @@ mod files;
 mod golden;
 mod grsim;
 mod kalman;
+mod limits;
 mod native;
 mod proptests;
 mod render;
