@@ -7,6 +7,14 @@
 //! that stalls, or a brick whose Bluetooth link hangs, holds up nobody else. Several clients
 //! may drive the same robot: the latest frame wins; a client that leaves stops only the robots
 //! whose latest command was its own.
+//!
+//! Slots: at most [`MAX_CLIENTS`] at once, and a slot is held only by a client that keeps
+//! talking. One that sends no hello within [`HELLO_TIMEOUT`], or no frame for
+//! [`BridgeConfig::idle`] (a real controller sends one every period, even with nothing fresh),
+//! is closed; and a new connection from the host of a *stale* connection (silent for longer than
+//! the robots' timeout, so its robots are stopped already) replaces it at once. The protocol
+//! names no controller, so "the same controller" is "the same host": a peer cannot kick a
+//! controller of another host, nor a live one of its own (docs/protocols.md says why).
 
 use super::motor::{stop_packets, BridgeRobot};
 use super::proto::{self, Decoder, Event, Frame, ProtoError};
@@ -27,6 +35,9 @@ pub const DEFAULT_TIMEOUT: Duration = Duration::from_millis(300);
 pub const MAX_CLIENTS: usize = 16;
 /// How long a client has to send its hello.
 pub const HELLO_TIMEOUT: Duration = Duration::from_secs(2);
+/// The default time a client may go without sending a frame (after its hello, or between two
+/// frames) before it is closed: far longer than any controller's period (20 Hz by default).
+pub const IDLE_TIMEOUT: Duration = Duration::from_secs(2);
 /// How often blocked threads look at the stop flag: the bound on how long a shutdown takes,
 /// beyond a device write ([`serial::WRITE_TIMEOUT`]).
 const POLL: Duration = Duration::from_millis(50);
@@ -39,8 +50,12 @@ const REOPEN_MAX: Duration = Duration::from_secs(1);
 pub struct BridgeConfig {
     /// The bricks, each with its device and motor model.
     pub robots: Vec<BridgeRobot>,
-    /// A robot whose frames stop for this long is stopped.
+    /// A robot whose frames stop for this long is stopped. A connection silent for longer is
+    /// stale: a new connection from its host replaces it.
     pub timeout: Duration,
+    /// A client that sends no frame for this long is closed ([`IDLE_TIMEOUT`] by default), so
+    /// that connections which only hold a slot do not lock the controllers out.
+    pub idle: Duration,
 }
 
 /// Where the bridge says what happens (a connection, a stop, a device error): one line each.
@@ -96,10 +111,30 @@ impl Cell {
     }
 }
 
+/// What the acceptor knows of a client's connection, shared with its thread.
+struct Peer {
+    addr: SocketAddr,
+    /// When it last sent something: accepted, its hello, or a frame.
+    heard: Mutex<Instant>,
+    /// Set by the acceptor: a new connection from the same host replaces this one.
+    replaced: AtomicBool,
+}
+
+impl Peer {
+    fn heard(&self) -> Instant {
+        *self.heard.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
+    fn hear(&self) {
+        *self.heard.lock().unwrap_or_else(PoisonError::into_inner) = Instant::now();
+    }
+}
+
 struct Shared {
     robots: Vec<BridgeRobot>,
     cells: Vec<Cell>,
     timeout: Duration,
+    idle: Duration,
     stop: AtomicBool,
     clients: AtomicU64,
     log: Log,
@@ -131,6 +166,7 @@ impl Bridge {
             robots: config.robots,
             cells,
             timeout: config.timeout,
+            idle: config.idle,
             stop: AtomicBool::new(false),
             clients: AtomicU64::new(0),
             log,
@@ -193,31 +229,41 @@ impl Drop for Bridge {
 }
 
 fn accept(shared: &Arc<Shared>, listener: TcpListener) {
-    let mut clients: Vec<JoinHandle<()>> = Vec::new();
+    let mut clients: Vec<(Arc<Peer>, JoinHandle<()>)> = Vec::new();
     let mut next_id = 0u64;
     while !shared.stop.load(Ordering::SeqCst) {
         match listener.accept() {
-            Ok((stream, peer)) => {
-                clients.retain(|c| !c.is_finished());
+            Ok((stream, addr)) => {
+                clients.retain(|(_, c)| !c.is_finished());
                 next_id += 1;
                 let _ = stream.set_nonblocking(false);
-                if clients.len() >= MAX_CLIENTS {
+                replace_stale(shared, &clients, addr);
+                let live = clients
+                    .iter()
+                    .filter(|(p, _)| !p.replaced.load(Ordering::SeqCst))
+                    .count();
+                if live >= MAX_CLIENTS {
                     let mut stream = stream;
                     refuse(
                         &mut stream,
                         &format!("the bridge already serves {MAX_CLIENTS} clients"),
                     );
-                    (shared.log)(format!("client {peer}: refused, {MAX_CLIENTS} already"));
+                    (shared.log)(format!("client {addr}: refused, {MAX_CLIENTS} already"));
                     continue;
                 }
-                let s = shared.clone();
+                let peer = Arc::new(Peer {
+                    addr,
+                    heard: Mutex::new(Instant::now()),
+                    replaced: AtomicBool::new(false),
+                });
+                let (s, p) = (shared.clone(), peer.clone());
                 let id = next_id;
                 match std::thread::Builder::new()
                     .name(format!("nxt-client-{id}"))
-                    .spawn(move || client(&s, stream, peer, id))
+                    .spawn(move || client(&s, stream, &p, id))
                 {
-                    Ok(h) => clients.push(h),
-                    Err(e) => (shared.log)(format!("client {peer}: no thread for it: {e}")),
+                    Ok(h) => clients.push((peer, h)),
+                    Err(e) => (shared.log)(format!("client {addr}: no thread for it: {e}")),
                 }
             }
             Err(e) if e.kind() == io::ErrorKind::WouldBlock => std::thread::sleep(POLL / 2),
@@ -227,8 +273,31 @@ fn accept(shared: &Arc<Shared>, listener: TcpListener) {
             }
         }
     }
-    for c in clients {
+    for (_, c) in clients {
         let _ = c.join();
+    }
+}
+
+/// A new connection from `addr` replaces the stalest connection from the same host, if one
+/// has been silent for longer than the robots' timeout: most likely the same controller's
+/// previous connection, left half-open by a network that dropped (no FIN ever came). Its thread
+/// closes it within [`POLL`]; it no longer counts against [`MAX_CLIENTS`].
+fn replace_stale(shared: &Shared, clients: &[(Arc<Peer>, JoinHandle<()>)], addr: SocketAddr) {
+    let now = Instant::now();
+    let stale = clients
+        .iter()
+        .map(|(p, _)| p)
+        .filter(|p| p.addr.ip() == addr.ip() && !p.replaced.load(Ordering::SeqCst))
+        .map(|p| (p, now.saturating_duration_since(p.heard())))
+        .filter(|(_, silent)| *silent > shared.timeout)
+        .max_by_key(|(_, silent)| *silent);
+    if let Some((p, silent)) = stale {
+        p.replaced.store(true, Ordering::SeqCst);
+        (shared.log)(format!(
+            "client {}: replaced by {addr}, a new connection from its host (it had sent nothing for {})",
+            p.addr,
+            easyrobots_core::text::human_duration(silent)
+        ));
     }
 }
 
@@ -241,21 +310,22 @@ fn refuse(stream: &mut TcpStream, message: &str) {
     let _ = stream.shutdown(std::net::Shutdown::Both);
 }
 
-fn client(shared: &Shared, mut stream: TcpStream, peer: SocketAddr, id: u64) {
+fn client(shared: &Shared, mut stream: TcpStream, peer: &Peer, id: u64) {
     shared.clients.fetch_add(1, Ordering::SeqCst);
     let log = &shared.log;
-    log(format!("client {peer}: connected"));
+    let addr = peer.addr;
+    log(format!("client {addr}: connected"));
     let why = serve(shared, &mut stream, peer, id);
     for c in &shared.cells {
         c.release(id);
     }
     match why {
-        Ok(reason) => log(format!("client {peer}: {reason}")),
+        Ok(reason) => log(format!("client {addr}: {reason}")),
         Err(message) => {
             let mut out = Vec::new();
             Frame::Error(message.clone()).encode(&mut out);
             let _ = stream.write_all(&out);
-            log(format!("client {peer}: closed: {message}"));
+            log(format!("client {addr}: closed: {message}"));
         }
     }
     let _ = stream.shutdown(std::net::Shutdown::Both);
@@ -264,12 +334,8 @@ fn client(shared: &Shared, mut stream: TcpStream, peer: SocketAddr, id: u64) {
 
 /// Reads a client until it leaves (`Ok`, why) or breaks the protocol (`Err`, the message it
 /// is sent before the connection closes).
-fn serve(
-    shared: &Shared,
-    stream: &mut TcpStream,
-    peer: SocketAddr,
-    id: u64,
-) -> Result<String, String> {
+fn serve(shared: &Shared, stream: &mut TcpStream, peer: &Peer, id: u64) -> Result<String, String> {
+    let addr = peer.addr;
     let _ = stream.set_nodelay(true);
     let _ = stream.set_write_timeout(Some(Duration::from_millis(500)));
     stream
@@ -279,6 +345,8 @@ fn serve(
         .set_read_timeout(Some(POLL))
         .map_err(|e| e.to_string())?;
     let started = Instant::now();
+    // The hello, then each frame, restarts the idle clock.
+    let mut last_frame = started;
     let mut decoder = Decoder::new();
     let mut hello = false;
     let mut unknown: HashSet<MacAddress> = HashSet::new();
@@ -287,8 +355,17 @@ fn serve(
         if shared.stop.load(Ordering::SeqCst) {
             return Err("the bridge is shutting down".into());
         }
+        if peer.replaced.load(Ordering::SeqCst) {
+            return Err("replaced by a new connection from the same host".into());
+        }
         if !hello && started.elapsed() > HELLO_TIMEOUT {
             return Err(format!("no hello within {} s", HELLO_TIMEOUT.as_secs_f64()));
+        }
+        if hello && last_frame.elapsed() > shared.idle {
+            return Err(format!(
+                "no frame within {}",
+                easyrobots_core::text::human_duration(shared.idle)
+            ));
         }
         let n = match stream.read(&mut buf) {
             Ok(0) => return Ok("disconnected".into()),
@@ -309,7 +386,11 @@ fn serve(
         loop {
             match decoder.next_event() {
                 Ok(None) => break,
-                Ok(Some(Event::Hello(v))) if v == proto::VERSION => hello = true,
+                Ok(Some(Event::Hello(v))) if v == proto::VERSION => {
+                    hello = true;
+                    last_frame = Instant::now();
+                    peer.hear();
+                }
                 Ok(Some(Event::Hello(v))) => {
                     return Err(format!(
                         "protocol version {v} is not supported: this bridge speaks version {}",
@@ -317,13 +398,15 @@ fn serve(
                     ))
                 }
                 Ok(Some(Event::Frame(Frame::Speeds { robots, .. }))) => {
+                    last_frame = Instant::now();
+                    peer.hear();
                     for r in robots {
                         match shared.robot(r.mac) {
                             Some(i) => shared.cells[i].put(id, r.wheels),
                             None => {
                                 if unknown.insert(r.mac) {
                                     (shared.log)(format!(
-                                        "client {peer}: speeds for {}, which this bridge does not drive (ignored)",
+                                        "client {addr}: speeds for {}, which this bridge does not drive (ignored)",
                                         r.mac
                                     ));
                                 }

@@ -313,7 +313,9 @@ fn a_device_that_vanishes_is_reopened_and_the_others_keep_being_served() {
 
 #[test]
 fn one_client_more_than_the_limit_is_refused_with_a_message() {
-    let (b, lines) = bridge(vec![], Duration::from_secs(1));
+    // Nobody is stale (silent past the 30 s timeout) or idle (60 s) while this runs: no slot
+    // frees itself, and the one more is refused.
+    let (b, lines) = bridge_idle(vec![], Duration::from_secs(30), Duration::from_secs(60));
     let clients: Vec<RawClient> = (0..easyrobots_io::nxt::bridge::MAX_CLIENTS)
         .map(|_| RawClient::connect(&b, 1))
         .collect();
@@ -389,4 +391,91 @@ fn a_device_that_stops_taking_bytes_is_given_up_and_the_others_keep_being_served
     sender.join().unwrap();
     drop(b);
     drop(stuck);
+}
+
+/// Issue 17: a client that sends the hello and then no frame, or a frame and then nothing,
+/// holds a slot no longer than the idle time; it is told why.
+#[test]
+fn issue_17_a_client_that_sends_no_frame_is_closed_after_the_idle_time() {
+    let (b, lines) = bridge_idle(vec![], Duration::from_secs(30), Duration::from_millis(300));
+    let mut quiet = RawClient::connect(&b, 1);
+    let mut once = RawClient::connect(&b, 1);
+    once.send(&speeds(0, 0, &[]));
+    let start = Instant::now();
+    assert_eq!(error_text(&quiet.read_to_end()), "no frame within 300 ms");
+    assert_eq!(error_text(&once.read_to_end()), "no frame within 300 ms");
+    assert!(start.elapsed() >= Duration::from_millis(250));
+    wait_log(&lines, "closed: no frame within 300 ms");
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() > 0 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Issue 17: sixteen connections that sent only the hello hold every slot. Once they have been
+/// silent for longer than the robots' timeout they are stale, and the controller's connection
+/// from the same host takes one of their slots at once (the idle time here is a minute, so it
+/// is not what frees it). The timeout is 2 s, so that none goes stale while the sixteen
+/// connect one after the other.
+#[test]
+fn issue_17_a_reconnection_from_the_same_host_replaces_a_stale_connection() {
+    let pty = Pty::new();
+    let (b, lines) = bridge_idle(
+        vec![spec("00:16:53:01:4E:3B", &pty, "")],
+        Duration::from_secs(2),
+        Duration::from_secs(60),
+    );
+    pty.wait_for(3);
+    let squatters: Vec<RawClient> = (0..easyrobots_io::nxt::bridge::MAX_CLIENTS)
+        .map(|_| RawClient::connect(&b, 1))
+        .collect();
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() < squatters.len() as u64 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    // Silent for longer than the timeout: stale.
+    std::thread::sleep(Duration::from_millis(2500));
+    let mut controller = RawClient::connect(&b, 1);
+    // 8.9 rad/s of the default 17.8 at full power: power 50 on A.
+    controller.send(&speeds(0, 0, &[(MAC_A, &[8.9])]));
+    let t = pty.wait_for(6);
+    assert_eq!(only(&t[3..6]), vec![raw(0, 50), raw(1, 0), raw(2, 0)]);
+    wait_log(&lines, "closed: replaced by a new connection from the same host");
+    assert_eq!(lines_with(&lines, "replaced by 127.0.0.1:").len(), 1);
+    // Fifteen squatters and the controller.
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() != 16 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    drop(squatters);
+}
+
+/// Issue 17, the hole replacement could open: connections from another host, however stale,
+/// are not replaced by a newcomer; only the idle time frees their slots.
+#[test]
+fn issue_17_a_connection_from_another_host_does_not_replace_stale_ones() {
+    let (b, lines) = bridge_idle(vec![], Duration::from_secs(2), Duration::from_secs(60));
+    // 127.0.0.2 is another address of the loopback interface: another host, as the bridge sees it.
+    let others: Vec<RawClient> = (0..easyrobots_io::nxt::bridge::MAX_CLIENTS)
+        .map(|_| RawClient::connect_from(&b, "127.0.0.2"))
+        .collect();
+    let deadline = Instant::now() + PATIENCE;
+    while b.clients() < others.len() as u64 {
+        assert!(Instant::now() < deadline, "{} clients", b.clients());
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    std::thread::sleep(Duration::from_millis(2500));
+    let mut s = TcpStream::connect(b.local_addr()).unwrap();
+    s.set_read_timeout(Some(PATIENCE)).unwrap();
+    let mut out = Vec::new();
+    s.read_to_end(&mut out).unwrap();
+    assert_eq!(
+        error_text(&out[8..]),
+        "the bridge already serves 16 clients"
+    );
+    assert!(lines_with(&lines, "replaced by").is_empty());
+    drop(others);
 }

@@ -224,11 +224,25 @@ pub fn robot(spec: &str) -> BridgeRobot {
     spec.parse().unwrap_or_else(|e| panic!("{spec}: {e}"))
 }
 
-/// A bridge on a free loopback port.
+/// A bridge on a free loopback port, closing idle clients after the default 2 s.
 pub fn bridge(robots: Vec<BridgeRobot>, timeout: Duration) -> (Bridge, Arc<Mutex<Vec<String>>>) {
+    bridge_idle(robots, timeout, easyrobots_io::nxt::bridge::IDLE_TIMEOUT)
+}
+
+/// A bridge on a free loopback port that closes a client after `idle` without a frame.
+pub fn bridge_idle(
+    robots: Vec<BridgeRobot>,
+    timeout: Duration,
+    idle: Duration,
+) -> (Bridge, Arc<Mutex<Vec<String>>>) {
     let listener = TcpListener::bind("127.0.0.1:0").unwrap();
     let (log, lines) = log();
-    let b = Bridge::start(listener, BridgeConfig { robots, timeout }, log).unwrap();
+    let config = BridgeConfig {
+        robots,
+        timeout,
+        idle,
+    };
+    let b = Bridge::start(listener, config, log).unwrap();
     (b, lines)
 }
 
@@ -271,6 +285,22 @@ impl RawClient {
         let mut stream = TcpStream::connect(b.local_addr()).unwrap();
         stream.set_read_timeout(Some(PATIENCE)).unwrap();
         stream.write_all(&hello(version)).unwrap();
+        let mut h = [0u8; 8];
+        stream.read_exact(&mut h).unwrap();
+        assert_eq!(h.to_vec(), hello(1), "the bridge's hello");
+        RawClient { stream }
+    }
+
+    /// Like [`RawClient::connect`], from the local address `ip` (one of the loopback's).
+    pub fn connect_from(b: &Bridge, ip: &str) -> RawClient {
+        use socket2::{Domain, Socket, Type};
+        let socket = Socket::new(Domain::IPV4, Type::STREAM, None).unwrap();
+        let local: std::net::SocketAddr = format!("{ip}:0").parse().unwrap();
+        socket.bind(&local.into()).unwrap();
+        socket.connect(&b.local_addr().into()).unwrap();
+        let mut stream: TcpStream = socket.into();
+        stream.set_read_timeout(Some(PATIENCE)).unwrap();
+        stream.write_all(&hello(1)).unwrap();
         let mut h = [0u8; 8];
         stream.read_exact(&mut h).unwrap();
         assert_eq!(h.to_vec(), hello(1), "the bridge's hello");
