@@ -32,6 +32,10 @@ pub struct Args {
     /// Stop a brick whose frames stop for this long: `300ms`, `1s`; a bare number is ms.
     #[arg(long, value_name = "DURATION", default_value = "300ms", value_parser = parse_timeout)]
     timeout: Duration,
+    /// Close a client that sends no frame for this long (a controller sends one every period):
+    /// `2s`, `500ms`; a bare number is ms.
+    #[arg(long, value_name = "DURATION", default_value = "2s", value_parser = parse_timeout)]
+    idle: Duration,
 }
 
 fn parse_robot(s: &str) -> Result<BridgeRobot, String> {
@@ -150,6 +154,7 @@ pub fn run(args: Args) -> Result<(), Failure> {
     let config = BridgeConfig {
         robots,
         timeout: args.timeout,
+        idle: args.idle,
     };
     let log = Arc::new(|line: String| eprintln!("{line}"));
     let bridge = Bridge::start(listener, config, log)

@@ -207,7 +207,9 @@ impl Failure {
         let diagnostics = self.load.as_ref().map(|e| e.errors()).unwrap_or(&[]);
         let mut v = report::error_json(self.kind, &self.message, self.help.as_deref(), diagnostics);
         if let Some(e) = &self.load {
+            v["error"]["more_errors"] = e.more_errors().into();
             v["warnings"] = e.warnings().iter().map(report::diagnostic_json).collect();
+            v["more_warnings"] = e.more_warnings().into();
         }
         v
     }
@@ -405,7 +407,7 @@ fn color() -> bool {
 /// Loads a file; warnings go to stderr.
 fn load(file: &Path) -> Result<Loaded, Failure> {
     let loaded = easyrobots_config::load(file).map_err(Failure::load)?;
-    if !loaded.warnings.is_empty() {
+    if !loaded.warnings.is_empty() || loaded.more_warnings > 0 {
         eprint!("{}", loaded.render_warnings(color()));
     }
     Ok(loaded)
@@ -419,7 +421,7 @@ fn check(file: &Path, json: bool) -> Result<(), Failure> {
     }
     match easyrobots_config::load(file) {
         Ok(loaded) => {
-            print_json(&report::check_json(file, &loaded.app, &loaded.warnings));
+            print_json(&report::check_json(file, &loaded));
             Ok(())
         }
         Err(e) => Err(Failure::load(e)),

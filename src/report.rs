@@ -537,8 +537,10 @@ pub fn error_json(
     })
 }
 
-/// `check --json` for a file that loads: `{"file", "ok": true, "warnings", "summary"}`.
-pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Value {
+/// `check --json` for a file that loads: `{"file", "ok": true, "warnings", "more_warnings",
+/// "summary"}` (`more_warnings`: those past the first `MAX_REPORTED`, counted only).
+pub fn check_json(file: &Path, loaded: &easyrobots_config::Loaded) -> Value {
+    let app = &loaded.app;
     let summary = json!({
         "name": app.name,
         "entities": app.entities.iter().map(|(_, e)| json!({
@@ -583,7 +585,8 @@ pub fn check_json(file: &Path, app: &Application, warnings: &[Diagnostic]) -> Va
     json!({
         "file": file.display().to_string(),
         "ok": true,
-        "warnings": warnings.iter().map(diagnostic_json).collect::<Vec<_>>(),
+        "warnings": loaded.warnings.iter().map(diagnostic_json).collect::<Vec<_>>(),
+        "more_warnings": loaded.more_warnings,
         "summary": summary,
     })
 }
@@ -1696,7 +1699,7 @@ mod tests {
                         let s = summary(&l.app, file);
                         let want = format!("({})", count(robots.len(), "robot"));
                         prop_assert!(s.lines().next().unwrap().contains(&want));
-                        let json = check_json(file, &l.app, &l.warnings);
+                        let json = check_json(file, &l);
                         prop_assert!(serde_json::to_string(&json).is_ok());
                         let t: Vec<f64> = [twist.0, twist.1, twist.2]
                             .iter()

@@ -481,3 +481,67 @@ fn a_bridge_killed_and_restarted_is_found_again_and_sent_only_fresh_speeds() {
     drop(client);
     assert!(count.load(Ordering::SeqCst) > 0);
 }
+
+/// Issue 17: sixteen connections that send the hello and nothing more used to hold every slot
+/// of the bridge, and the real controller was refused ("the bridge already serves 16 clients")
+/// for as long as they stayed. Now they are stale once silent past the robots' timeout (300 ms)
+/// and closed after 2 s without a frame, and the NXTController, retrying, gets in and drives the
+/// brick.
+#[test]
+fn issue_17_sixteen_clients_that_send_only_the_hello_do_not_lock_the_controller_out() {
+    use std::io::Write;
+    use std::net::TcpStream;
+    let pty = Pty::new();
+    // 100 rad/s at full power: 42 rad/s on wheel 1 is power 42.
+    let robot = format!("{MAC}={},fullSpeed=100", pty.path.display());
+    let bridge = BridgeProcess::start(&["--listen", "127.0.0.1:0", "--robot", &robot]);
+    let port = bridge.port();
+    pty.wait_for(3);
+    let squatters: Vec<TcpStream> = (0..16)
+        .map(|_| {
+            let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
+            s.set_read_timeout(Some(PATIENCE)).unwrap();
+            s.write_all(b"ERNX\x01\x00\x00\x00").unwrap();
+            let mut h = [0u8; 8];
+            s.read_exact(&mut h).unwrap();
+            assert_eq!(&h, b"ERNX\x01\x00\x00\x00", "the bridge's hello");
+            s
+        })
+        .collect();
+
+    let slots = Slots::new(1);
+    let clock = LocalClock::new();
+    let client = easyrobots_io::nxt::spawn(
+        &controller(port),
+        vec![MAC.parse::<MacAddress>().unwrap()],
+        slots.clone(),
+        clock,
+        Box::new(|_| true),
+    )
+    .unwrap();
+    // Commands keep coming, as from a control loop: the client sends only fresh ones.
+    let deadline = Instant::now() + PATIENCE;
+    let (port_a, power) = loop {
+        let w = [42.0, 0.0, 0.0];
+        let command = WheelCommand {
+            body: Twist::new(0.0, 0.0, 0.0),
+            wheels: w.into_iter().collect(),
+            limited: w.into_iter().collect(),
+            scale: 1.0,
+        };
+        slots.put(0, &command, clock.now());
+        slots.wake();
+        let got = pty.got.lock().unwrap().clone();
+        if let Some(&(_, p, w)) = got.iter().find(|&&(_, _, power)| power != 0) {
+            break (p, w);
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the controller never drove the brick: {got:?}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    assert_eq!((port_a, power), (0, 42));
+    drop(client);
+    drop(squatters);
+}

@@ -14,6 +14,7 @@ mod determinism;
 mod differential;
 mod examples;
 mod java;
+mod loader_limits;
 mod plots;
 mod readme;
 mod run;
