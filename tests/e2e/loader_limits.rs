@@ -24,6 +24,16 @@ fn check_bounded(path: &std::path::Path) -> Option<Output> {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run the easyrobots binary");
+    // Read both pipes as the child writes them: a full pipe would block it as surely as a FIFO.
+    let drain = |mut pipe: Box<dyn Read + Send>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            let _ = pipe.read_to_end(&mut bytes);
+            bytes
+        })
+    };
+    let stdout = drain(Box::new(child.stdout.take().unwrap()));
+    let stderr = drain(Box::new(child.stderr.take().unwrap()));
     let deadline = Instant::now() + PATIENCE;
     while child.try_wait().expect("wait for check").is_none() {
         if Instant::now() > deadline {
@@ -33,13 +43,11 @@ fn check_bounded(path: &std::path::Path) -> Option<Output> {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let mut out = Output {
+    let out = Output {
         status: child.wait().expect("its status"),
-        stdout: Vec::new(),
-        stderr: Vec::new(),
+        stdout: stdout.join().unwrap(),
+        stderr: stderr.join().unwrap(),
     };
-    child.stdout.take().unwrap().read_to_end(&mut out.stdout).unwrap();
-    child.stderr.take().unwrap().read_to_end(&mut out.stderr).unwrap();
     Some(out)
 }
 
@@ -129,7 +137,10 @@ fn issue_17_check_shows_the_first_100_errors_and_counts_the_rest() {
     let column = "  <entity xsi:type=\"Entity\" id=\"e0\" positionId=\"vision\" ".len() + 1;
     assert!(stderr.contains(&format!("[{name}:3:{column}]")), "{stderr}");
     let column_99 = column + 1; // "e99" is one digit longer than "e0"
-    assert!(stderr.contains(&format!("[{name}:102:{column_99}]")), "{stderr}");
+    assert!(
+        stderr.contains(&format!("[{name}:102:{column_99}]")),
+        "{stderr}"
+    );
     assert!(!stderr.contains(&format!("[{name}:103:")), "{stderr}");
     assert!(
         stderr.ends_with(
@@ -139,12 +150,20 @@ fn issue_17_check_shows_the_first_100_errors_and_counts_the_rest() {
         "{stderr}"
     );
 
-    let out = easyrobots(["check".as_ref(), file.path().as_os_str(), "--json".as_ref()]
-        as [&std::ffi::OsStr; 3]);
+    let out = easyrobots(
+        ["check".as_ref(), file.path().as_os_str(), "--json".as_ref()] as [&std::ffi::OsStr; 3],
+    );
     assert_eq!(out.status.code(), Some(1), "{}", describe(&out));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["error"]["message"], format!("{name}: 250 errors loading the application"));
-    assert_eq!(v["error"]["diagnostics"].as_array().unwrap().len(), 100, "{v}");
+    assert_eq!(
+        v["error"]["message"],
+        format!("{name}: 250 errors loading the application")
+    );
+    assert_eq!(
+        v["error"]["diagnostics"].as_array().unwrap().len(),
+        100,
+        "{v}"
+    );
     assert_eq!(v["error"]["diagnostics"][99]["line"], 102, "{v}");
     assert_eq!(v["error"]["more_errors"], 150, "{v}");
     assert_eq!(v["more_warnings"], 0, "{v}");

@@ -29,7 +29,10 @@ fn issue_17_the_first_100_errors_in_file_order_are_kept_and_the_rest_counted() {
     assert_eq!(e.more_errors(), 2_000 - MAX_REPORTED);
     assert_eq!(e.warnings().len(), MAX_REPORTED);
     assert_eq!(e.more_warnings(), 50);
-    assert_eq!(e.to_string(), "test.xml: 2000 errors loading the application");
+    assert_eq!(
+        e.to_string(),
+        "test.xml: 2000 errors loading the application"
+    );
     // Entity k is on line k + 2; its two errors come in the order they stand on the line,
     // though the reference was found last.
     for (k, pair) in e.errors().chunks(2).enumerate() {

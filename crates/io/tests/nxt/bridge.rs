@@ -442,7 +442,10 @@ fn issue_17_a_reconnection_from_the_same_host_replaces_a_stale_connection() {
     controller.send(&speeds(0, 0, &[(MAC_A, &[8.9])]));
     let t = pty.wait_for(6);
     assert_eq!(only(&t[3..6]), vec![raw(0, 50), raw(1, 0), raw(2, 0)]);
-    wait_log(&lines, "closed: replaced by a new connection from the same host");
+    wait_log(
+        &lines,
+        "closed: replaced by a new connection from the same host",
+    );
     assert_eq!(lines_with(&lines, "replaced by 127.0.0.1:").len(), 1);
     // Fifteen squatters and the controller.
     let deadline = Instant::now() + PATIENCE;
