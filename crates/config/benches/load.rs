@@ -1,6 +1,7 @@
 //! How long loading and validating a large application takes: 100 three-wheel omni robots with
 //! speed limits, a ball, a vision sensor, ten potential-field behaviours of ten robots each and
-//! a waypoint tour (target ≤ 20 ms; figures in docs/PERFORMANCE.md).
+//! a waypoint tour (target ≤ 20 ms; figures in docs/PERFORMANCE.md); and a file with an error
+//! on each of 5,000, 10,000 and 20,000 lines (issue 17: the time must grow linearly).
 //!
 //! The text is generated here rather than kept as a fixture, so the size is a parameter and the
 //! bench measures `parse_str` alone, without the file read.
@@ -122,5 +123,37 @@ fn load_100_robots(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, load_100_robots);
+/// `n` entities, each with the unknown attribute `colour` on its own line: `n` errors.
+fn with_errors(n: usize) -> String {
+    let mut x = String::from(
+        "<application xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\">\n  <sensor xsi:type=\"GlobalPositionSensor\" id=\"vision\" period=\"16ms\" />\n",
+    );
+    for i in 0..n {
+        writeln!(
+            x,
+            r#"  <entity xsi:type="Entity" id="e{i}" positionId="vision" colour="red" />"#
+        )
+        .unwrap();
+    }
+    x.push_str("</application>\n");
+    x
+}
+
+fn load_with_errors(c: &mut Criterion) {
+    let origin = Origin::named("errors.xml");
+    let mut g = c.benchmark_group("errors");
+    g.sample_size(10);
+    for n in [5_000, 10_000, 20_000] {
+        let text = with_errors(n);
+        let e = parse_str(&text, &origin).unwrap_err();
+        assert_eq!(e.errors().len() + e.more_errors(), n);
+        g.throughput(Throughput::Bytes(text.len() as u64));
+        g.bench_function(format!("parse_str: {n} unknown attributes"), |b| {
+            b.iter(|| parse_str(black_box(&text), &origin).map(|l| l.app.entities.len()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, load_100_robots, load_with_errors);
 criterion_main!(benches);
