@@ -16,7 +16,7 @@ const PATIENCE: Duration = Duration::from_secs(60);
 /// the controller's thread, on a loaded 2-core machine.
 const SLACK: Duration = Duration::from_millis(100);
 
-fn free_port() -> u16 {
+pub(crate) fn free_port() -> u16 {
     UdpSocket::bind("127.0.0.1:0")
         .and_then(|s| s.local_addr())
         .unwrap()
@@ -50,7 +50,7 @@ fn nested(out: &mut Vec<u8>, field: u64, inner: &[u8]) {
 }
 
 /// A frame of blue robots 0 and 1 at (x, 0) and (x, 1) m, heading 0, sender time `t`.
-fn frame(n: u64, t: f64, x_mm: f32) -> Vec<u8> {
+pub(crate) fn frame(n: u64, t: f64, x_mm: f32) -> Vec<u8> {
     let mut f = Vec::new();
     key(&mut f, 1, 0);
     varint(&mut f, n);
@@ -192,12 +192,12 @@ fn app_with(vision: u16, grsim: u16, safety: &str, period: &str, extra: &str) ->
 }
 
 /// One grSim datagram's commands: robot id → (veltangent, velnormal, velangular).
-type Commands = Vec<(u64, [f32; 3])>;
+pub(crate) type Commands = Vec<(u64, [f32; 3])>;
 /// What grSim received: each datagram's arrival and its commands.
-type Log = Arc<Mutex<Vec<(Instant, Commands)>>>;
+pub(crate) type Log = Arc<Mutex<Vec<(Instant, Commands)>>>;
 
 /// A grSim on `port`: what it receives, logged by a thread of its own.
-fn grsim_log(port: u16) -> Log {
+pub(crate) fn grsim_log(port: u16) -> Log {
     let grsim = UdpSocket::bind(("127.0.0.1", port)).unwrap();
     grsim
         .set_read_timeout(Some(Duration::from_millis(20)))
@@ -312,11 +312,11 @@ impl Rig {
     }
 }
 
-fn moving(c: &[(u64, [f32; 3])]) -> bool {
+pub(crate) fn moving(c: &[(u64, [f32; 3])]) -> bool {
     c.iter().any(|(_, v)| v[0] != 0.0)
 }
 
-fn stopped(c: &[(u64, [f32; 3])]) -> bool {
+pub(crate) fn stopped(c: &[(u64, [f32; 3])]) -> bool {
     c.len() == 2 && c.iter().all(|(_, v)| *v == [0.0; 3])
 }
 

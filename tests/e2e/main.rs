@@ -21,6 +21,7 @@ mod run;
 mod ssl_vision;
 mod swarm;
 mod tour;
+mod user_code;
 mod util;
 mod vision_loss;
 mod vision_out;

@@ -625,6 +625,61 @@ fn the_jvm_ends_with_its_logic_also_on_a_panic() {
     assert!(!alive(pid));
 }
 
+/// Issue 17, item 8: a constructor that starts a child process (`sleep`) left it running after
+/// the behaviour ended, adopted by init. The JVM runs in a process group of its own, and the
+/// whole group is ended with it: on a drop, and when the JVM has exited on its own first.
+#[test]
+fn a_process_the_jvm_started_ends_with_the_behaviour() {
+    for exits_first in [false, true] {
+        let dir = scratch("grandchild");
+        let pid_file = dir.join("child.pid");
+        let java = format!(
+            r#"import java.util.*;
+public class Spawner extends com.easyRobots.engine.strategy.AbstractStrategy {{
+  public Spawner() throws Exception {{
+    Process p = new ProcessBuilder("sleep", "1000").start();
+    java.nio.file.Files.writeString(java.nio.file.Path.of("{}"), Long.toString(p.pid()));
+  }}
+  @Override
+  public Map<String, double[]> getSpeeds(Map<String, double[]> positions, Map<String, double[]> speeds) {{
+    {}
+    return new HashMap<>();
+  }}
+}}
+"#,
+            pid_file.display(),
+            if exits_first { "System.exit(3);" } else { "" }
+        );
+        let app = application(&dir, "Spawner", &java, 1);
+        let mut logic = started(&dir, &app);
+        let child: u32 = std::fs::read_to_string(&pid_file)
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(alive(child), "the sleep never ran");
+        if exits_first {
+            // The JVM exits in its first getSpeeds; the tick fails, the group goes with it.
+            let r = tick(
+                &mut logic,
+                &app,
+                &world(&app, &[("r1", 0.0, 0.0), ("idBall", 1.0, 0.0)]),
+            );
+            assert!(r.unwrap_err().contains("exited"));
+        }
+        drop(logic);
+        // SIGKILL is delivered at once, but the kernel may take a moment to tear it down.
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while alive(child) {
+            assert!(
+                std::time::Instant::now() < deadline,
+                "the JVM's child {child} outlived it (exits first: {exits_first})"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
 /// Helper process for the tests below: does what `EASYROBOTS_JAVA_TEST_CHILD` says.
 #[test]
 fn child_process_helper() {
