@@ -239,6 +239,20 @@ pub fn significant(x: f64, digits: u32) -> String {
     without_noise(format!("{x:.decimals$}"))
 }
 
+/// `x` for a message about a value someone gave: six significant digits, and in exponent form
+/// outside 0.0001 to 1,000,000, so that `1e308` prints as `1e308`, not as 309 digits.
+pub fn short(x: f64) -> String {
+    let a = x.abs();
+    if !x.is_finite() || x == 0.0 || (1e-4..1e6).contains(&a) {
+        return significant(x, 6);
+    }
+    let s = format!("{x:.5e}");
+    match s.split_once('e') {
+        Some((mantissa, exponent)) => format!("{}e{exponent}", without_noise(mantissa.into())),
+        None => s,
+    }
+}
+
 /// `x` with at most `decimals` decimals, trailing zeros dropped, and anything that rounds to
 /// zero printed as `0`: for wheel speeds and poses, where `0.000001` is noise.
 pub fn fixed(x: f64, decimals: usize) -> String {
@@ -388,5 +402,17 @@ mod tests {
         assert_eq!(fixed(28.867513, 2), "28.87");
         assert_eq!(fixed(-28.8, 2), "-28.8");
         assert_eq!(fixed(3.0, 2), "3");
+    }
+
+    #[test]
+    fn given_values_print_short_however_large() {
+        assert_eq!(short(1e308), "1e308");
+        assert_eq!(short(-1.5e7), "-1.5e7");
+        assert_eq!(short(f64::MAX), "1.79769e308");
+        assert_eq!(short(2.5e-7), "2.5e-7");
+        assert_eq!(short(3.98), "3.98");
+        assert_eq!(short(-123456.7), "-123457");
+        assert_eq!(short(0.0), "0");
+        assert_eq!(short(f64::INFINITY), "inf");
     }
 }

@@ -173,7 +173,8 @@ pub fn check_inside(pose: Pose, radius: f64, field: (f64, f64)) -> Result<(), Si
     if pose.x.abs() > hx || pose.y.abs() > hy {
         return Err(SimError::Invalid(format!(
             "({}, {}) is outside the walls: a body of radius {radius} m fits within x ±{hx:.4}, y ±{hy:.4}",
-            pose.x, pose.y
+            text::short(pose.x),
+            text::short(pose.y)
         )));
     }
     Ok(())

@@ -35,8 +35,8 @@ use std::time::Duration;
 use easyrobots_core::behaviour::{BehaviourLogic, Commands, Observation, Snapshot, Tick};
 use easyrobots_core::kinematics::WheelCommand;
 use easyrobots_core::model::{
-    Application, BehaviourHandle, ControllerHandle, EntityHandle, Measurement, SensorHandle,
-    SensorKind, TickMode,
+    Application, BehaviourHandle, ControllerHandle, EntityHandle, GlobalSource, Measurement,
+    SensorHandle, SensorKind, TickMode,
 };
 use easyrobots_core::text;
 use easyrobots_core::{Pose, Twist};
@@ -110,9 +110,11 @@ pub enum RuntimeError {
     /// The behaviour's kind cannot run in this build.
     #[error("{0}")]
     Unsupported(String),
-    /// Poses can only be pushed to plain (and bare global) sensors.
+    /// Poses can only be pushed to plain (and bare global) sensors: the others compute their
+    /// positions (fusions, predictions) or receive them from the network (vision clients).
     #[error(
-        "sensor {0:?} computes its positions itself; poses can be pushed only to plain sensors"
+        "sensor {0:?} has a source of its own (it computes its positions or receives them from \
+         the network); poses can be pushed only to plain sensors and bare GlobalPositionSensors"
     )]
     NotPushable(String),
 }
@@ -592,7 +594,7 @@ impl Runtime {
         let s = lookup(&self.app.sensors, "sensor", sensor)?;
         if !matches!(
             self.app.sensors[s].kind,
-            SensorKind::Plain | SensorKind::Global(_)
+            SensorKind::Plain | SensorKind::Global(GlobalSource::Bare)
         ) {
             return Err(RuntimeError::NotPushable(sensor.to_owned()));
         }

@@ -14,7 +14,9 @@
 
 #![deny(missing_docs)]
 
+mod conn;
 mod fanout;
+mod guard;
 pub mod json;
 mod routes;
 
@@ -42,6 +44,15 @@ pub const SEND_BUFFER: usize = 64 * 1024;
 /// How long a request waits for the control loop's answer before a 503.
 pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(5);
 
+/// The largest coordinate a pose given to the API may have, in metres for x and y and radians
+/// for θ: far beyond any field, short of where arithmetic on it overflows.
+pub const POSE_LIMIT: f64 = 1e6;
+
+/// The largest WebSocket message (and frame) a client may send: clients send nothing but
+/// pings and the closing handshake (125 bytes at most each), and what they send is ignored.
+/// A bigger one ends the connection.
+pub const WS_MESSAGE_LIMIT: usize = 4 * 1024;
+
 /// How the API is served.
 #[derive(Debug, Clone)]
 pub struct Config {
@@ -55,17 +66,33 @@ pub struct Config {
     pub apps: Option<PathBuf>,
     /// Messages queued per WebSocket client before it counts as lagging.
     pub client_queue: usize,
+    /// How long a request's head may take to arrive, and how long a kept-alive connection may
+    /// sit idle before its next request; then the connection is closed.
+    pub header_timeout: Duration,
+    /// How long a request's body may take to arrive once its head has (then 408).
+    pub body_timeout: Duration,
+    /// Connections open at once, WebSocket clients included; one more is answered 503 and
+    /// closed.
+    pub max_connections: usize,
+    /// Host names, besides loopback names and the address the API listens on, that requests
+    /// may be addressed to (`Host:`), e.g. the name a reverse proxy forwards; any port.
+    pub hosts: Vec<String>,
 }
 
 impl Config {
-    /// 127.0.0.1:8080, no token, no loading, a queue of 64 messages per client (two seconds
-    /// of state).
+    /// `listen`, no token, no loading, a queue of 64 messages per client (two seconds of
+    /// state), 10 s for a request's head (and for idling between requests), 10 s for its body,
+    /// 64 connections, no other host names.
     pub fn new(listen: SocketAddr) -> Config {
         Config {
             listen,
             token: None,
             apps: None,
             client_queue: 64,
+            header_timeout: Duration::from_secs(10),
+            body_timeout: Duration::from_secs(10),
+            max_connections: 64,
+            hosts: Vec::new(),
         }
     }
 }
@@ -151,11 +178,11 @@ fn generate_token() -> String {
     format!("{bits:032x}")
 }
 
-/// Starts the API: binds now (so a bad address is an error here), then serves on a thread of
-/// its own, with a fan-out thread reading `events` (subscribe it with [`streamed`] as the
 /// How long the end of a run waits for the WebSocket clients to be told it ended.
 const GOODBYE: Duration = Duration::from_secs(1);
 
+/// Starts the API: binds now (so a bad address is an error here), then serves on a thread of
+/// its own, with a fan-out thread reading `events` (subscribe it with [`streamed`] as the
 /// filter). Requests go to `inbox`.
 pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, WebError> {
     let token = match config.token.clone() {
@@ -190,6 +217,9 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
         inbox,
         token: token.clone(),
         apps: config.apps.clone(),
+        listen: addr,
+        hosts: config.hosts.clone(),
+        body_timeout: config.body_timeout,
         hub: hub.clone(),
         _alive: alive,
     });
@@ -202,16 +232,14 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
                     return;
                 };
                 let app = routes::router(shared);
-                // A small send buffer: a WebSocket client that stops reading ties up little
-                // kernel memory and shows as lagging in seconds, not minutes of stale state.
-                let listener = axum::serve::ListenerExt::tap_io(listener, |tcp| {
-                    let _ = socket2::SockRef::from(&*tcp).set_send_buffer_size(SEND_BUFFER);
-                });
-                let _ = axum::serve(listener, app)
-                    .with_graceful_shutdown(async move {
-                        let _ = stopped.await;
-                    })
-                    .await;
+                let limits = conn::Limits {
+                    header_timeout: config.header_timeout,
+                    max_connections: config.max_connections,
+                };
+                conn::run(listener, app, limits, async move {
+                    let _ = stopped.await;
+                })
+                .await;
                 // The WebSocket writers are sending their goodbyes: a second at most, so a
                 // client that does not read cannot hold the end of the run.
                 let _ = tokio::time::timeout(GOODBYE, gone.recv()).await;

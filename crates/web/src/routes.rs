@@ -1,6 +1,6 @@
 //! The routes: each turns a request into a driver [`Command`] and its answer into JSON.
 
-use std::path::{Component, Path as FsPath, PathBuf};
+use std::path::{Path as FsPath, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
@@ -20,14 +20,20 @@ use serde_json::{json, Map, Value};
 
 mod sim;
 
+use crate::conn::Slot;
 use crate::fanout::{Hub, Subscription};
-use crate::{ask, json as j};
+use crate::{ask, guard, json as j};
 
 /// What every handler shares.
 pub(crate) struct Shared {
     pub(crate) inbox: Inbox,
     pub(crate) token: Option<String>,
     pub(crate) apps: Option<PathBuf>,
+    /// The address the listener is bound to.
+    pub(crate) listen: std::net::SocketAddr,
+    /// Host names requests may be addressed to besides loopback names and our addresses.
+    pub(crate) hosts: Vec<String>,
+    pub(crate) body_timeout: std::time::Duration,
     pub(crate) hub: Arc<Hub>,
     /// Held by every handler and WebSocket writer: the server's thread waits, at the end, until
     /// the writers have said goodbye (all dropped it), at most a second.
@@ -81,12 +87,18 @@ pub(crate) fn router(shared: Arc<Shared>) -> Router {
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(crate::BODY_LIMIT))
+        // Outermost last: Host and Origin first, then the token, then the body.
+        .layer(middleware::from_fn_with_state(shared.clone(), guard::body))
         .layer(middleware::from_fn_with_state(shared.clone(), auth))
+        .layer(middleware::from_fn_with_state(
+            shared.clone(),
+            guard::origin,
+        ))
         .with_state(shared)
 }
 
 /// An error response: `{"error": {"kind", "message", "help"}}` with `status`.
-fn error(status: StatusCode, kind: &str, message: &str, help: Option<&str>) -> Response {
+pub(crate) fn error(status: StatusCode, kind: &str, message: &str, help: Option<&str>) -> Response {
     (status, axum::Json(j::error(kind, message, help))).into_response()
 }
 
@@ -282,15 +294,7 @@ fn object(
     let body = body.map_err(|e| {
         let status = e.status();
         if status == StatusCode::PAYLOAD_TOO_LARGE {
-            error(
-                status,
-                "too_large",
-                &format!(
-                    "the request body is larger than {} bytes",
-                    crate::BODY_LIMIT
-                ),
-                None,
-            )
+            guard::too_large()
         } else {
             error(
                 status,
@@ -368,6 +372,22 @@ fn pose_field(map: &Map<String, Value>) -> Result<Pose, Response> {
             if n.len() != 3 {
                 return Err(bad(shape));
             }
+            // JSON has no infinity, but 1e308 is a number: nothing on a field is that far,
+            // and squaring it in a filter would be.
+            if n.iter().any(|v| !(v.abs() <= crate::POSE_LIMIT)) {
+                let shown: Vec<String> =
+                    n.iter().map(|v| easyrobots_core::text::short(*v)).collect();
+                return Err(error(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "invalid",
+                    &format!(
+                        "the pose [{}] is out of range: x, y and θ must each be within ±{} (metres, radians)",
+                        shown.join(", "),
+                        easyrobots_core::text::short(crate::POSE_LIMIT)
+                    ),
+                    None,
+                ));
+            }
             Ok(Pose {
                 x: n[0],
                 y: n[1],
@@ -412,25 +432,23 @@ async fn push_pose(
     }
 }
 
-/// `path` lexically normalised (`.` and `..` taken out), for paths that do not exist.
-fn normalise(path: &FsPath) -> PathBuf {
-    let mut out = PathBuf::new();
-    for c in path.components() {
-        match c {
-            Component::ParentDir => {
-                out.pop();
-            }
-            Component::CurDir => {}
-            c => out.push(c),
-        }
+/// Where a file that is not there would be: the nearest directory on its way that exists,
+/// with links followed, and whether it is the file's own directory. `None`: none exists.
+fn nearest_dir(wanted: &FsPath) -> Option<(PathBuf, bool)> {
+    let parent = wanted.parent()?;
+    if let Ok(dir) = parent.canonicalize() {
+        return Some((dir, true));
     }
-    out
+    parent
+        .ancestors()
+        .skip(1)
+        .find_map(|a| a.canonicalize().ok())
+        .map(|dir| (dir, false))
 }
 
-/// For a file that is not there: a did-you-mean among the application files beside where it
-/// was looked for, or the ones there are.
-fn similar_file(wanted: &FsPath) -> Option<String> {
-    let dir = wanted.parent()?;
+/// For a file that is not there: a did-you-mean among the application files in `dir`, or the
+/// ones there are.
+fn similar_file(dir: &FsPath, wanted: &FsPath) -> Option<String> {
     let name = wanted.file_name()?.to_str()?;
     let known = easyrobots_config::application_files_in(dir);
     Some(easyrobots_core::text::did_you_mean(
@@ -438,6 +456,63 @@ fn similar_file(wanted: &FsPath) -> Option<String> {
         known.iter().map(String::as_str),
         "application file",
     ))
+}
+
+/// Whether a text opens the way an application file does: `<application` after a byte-order
+/// mark, an XML declaration, comments, a doctype and blanks. Only such a file's text is quoted
+/// in an answer; any other file in the directory may hold anything (a key, a password).
+fn opens_as_application(text: &str) -> bool {
+    let mut rest = text.trim_start_matches('\u{FEFF}');
+    loop {
+        rest = rest.trim_start();
+        let skip = [("<?", "?>"), ("<!--", "-->"), ("<!DOCTYPE", ">")]
+            .iter()
+            .find(|(open, _)| rest.starts_with(open))
+            .and_then(|(_, close)| rest.find(close).map(|i| i + close.len()));
+        match skip {
+            Some(n) => rest = &rest[n..],
+            None => break,
+        }
+    }
+    rest.strip_prefix("<application")
+        .and_then(|r| r.chars().next())
+        .is_some_and(|c| c.is_whitespace() || c == '>' || c == '/')
+}
+
+/// A file that did not load: its diagnostics as `easyrobots check` prints them when it is an
+/// application file, else only where the first problem is.
+fn not_loaded(path: &str, e: &easyrobots_config::LoadError) -> Response {
+    let r = match e.source_text() {
+        Some(text) if !opens_as_application(text) => {
+            let at = e
+                .errors()
+                .first()
+                .map(|d| {
+                    format!(
+                        " (the first problem is at line {}, column {})",
+                        d.line, d.column
+                    )
+                })
+                .unwrap_or_default();
+            let message = format!(
+                "{path:?} is not an application file: it does not open with <application …>{at}; \
+                 its content is not shown"
+            );
+            let mut r = j::error(
+                "invalid",
+                &message,
+                Some("give an EasyRobots application file (XML whose root is <application>)"),
+            );
+            r["error"]["diagnostics"] = json!(format!("error: {message}\n"));
+            r
+        }
+        _ => {
+            let mut r = j::error("invalid", &e.to_string(), None);
+            r["error"]["diagnostics"] = json!(e.render(false));
+            r
+        }
+    };
+    (StatusCode::UNPROCESSABLE_ENTITY, axum::Json(r)).into_response()
 }
 
 async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
@@ -465,10 +540,13 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
         // Symbolic links are followed before the check, so none leads out.
         Ok(p) => p,
         Err(e) => {
-            if !normalise(&wanted).starts_with(&apps) {
-                return forbidden(&outside);
-            }
-            let help = similar_file(&wanted);
+            // Not there: judged by the directory it would be in, links followed, so that
+            // nothing outside is named, listed, or told apart as there or not.
+            let (dir, own) = match nearest_dir(&wanted) {
+                Some((dir, own)) if dir.starts_with(&apps) => (dir, own),
+                _ => return forbidden(&outside),
+            };
+            let help = own.then(|| similar_file(&dir, &wanted)).flatten();
             return error(
                 StatusCode::NOT_FOUND,
                 "not_found",
@@ -485,11 +563,7 @@ async fn load(State(s): S, body: Result<Bytes, BytesRejection>) -> Response {
     let loaded = tokio::task::spawn_blocking(move || easyrobots_config::load(&file)).await;
     let app = match loaded {
         Ok(Ok(loaded)) => loaded.app,
-        Ok(Err(e)) => {
-            let mut r = j::error("invalid", &e.to_string(), None);
-            r["error"]["diagnostics"] = json!(e.render(false));
-            return (StatusCode::UNPROCESSABLE_ENTITY, axum::Json(r)).into_response();
-        }
+        Ok(Err(e)) => return not_loaded(&path, &e),
         Err(_) => return unavailable(),
     };
     let name = app.name.clone();
@@ -565,10 +639,21 @@ async fn openapi() -> Response {
 
 async fn events(
     State(s): S,
+    slot: Option<axum::Extension<Arc<Slot>>>,
     ws: Result<WebSocketUpgrade, axum::extract::ws::rejection::WebSocketUpgradeRejection>,
 ) -> Response {
     match ws {
-        Ok(ws) => ws.on_upgrade(move |socket| client(socket, s)),
+        // Clients only ping and close: anything bigger than that needs is refused before it
+        // is buffered (tungstenite's default would take 64 MiB per connection).
+        Ok(ws) => ws
+            .max_message_size(crate::WS_MESSAGE_LIMIT)
+            .max_frame_size(crate::WS_MESSAGE_LIMIT)
+            .read_buffer_size(crate::WS_MESSAGE_LIMIT)
+            .on_upgrade(move |socket| {
+                // The connection's place under the cap goes with the WebSocket.
+                let slot = slot.map(|axum::Extension(slot)| slot);
+                client(socket, s, slot)
+            }),
         Err(e) => error(
             e.status(),
             "bad_request",
@@ -583,7 +668,7 @@ pub const RUN_ENDED: &str = "the run ended";
 
 /// One WebSocket client's writer: its queue out, in order; after a lag, a notice and a fresh
 /// state in place of the backlog.
-async fn client(mut socket: WebSocket, s: Arc<Shared>) {
+async fn client(mut socket: WebSocket, s: Arc<Shared>, _slot: Option<Arc<Slot>>) {
     let Subscription { mut rx, missed } = s.hub.subscribe();
     loop {
         tokio::select! {

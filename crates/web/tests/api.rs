@@ -18,6 +18,9 @@ use easyrobots_runtime::{Runtime, WheelSink};
 use easyrobots_web::{serve, Config, Server};
 use serde_json::{json, Value};
 
+#[path = "api/issue_17.rs"]
+mod issue_17;
+
 /// A chaser and its ball on one plain sensor, a second behaviour on the same robot, and a
 /// bare global sensor. Nothing goes stale or times out during a test: poses come only from
 /// the API.
@@ -753,13 +756,15 @@ struct Ws {
 impl Ws {
     /// The handshake's status and, on 101, the client.
     fn handshake(addr: SocketAddr, path: &str) -> (u16, Option<Ws>) {
-        Ws::handshake_with(addr, path, None)
+        Ws::handshake_with(addr, path, None, "")
     }
 
+    /// With a receive buffer of its own size, and `extra` header lines (each ending in CRLF).
     fn handshake_with(
         addr: SocketAddr,
         path: &str,
         recv_buffer: Option<usize>,
+        extra: &str,
     ) -> (u16, Option<Ws>) {
         let socket =
             socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
@@ -773,7 +778,7 @@ impl Ws {
         write!(
             s,
             "GET {path} HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
-             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+             Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n{extra}\r\n"
         )
         .unwrap();
         let mut reader = BufReader::new(s);
@@ -924,7 +929,7 @@ fn a_client_that_stops_reading_lags_without_slowing_the_control_loop() {
     );
     let ticks = |s: &Value| behaviour(s, "chaseBall")["ticks"].as_u64().unwrap();
 
-    let (_, ws) = Ws::handshake_with(run.addr(), "/api/events", Some(4096));
+    let (_, ws) = Ws::handshake_with(run.addr(), "/api/events", Some(4096), "");
     let mut ws = ws.expect("upgraded");
     ws.until("state", 10, |_| true);
     // Stop reading. The server's buffers and the client's queue fill; the driver goes on.
