@@ -33,6 +33,10 @@ pub struct Args {
     /// The directory `POST /api/load` may load from (default: the application file's).
     #[arg(long, value_name = "DIR", requires = "ui")]
     pub apps: Option<PathBuf>,
+    /// A host name the API may be reached by (the `Host` of a request), besides loopback
+    /// names and its own address; repeatable. Requests for any other name are refused.
+    #[arg(long = "allow-host", value_name = "NAME", requires = "ui")]
+    pub hosts: Vec<String>,
 }
 
 /// `--listen`: an IP address and port; `localhost:PORT` is taken as 127.0.0.1 (no name lookup:
@@ -84,6 +88,7 @@ pub fn start(
         listen: args.listen,
         token: args.token.clone(),
         apps,
+        hosts: args.hosts.clone(),
         ..Config::new(args.listen)
     };
     // Poses and commands are not streamed (the 30 Hz state carries them): not even queued.

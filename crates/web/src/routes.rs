@@ -374,7 +374,10 @@ fn pose_field(map: &Map<String, Value>) -> Result<Pose, Response> {
             }
             // JSON has no infinity, but 1e308 is a number: nothing on a field is that far,
             // and squaring it in a filter would be.
-            if !n.iter().all(|v| v.is_finite() && v.abs() <= crate::POSE_LIMIT) {
+            if !n
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= crate::POSE_LIMIT)
+            {
                 let shown: Vec<String> =
                     n.iter().map(|v| easyrobots_core::text::short(*v)).collect();
                 return Err(error(
