@@ -57,12 +57,37 @@ fn sim_ui_serves_the_api_a_stop_and_a_load_through_it_show_in_the_summary() {
     assert!(stdout.contains("rover"), "{stdout}");
 }
 
+/// One GET with exactly this `Host`: the status.
+fn status_for_host(addr: &str, host: &str) -> u16 {
+    let mut s = TcpStream::connect(addr).expect("connects");
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "GET /api/health HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut raw = String::new();
+    s.read_to_string(&mut raw).unwrap();
+    raw.split(' ').nth(1).unwrap().parse().unwrap()
+}
+
+#[test]
+fn allow_host_adds_a_name_the_api_answers_to_and_others_stay_refused() {
+    let (mut child, addr, _stderr) = sim_ui(&["--allow-host", "robots.lab"]);
+    let port = addr.rsplit(':').next().unwrap();
+    assert_eq!(status_for_host(&addr, &format!("robots.lab:{port}")), 200);
+    assert_eq!(status_for_host(&addr, &format!("localhost:{port}")), 200);
+    assert_eq!(status_for_host(&addr, &format!("evil.example:{port}")), 403);
+    signal_and_summary(&mut child, nix::sys::signal::Signal::SIGTERM);
+}
+
 #[test]
 fn api_options_without_ui_are_usage_errors() {
     for args in [
         ["--listen", "127.0.0.1:9"],
         ["--token", "t"],
         ["--apps", "examples"],
+        ["--allow-host", "robots.lab"],
     ] {
         let out = easyrobots(["sim", "examples/chase.xml", args[0], args[1]]);
         assert_eq!(out.status.code(), Some(2), "{}", describe(&out));
