@@ -621,9 +621,26 @@ fn the_dashboard_toggles_a_behaviour_moves_the_robot_and_stop_all_stops_everythi
         "an older state was taken in"
     );
 
-    // The timeline: a click near its left end replays the past on the field (r1 drawn where
-    // it was, well away from where it is now); "live" returns.
-    b.drag("#timeline", (150.0, 20.0), (160.0, 20.0));
+    // The timeline: a click on it replays the past on the field (r1 drawn where it was, well
+    // away from where it is now); "live" returns. The instant clicked is the one at least
+    // 1.5 s back where r1 was farthest from where it is now: r1 tours a loop, so a fixed spot
+    // on the timeline could find it, on a slow machine, back near where it is.
+    let x = b
+        .js(
+            "const i = epoch.index.get('r1'); const now = dash.state.entities[i].pose;
+         const { t0, t1 } = tlRange();
+         let far = 0, at = t0;
+         for (const f of frames) {
+           if (f.t > t1 - 1.5) break;
+           const d = Math.hypot(f.poses[3 * i] - now[0], f.poses[3 * i + 1] - now[1]);
+           if (d > far) { far = d; at = f.t; }
+         }
+         const w = tl.getBoundingClientRect().width;
+         return TL_LABEL + ((at - t0) / Math.max(t1 - t0, 1e-6)) * (w - TL_LABEL);",
+        )
+        .as_f64()
+        .unwrap();
+    b.drag("#timeline", (x, 20.0), (x + 1.0, 20.0));
     b.wait("replaying", 20, "return dash.replaying");
     let label = b.js("return document.getElementById('replay-label').textContent");
     assert!(
