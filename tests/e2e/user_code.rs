@@ -431,3 +431,85 @@ fn bounded(file: &Path, args: &[&str]) -> (std::process::ExitStatus, String) {
     };
     (status, reader.join().unwrap())
 }
+
+/// In `sim --ui`, an activation from the API used to build the behaviour on the loop, and the
+/// simulated tick then waited for its start: the page froze for a JVM's start. Now the driver
+/// holds simulated time while user code starts — the run still replays — and serves its inbox
+/// meanwhile.
+#[test]
+fn a_simulation_holds_its_clock_while_user_code_starts_and_serves_requests_meanwhile() {
+    use easyrobots_runtime::driver::Command;
+    use easyrobots_runtime::registry::Registry;
+    use easyrobots_user::offload::{offloader, Timing};
+    use std::sync::{Arc, Mutex};
+
+    let xml = r#"<application xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance">
+  <sensor xsi:type="GlobalPositionSensor" id="vision" confidence="1" period="10ms" />
+  <entity xsi:type="AbstractRobot" id="r1" positionId="vision"><maxspeed>1</maxspeed><maxspeed>1</maxspeed><maxspeed>1</maxspeed></entity>
+  <strategy xsi:type="RustStrategy" name="gated" id="user" period="10ms">
+    <controlledRobot>r1</controlledRobot>
+  </strategy>
+  <simulation seed="1"><place entity="r1" x="0" y="0" /></simulation>
+</application>
+"#;
+    let (release, gate) = mpsc::channel::<()>();
+    let gate = Arc::new(Mutex::new(gate));
+    let mut registry = Registry::builtin();
+    registry.register_native("gated", move |_, _| {
+        // Bounded: a test that never releases fails below first.
+        let _ = gate.lock().unwrap().recv_timeout(Duration::from_secs(30));
+        Ok(Box::new(Forward) as Box<dyn easyrobots_core::behaviour::BehaviourLogic>)
+    });
+    registry.set_offloader(offloader(Timing::SIMULATED));
+    let mut session = crate::util::session(xml);
+    session.runtime_mut().set_registry(Arc::new(registry));
+    session.run_until(Duration::from_millis(50), |_| {});
+    let held = session.now();
+    session.activate("user").unwrap();
+    // A request from another thread (the API's) is answered while the build waits.
+    let inbox = session.inbox();
+    let asker = std::thread::spawn(move || inbox.ask(|reply| Command::Status { reply }));
+    let deadline = Instant::now() + PATIENCE;
+    while !asker.is_finished() {
+        assert!(
+            Instant::now() < deadline,
+            "the status request was never answered"
+        );
+        session.step(Duration::from_secs(1));
+        assert_eq!(
+            session.now(),
+            held,
+            "simulated time moved while user code started"
+        );
+    }
+    let status = asker.join().unwrap().expect("answered");
+    let user = status.behaviours.iter().find(|b| b.id == "user").unwrap();
+    assert_eq!(user.status.as_deref(), Some("starting"));
+    release.send(()).unwrap();
+    while session.now() == held {
+        assert!(Instant::now() < deadline, "time never moved on");
+        session.step(Duration::from_secs(1));
+    }
+    // Started, it drives.
+    let r1 = session.runtime().app().entities.find("r1").unwrap();
+    let robot = session.runtime().robot(r1).unwrap();
+    assert_eq!(robot.twist.vx, 0.5);
+}
+
+/// Drives every robot it controls at 0.5 m/s along x.
+struct Forward;
+
+impl easyrobots_core::behaviour::BehaviourLogic for Forward {
+    fn tick(
+        &mut self,
+        tick: &easyrobots_core::behaviour::Tick<'_>,
+        out: &mut easyrobots_core::behaviour::Commands,
+    ) -> Result<(), easyrobots_core::behaviour::BehaviourError> {
+        out.extend(
+            tick.controlled
+                .iter()
+                .map(|&r| (r, easyrobots_core::Twist::new(0.5, 0.0, 0.0))),
+        );
+        Ok(())
+    }
+}

@@ -115,8 +115,9 @@ pub enum Command {
     },
     /// [`Runtime::reload`]: rebuild an active behaviour's logic (its file changed), keeping
     /// its schedule and robots; on an error the old logic runs on. `Ok(false)`: not active.
-    /// With `logic`, that logic (built off the control thread, which compiling Java needs) is
-    /// swapped in instead of building one here.
+    /// `logic` is the new logic, built and started off the control thread (compiling Java and
+    /// starting a JVM take seconds); without it the reload is refused with
+    /// [`RuntimeError::Unsupported`].
     Reload {
         /// The behaviour's id.
         id: String,
@@ -470,7 +471,20 @@ pub trait Plant {
         let now = self.now();
         self.wait(now, inputs);
     }
+
+    /// Waits up to `patience` of wall clock for the first input without moving the clock (a
+    /// simulation whose user code is starting), appending what arrived to `inputs`. The
+    /// default waits as [`wait`](Plant::wait) does until now.
+    fn hold_for(&mut self, inputs: &mut Vec<Input>, patience: Duration) {
+        let _ = patience;
+        let now = self.now();
+        self.wait(now, inputs);
+    }
 }
+
+/// How long a simulation that holds its clock for starting user code waits for an input before
+/// it looks again.
+const START_LOOK: Duration = Duration::from_millis(10);
 
 /// Whether the run goes on after a turn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -613,8 +627,15 @@ impl<P: Plant> Driver<P> {
             return Flow::Shutdown;
         }
         self.settle();
-        let mut deadline = self.runtime.next_due().unwrap_or(Duration::MAX).min(limit);
         let mut inputs = std::mem::take(&mut self.inputs);
+        if self.plant.sim().is_some() && self.runtime.starting() {
+            // User code is being built off the loop: simulated time waits for it, so that its
+            // first tick comes at the same simulated instant whatever the machine; the loop
+            // does not, and takes inputs (the API, Ctrl-C) meanwhile.
+            self.plant.hold_for(&mut inputs, START_LOOK);
+            return self.take(inputs);
+        }
+        let mut deadline = self.runtime.next_due().unwrap_or(Duration::MAX).min(limit);
         let before = self.plant.now();
         if self.clock.paused && self.plant.sim().is_some() {
             match &self.stepping {
@@ -784,7 +805,12 @@ impl<P: Plant> Driver<P> {
             Command::Reload { id, logic, reply } => {
                 let r = match logic {
                     Some(Logic(logic)) => self.runtime.replace_logic(&id, logic),
-                    None => self.runtime.reload(&id),
+                    // Building here would wait for user code to start on the loop.
+                    None => Err(RuntimeError::Unsupported(
+                        "a reload through the driver takes logic built off the control loop \
+                         (Registry::build, then wait_started elsewhere)"
+                            .into(),
+                    )),
                 };
                 answer(reply, r);
             }

@@ -398,6 +398,29 @@ impl Runtime {
         Ok(true)
     }
 
+    /// Whether an active behaviour's logic is still starting off the control thread (looked at,
+    /// never waited for). One that could not start is stopped as failed on the way.
+    pub fn starting(&mut self) -> bool {
+        let mut any = false;
+        for i in 0..self.runners.len() {
+            let Some(logic) = self.runners[i].logic.as_mut() else {
+                continue;
+            };
+            match logic.wait_started(Duration::ZERO) {
+                Ok(true) => {}
+                Ok(false) => any = true,
+                Err(e) => {
+                    self.runners[i].failures += 1;
+                    self.stop(
+                        BehaviourHandle::from_index(i),
+                        BehaviourState::Failed(e.to_string()),
+                    );
+                }
+            }
+        }
+        any
+    }
+
     /// Waits for the active behaviours whose logic is still starting off the control thread
     /// (user code, [`registry::Registry::build`]), each up to `within`: for the start of a run,
     /// before its loop turns, so that a script's syntax error or a Java compile error ends the

@@ -160,6 +160,9 @@ fn in_simulation_each_tick_waits_for_its_own_result_so_a_run_is_deterministic() 
     let mut rt = runtime("drive", reg, Timing::SIMULATED);
     rt.activate("user").unwrap();
     rt.activate("hold").unwrap();
+    // Built off the loop: a program that drives the runtime itself waits for the start (a
+    // simulation's driver holds simulated time instead), so the first tick is a real one.
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     rt.advance(Duration::ZERO, &mut NoSink);
     // The very first tick's result, not a tick later.
     assert_eq!(twist(&rt, "r1"), Twist::new(2.0, 0.0, 0.0));
@@ -202,6 +205,7 @@ fn a_behaviour_that_misses_its_deadline_three_times_is_stopped_and_interrupted_a
     );
     rt.activate("user").unwrap();
     rt.activate("hold").unwrap();
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     rt.advance(ms(30), &mut NoSink);
     let BehaviourState::Failed(why) = state(&rt, "user") else {
         panic!("still {:?}", state(&rt, "user"));
@@ -218,6 +222,7 @@ fn a_panic_in_user_code_stops_that_behaviour_with_its_message() {
     let (reg, _) = registry(Arc::new(AtomicU32::new(77)), Duration::ZERO);
     let mut rt = runtime("drive", reg, Timing::SIMULATED);
     rt.activate("user").unwrap();
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     rt.advance(ms(0), &mut NoSink);
     assert_eq!(
         state(&rt, "user"),
@@ -250,6 +255,7 @@ fn reload_swaps_the_logic_keeping_schedule_and_robots_and_a_broken_version_keeps
     let (reg, probe) = registry(version.clone(), Duration::ZERO);
     let mut rt = runtime("drive", reg, Timing::SIMULATED);
     rt.activate("user").unwrap();
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     rt.advance(ms(5), &mut NoSink);
     assert_eq!(twist(&rt, "r1"), Twist::new(1.0, 0.0, 0.0));
     // A broken edit: refused, the old version runs on.
@@ -462,22 +468,45 @@ fn a_start_that_never_ends_fails_at_its_deadline_while_the_loop_runs() {
     let _ = release.send(true);
 }
 
-/// In simulation the first tick waits for the start (a run replays), but a cancelled run
-/// (Ctrl-C) waits for nothing.
+/// A simulated tick waits for its result (a run replays), but not once the run is cancelled
+/// (Ctrl-C), and what it cut short is no miss.
 #[test]
-fn a_simulation_s_wait_for_a_start_ends_when_the_run_is_cancelled() {
+fn a_simulated_tick_s_wait_ends_when_the_run_is_cancelled_and_counts_no_miss() {
+    // Each tick takes 10 s; the deadline is 20 s of wall clock.
+    let (reg, probe) = registry(Arc::new(AtomicU32::new(1)), Duration::from_secs(10));
     let cancel = Cancel::default();
-    let (mut rt, release, _) = gated(Timing::SIMULATED, cancel.clone(), Duration::from_secs(60));
+    let mut rt = Runtime::new(app("drive"));
+    let mut reg = reg;
+    reg.set_offloader(offloader_with(
+        Timing::Wait {
+            deadline: Duration::from_secs(20),
+        },
+        cancel.clone(),
+        Duration::from_secs(60),
+    ));
+    rt.set_registry(Arc::new(reg));
+    rt.push_pose(
+        "cam",
+        "r1",
+        easyrobots_core::Pose::new(0.0, 0.0, 0.0),
+        Duration::ZERO,
+    )
+    .unwrap();
     rt.activate("user").unwrap();
+    assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     let c = cancel.clone();
     let stopper = std::thread::spawn(move || {
         std::thread::sleep(Duration::from_millis(100));
         c.cancel();
     });
-    // Returns once cancelled (else after the 20 s the gate waits, with a failure).
+    // Returns once cancelled (else after its 10 s tick, with the robot driven).
     rt.advance(ms(0), &mut NoSink);
     stopper.join().unwrap();
-    assert_eq!(state(&rt, "user"), BehaviourState::Active);
     assert_eq!(twist(&rt, "r1"), Twist::ZERO);
-    let _ = release.send(true);
+    // The ticks after it do not wait, and count no miss for the request still out.
+    for t in 1..=5 {
+        rt.advance(ms(10 * t), &mut NoSink);
+    }
+    assert_eq!(state(&rt, "user"), BehaviourState::Active);
+    assert_eq!(probe.ticks.load(Ordering::SeqCst), 1);
 }

@@ -131,6 +131,16 @@ impl Plant for Simulated {
         }
     }
 
+    /// User code is starting: waits up to `patience` for an input, the world held.
+    fn hold_for(&mut self, inputs: &mut Vec<Input>, patience: Duration) {
+        inputs.extend(self.inbox.try_iter());
+        if inputs.is_empty() {
+            if let Ok(i) = self.inbox.recv_timeout(patience) {
+                inputs.push(i);
+            }
+        }
+    }
+
     /// A new world and new cameras from the new file's `<simulation>` (or the defaults, with
     /// the seed in force); time goes on.
     fn load(&mut self, app: &Application, generation: Generation) -> Vec<String> {

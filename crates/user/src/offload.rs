@@ -3,6 +3,7 @@
 //! user-code kind to the [`offloader`] the program sets (`Registry::set_offloader`); the
 //! runtime itself starts no thread and reads no clock.
 
+use std::cell::RefCell;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::sync::Arc;
@@ -45,6 +46,27 @@ pub const START_DEADLINE: Duration = Duration::from_secs(60);
 /// How often a wait looks at its [`Cancel`].
 const SLICE: Duration = Duration::from_millis(50);
 
+thread_local! {
+    /// The stop flag of the build running on this thread, if an offloader runs one.
+    static BUILD_STOP: RefCell<Option<Arc<AtomicBool>>> = const { RefCell::new(None) };
+}
+
+/// For code that builds user code (a factory): the flag that is set once the build is no
+/// longer wanted — its behaviour was dropped, or its start deadline passed — when the build
+/// runs on an [`Offloaded`] worker; `None` elsewhere. A build that can stop part-way looks at
+/// it: a script's top-level code is stopped by it as by an interrupt, a JVM's start kills the
+/// JVM. A build that cannot (javac) ends in its own time and its result is dropped.
+pub fn build_stop() -> Option<Arc<AtomicBool>> {
+    BUILD_STOP.with(|b| b.borrow().clone())
+}
+
+/// `Instant::now() + d`, or a year from now for a `d` too long to add.
+fn after(d: Duration) -> Instant {
+    let now = Instant::now();
+    now.checked_add(d)
+        .unwrap_or_else(|| now + Duration::from_secs(365 * 24 * 3600))
+}
+
 /// Set once a run is ending: every wait for user code gives up at once (see [`offloader_with`]).
 #[derive(Debug, Clone, Default)]
 pub struct Cancel(Arc<AtomicBool>);
@@ -65,8 +87,10 @@ impl Cancel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Timing {
     /// Simulated time: each tick waits for its own result, up to the deadline on the wall
-    /// clock (simulated time stands still meanwhile), so a run stays deterministic. The first
-    /// tick also waits for the behaviour to start, up to [`START_DEADLINE`].
+    /// clock (simulated time stands still meanwhile), so a run stays deterministic. Until the
+    /// behaviour has started its ticks command nothing; a simulation's driver holds simulated
+    /// time while any behaviour starts (`Driver::turn`), and a program that drives a runtime
+    /// itself waits with `Runtime::wait_started`, so a start, too, replays.
     Wait {
         /// How long a tick waits, on the wall clock.
         deadline: Duration,
@@ -150,6 +174,8 @@ pub struct Offloaded {
     cancel: Cancel,
     start: Start,
     start_deadline: Duration,
+    /// Set when the build is no longer wanted ([`build_stop`]).
+    build_stop: Arc<AtomicBool>,
     /// When the request in flight was sent, if one is.
     in_flight: Option<Instant>,
     last: Commands,
@@ -163,11 +189,15 @@ impl Offloaded {
     pub fn new(id: &str, build: Build, period: Duration, timing: Timing, cancel: Cancel) -> Self {
         let (to_worker, requests) = mpsc::channel::<Request>();
         let (replies, from_worker) = mpsc::channel::<Reply>();
+        let build_stop = Arc::new(AtomicBool::new(false));
+        let stop = build_stop.clone();
         let spawned = std::thread::Builder::new()
             .name(format!("behaviour {id}"))
             .spawn(move || {
+                BUILD_STOP.with(|b| *b.borrow_mut() = Some(stop));
                 let built = std::panic::catch_unwind(std::panic::AssertUnwindSafe(build))
                     .unwrap_or_else(|p| Err(format!("panicked while starting: {}", message(&*p))));
+                BUILD_STOP.with(|b| *b.borrow_mut() = None);
                 let mut logic = match built {
                     Ok(logic) => logic,
                     Err(why) => {
@@ -220,6 +250,7 @@ impl Offloaded {
             cancel,
             start: Start::Pending(Instant::now()),
             start_deadline: START_DEADLINE,
+            build_stop,
             in_flight: None,
             last: Commands::new(),
             user_status: None,
@@ -269,6 +300,7 @@ impl Offloaded {
     }
 
     fn start_failed(&mut self, why: String) -> BehaviourError {
+        self.build_stop.store(true, Ordering::SeqCst);
         self.start = Start::Failed(why.clone());
         BehaviourError::Failed(why)
     }
@@ -318,12 +350,9 @@ impl Offloaded {
 
 impl BehaviourLogic for Offloaded {
     fn tick(&mut self, tick: &Tick<'_>, out: &mut Commands) -> Result<(), BehaviourError> {
-        let patience = match self.timing {
-            Timing::Wait { .. } => self.start_deadline,
-            Timing::Latest { .. } => Duration::ZERO,
-        };
-        if !self.wait_started(patience)? {
-            // Still starting (or the run is ending): its robots get zero meanwhile.
+        if !self.wait_started(Duration::ZERO)? {
+            // Still starting: its robots get zero meanwhile (in simulation the driver holds
+            // simulated time until it has started).
             return Ok(());
         }
         // A result that came in since the last tick (a late one).
@@ -336,15 +365,16 @@ impl BehaviourLogic for Offloaded {
             Timing::Wait { .. } => {
                 if self.in_flight.is_none() {
                     self.send(tick)?;
-                    match self.recv_until(Instant::now() + self.deadline) {
+                    match self.recv_until(after(self.deadline)) {
                         Ok(reply) => self.took(reply)?,
                         Err(Waited::Timeout) => self.missed()?,
                         // The run is ending: no more waits, and no miss either.
                         Err(Waited::Cancelled) => return Ok(()),
                         Err(Waited::Disconnected) => return Err(self.ended()),
                     }
-                } else {
-                    // Still busy with a request that missed: this tick misses too.
+                } else if !self.cancel.is_cancelled() {
+                    // Still busy with a request that missed: this tick misses too (unless the
+                    // run is ending and the wait was cut short, which is no miss).
                     self.missed()?;
                 }
             }
@@ -380,7 +410,9 @@ impl BehaviourLogic for Offloaded {
             Start::Failed(why) => return Err(BehaviourError::Failed(why.clone())),
             Start::Pending(since) => *since,
         };
-        let limit = since + self.start_deadline;
+        let limit = since
+            .checked_add(self.start_deadline)
+            .unwrap_or_else(|| after(self.start_deadline));
         let until = Instant::now()
             .checked_add(within)
             .unwrap_or(limit)
@@ -407,12 +439,14 @@ impl BehaviourLogic for Offloaded {
 
 impl Drop for Offloaded {
     fn drop(&mut self) {
-        // No more requests; a tick that hangs is interrupted so the worker can end.
+        // No more requests. A build still running is told it is not wanted; a started logic is
+        // interrupted, hung or not, so that what it holds (a JVM and its process group) is
+        // released now, by the thread that drops it, and not whenever its worker gets to it:
+        // at the end of a run the process may exit first.
         self.to_worker = None;
-        if self.in_flight.is_some() {
-            if let Some(stop) = &self.interrupter {
-                stop();
-            }
+        self.build_stop.store(true, Ordering::SeqCst);
+        if let Some(stop) = &self.interrupter {
+            stop();
         }
     }
 }

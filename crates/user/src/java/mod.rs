@@ -154,7 +154,24 @@ pub fn start_within(
     };
     let deadline = Instant::now() + timeout;
     let mut reply = String::new();
-    match logic.lines.read_line(&mut reply, Some(deadline)) {
+    // Looked at every 100 ms: a start that is no longer wanted (its behaviour dropped, or its
+    // offloader's start deadline passed) kills the JVM instead of waiting out `timeout`.
+    let unwanted = crate::offload::build_stop();
+    let read = loop {
+        let slice = deadline.min(Instant::now() + Duration::from_millis(100));
+        match logic.lines.read_line(&mut reply, Some(slice)) {
+            Err(ReadError::TimedOut) if Instant::now() < deadline => {
+                if unwanted.as_ref().is_some_and(|u| u.load(Ordering::SeqCst)) {
+                    return Err(start_error(
+                        &mut logic,
+                        "its start was called off (the behaviour was stopped, or did not start in time)".into(),
+                    ));
+                }
+            }
+            r => break r,
+        }
+    };
+    match read {
         Ok(()) => match protocol::hello(&reply) {
             Ok(()) => Ok(logic),
             Err(HelloError::Failed(m)) => Err(start_error(&mut logic, m)),

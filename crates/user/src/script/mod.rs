@@ -210,7 +210,9 @@ impl Script {
             LuaOptions::default(),
         )
         .map_err(engine)?;
-        let interrupted = Arc::new(AtomicBool::new(false));
+        // Built by an offloader's worker, the top-level code stops when the start is no longer
+        // wanted, as a tick stops on an interrupt.
+        let interrupted = crate::offload::build_stop().unwrap_or_default();
         let printed = Arc::new(Mutex::new(None));
         let guard = Arc::new(metered::Guard {
             ops: AtomicU64::new(0),
