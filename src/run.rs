@@ -331,6 +331,11 @@ fn watcher(
                         continue;
                     }
                 };
+                // Stopped meanwhile (the run ends, or another file was loaded): the new version
+                // belongs to an application that is no longer running.
+                if done.load(Ordering::Relaxed) {
+                    return;
+                }
                 let answer = inbox.ask(|reply| Command::Reload {
                     id: spec.id.clone(),
                     logic: Some(Logic(logic)),

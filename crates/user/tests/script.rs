@@ -461,6 +461,27 @@ fn an_endless_loop_runs_out_of_budget() {
     .unwrap();
     let e = tick_err(&mut s);
     assert!(e.ends_with(budget_msg), "{e}");
+    // A message handler that loops: Lua calls it with the hook still off when the stop came
+    // from the hook, so it would loop for ever. It is not run for a stop (found in review).
+    let mut s = script_with(
+        "function speeds()\n  xpcall(function() while true do end end, function() while true do end end)\nend\n",
+        small(10_000),
+    )
+    .unwrap();
+    let (done, finished) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = done.send(tick_err(&mut s));
+    });
+    let e = finished
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the tick never ended");
+    assert!(e.ends_with(budget_msg), "{e}");
+    // A handler still handles the script's own errors.
+    let mut s = script(
+        "function speeds()\n  local ok, m = xpcall(function() error('boom', 0) end, function(m) return 'handled ' .. m end)\n  print(m)\n  return {}\nend\n",
+    );
+    tick(&mut s, &full_world()).unwrap();
+    assert_eq!(s.status().as_deref(), Some("handled boom"));
     // At load too: the build returns instead of hanging.
     let e = script_with("while true do end\n", small(10_000)).unwrap_err();
     assert_eq!(e.to_string(), format!("/apps/test.lua:1: {budget_msg}"));

@@ -101,17 +101,51 @@ pub(super) fn install(lua: &Lua, guard: &Arc<Guard>) -> mlua::Result<()> {
         )
     })?);
     ours.push(lua.create_function(|lua, args: MultiValue| Ok(rep_of_nothing(lua, &args)))?);
+    // charge(last, first): the elements first..=last a library loop will visit, paid for
+    // before it starts; nothing when they are not integers (the library function refuses them).
     let g = guard.clone();
-    ours.push(lua.create_function(move |lua, args: MultiValue| {
-        let int = |i: usize| match args.get(i) {
-            Some(v) => lua.coerce_integer(v.clone()).ok().flatten(),
-            None => None,
-        };
-        if let (Some(f), Some(e)) = (int(0), int(1)) {
-            let n = u64::try_from(i128::from(e) - i128::from(f) + 1).unwrap_or(0);
-            if n > 0 && !g.spend(n) {
+    ours.push(
+        lua.create_function(move |lua, (last, first): (Value, Value)| {
+            let int = |v: Value| lua.coerce_integer(v).ok().flatten();
+            if let (Some(last), Some(first)) = (int(last), int(first)) {
+                let n = u64::try_from(i128::from(last) - i128::from(first) + 1).unwrap_or(0);
+                if n > 0 && !g.spend(n) {
+                    return Err(g.halt_in(lua));
+                }
+            }
+            Ok(())
+        })?,
+    );
+    // charge_sort(n): n·log2(n) comparisons.
+    let g = guard.clone();
+    ours.push(lua.create_function(move |lua, n: Value| {
+        if let Some(n) = lua.coerce_integer(n).ok().flatten().filter(|&n| n > 1) {
+            let n = n as u64;
+            let cost = n.saturating_mul(u64::from(64 - n.leading_zeros()));
+            if !g.spend(cost) {
                 return Err(g.halt_in(lua));
             }
+        }
+        Ok(())
+    })?);
+    // charge_bytes(s [, n [, sep]]): one instruction per 16 bytes a string function writes.
+    let g = guard.clone();
+    ours.push(lua.create_function(move |lua, args: MultiValue| {
+        let len = |v: Option<&Value>| match v {
+            Some(Value::String(s)) => s.as_bytes().len() as u64,
+            _ => 0,
+        };
+        let times = match args.get(1) {
+            Some(v) => lua
+                .coerce_integer(v.clone())
+                .ok()
+                .flatten()
+                .map_or(1, |n| n.max(0) as u64),
+            None => 1,
+        };
+        let bytes = (len(args.front()) + len(args.get(2))).saturating_mul(times);
+        if !g.spend(bytes / 16) {
+            return Err(g.halt_in(lua));
         }
         Ok(())
     })?);
@@ -122,13 +156,19 @@ pub(super) fn install(lua: &Lua, guard: &Arc<Guard>) -> mlua::Result<()> {
 
 /// The public functions over ours (see [`install`]). A tail call into Lua's own function keeps
 /// its errors placed at the script's line.
-const WRAPPERS: &str = r#"
-local find, match, gsub, gmatch, rep_of_nothing, charge_move = ...
-local raw_rep, raw_move, raw_setmetatable = string.rep, table.move, setmetatable
-local error, rawget, type = error, rawget, type
+const WRAPPERS: &str = r##"
+local find, match, gsub, gmatch, rep_of_nothing, charge, charge_sort, charge_bytes = ...
+local raw_rep, raw_upper, raw_lower, raw_reverse = string.rep, string.upper, string.lower, string.reverse
+local raw_move, raw_insert, raw_remove, raw_concat, raw_unpack, raw_sort =
+  table.move, table.insert, table.remove, table.concat, table.unpack, table.sort
+local raw_setmetatable, error, rawget, type, select = setmetatable, error, rawget, type, select
 local function check(ok, ...)
   if ok then return ... end
   error((...), 0)
+end
+-- A table's length as the library functions see it (its __len, which the hook counts).
+local function len(t)
+  if type(t) == "table" then return #t end
 end
 function string.find(...) return check(find(...)) end
 function string.match(...) return check(match(...)) end
@@ -139,12 +179,36 @@ function string.gmatch(...)
 end
 function string.rep(s, n, sep)
   if rep_of_nothing(s, n, sep) then return "" end
+  charge_bytes(s, n, sep)
   return raw_rep(s, n, sep)
 end
+function string.upper(s) charge_bytes(s) return raw_upper(s) end
+function string.lower(s) charge_bytes(s) return raw_lower(s) end
+function string.reverse(s) charge_bytes(s) return raw_reverse(s) end
 function table.move(a1, f, e, t, a2)
-  charge_move(f, e)
+  charge(e, f)
   if a2 == nil then return raw_move(a1, f, e, t) end
   return raw_move(a1, f, e, t, a2)
+end
+function table.insert(t, ...)
+  if select("#", ...) >= 2 then charge(len(t), (...)) end
+  return raw_insert(t, ...)
+end
+function table.remove(t, ...)
+  if select("#", ...) >= 1 then charge(len(t), (...)) end
+  return raw_remove(t, ...)
+end
+function table.concat(t, sep, i, j)
+  charge(j or len(t), i or 1)
+  return raw_concat(t, sep, i, j)
+end
+function table.unpack(t, i, j)
+  charge(j or len(t), i or 1)
+  return raw_unpack(t, i, j)
+end
+function table.sort(t, f)
+  charge_sort(len(t))
+  return raw_sort(t, f)
 end
 function setmetatable(t, mt)
   if type(mt) == "table" and rawget(mt, "__gc") ~= nil then
@@ -152,7 +216,7 @@ function setmetatable(t, mt)
   end
   return raw_setmetatable(t, mt)
 end
-"#;
+"##;
 
 /// Lua's own errors (a bad argument, a malformed pattern: `RuntimeError`s) as `false, message`
 /// for the wrapper to raise; results after `true`; anything else (a sandbox stop, the memory
@@ -189,14 +253,16 @@ fn rep_of_nothing(lua: &Lua, args: &MultiValue) -> bool {
 
 type Finder = fn(&Lua, &Guard, MultiValue) -> mlua::Result<MultiValue>;
 
-/// Argument `i` (0-based) as bytes: a string, or a number as Lua writes it.
-fn bytes(lua: &Lua, args: &MultiValue, i: usize, name: &str) -> mlua::Result<Vec<u8>> {
+/// Argument `i` (0-based) as a Lua string: a string, or a number as Lua writes it. The bytes
+/// are borrowed from Lua where they are needed, never copied: a copy would be memory outside
+/// the script's cap.
+fn string_arg(lua: &Lua, args: &MultiValue, i: usize, name: &str) -> mlua::Result<mlua::String> {
     let v = args.get(i).cloned().unwrap_or(Value::Nil);
     let type_name = v.type_name();
     match v {
-        Value::String(s) => Ok(s.as_bytes().to_vec()),
+        Value::String(s) => Ok(s),
         v @ (Value::Integer(_) | Value::Number(_)) => match lua.coerce_string(v)? {
-            Some(s) => Ok(s.as_bytes().to_vec()),
+            Some(s) => Ok(s),
             None => Err(bad(
                 lua,
                 i,
@@ -295,8 +361,9 @@ fn pattern_and_anchor(pat: &[u8]) -> (bool, &[u8]) {
 /// `string.find` and `string.match`: lstrlib.c's `str_find_aux`.
 fn find_aux(lua: &Lua, guard: &Guard, args: MultiValue, find: bool) -> mlua::Result<MultiValue> {
     let name = if find { "find" } else { "match" };
-    let src = bytes(lua, &args, 0, name)?;
-    let pat = bytes(lua, &args, 1, name)?;
+    let src = string_arg(lua, &args, 0, name)?;
+    let pat = string_arg(lua, &args, 1, name)?;
+    let (src, pat) = (src.as_bytes(), pat.as_bytes());
     let init = pattern::start_offset(integer(lua, &args, 2, name, 1)?, src.len());
     if init > src.len() {
         return Ok(MultiValue::from_iter([Value::Nil]));
@@ -304,18 +371,16 @@ fn find_aux(lua: &Lua, guard: &Guard, args: MultiValue, find: bool) -> mlua::Res
     let plain = args
         .get(3)
         .is_some_and(|v| !matches!(v, Value::Nil | Value::Boolean(false)));
+    let mut meter = |n| guard.spend(n);
     if find && (plain || pattern::plain(&pat)) {
-        // A plain search is linear: one step for each byte it may look at.
-        if !guard.spend((src.len() - init) as u64 / 16) {
-            return Err(guard.halt_in(lua));
-        }
-        return Ok(match pattern::find_plain(&src, &pat, init) {
+        let found = pattern::find_plain(&src, &pat, init, &mut meter)
+            .map_err(|e| guard.pattern_error(lua, e))?;
+        return Ok(match found {
             Some(at) => MultiValue::from_iter([int(at + 1), int(at + pat.len())]),
             None => MultiValue::from_iter([Value::Nil]),
         });
     }
     let (anchor, p) = pattern_and_anchor(&pat);
-    let mut meter = |n| guard.spend(n);
     let mut m = Matcher::new(&src, p, &mut meter);
     let mut s = init;
     let found = loop {
@@ -338,15 +403,16 @@ fn find_aux(lua: &Lua, guard: &Guard, args: MultiValue, find: bool) -> mlua::Res
     let own_captures = m.level() > 0;
     drop(m);
     settled.map_err(|e| guard.pattern_error(lua, e))?;
-    let caps = caps.map_err(|e| guard.pattern_error(lua, e))?;
     if find {
         let mut out = MultiValue::from_iter([int(s + 1), int(e)]);
         // `find` returns the pattern's own captures after the positions, never the match.
         if own_captures {
+            let caps = caps.map_err(|e| guard.pattern_error(lua, e))?;
             out.extend(captures(lua, &src, caps)?);
         }
         return Ok(out);
     }
+    let caps = caps.map_err(|e| guard.pattern_error(lua, e))?;
     captures(lua, &src, caps)
 }
 
@@ -359,16 +425,19 @@ fn matching(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiVal
 }
 
 /// `string.gmatch(s, pattern [, init])`: an iterator over the matches (a leading `^` is a
-/// plain character here, as in Lua 5.4).
+/// plain character here, as in Lua 5.4). The iterator holds the subject and the pattern as
+/// Lua strings (counted by the memory cap), not copies.
 fn gmatch(lua: &Lua, guard: &Arc<Guard>, args: MultiValue) -> mlua::Result<Function> {
-    let src = bytes(lua, &args, 0, "gmatch")?;
-    let pat = bytes(lua, &args, 1, "gmatch")?;
-    let init = pattern::start_offset(integer(lua, &args, 2, "gmatch", 1)?, src.len());
-    let mut pos = init.min(src.len() + 1);
+    let src = string_arg(lua, &args, 0, "gmatch")?;
+    let pat = string_arg(lua, &args, 1, "gmatch")?;
+    let len = src.as_bytes().len();
+    let init = pattern::start_offset(integer(lua, &args, 2, "gmatch", 1)?, len);
+    let mut pos = init.min(len + 1);
     let mut last: Option<usize> = None;
     let guard = guard.clone();
     lua.create_function_mut(move |lua, ()| {
         let mut next = || -> mlua::Result<MultiValue> {
+            let (src, pat) = (src.as_bytes(), pat.as_bytes());
             let mut meter = |n| guard.spend(n);
             let mut m = Matcher::new(&src, &pat, &mut meter);
             let mut found = None;
@@ -404,10 +473,23 @@ fn gmatch(lua: &Lua, guard: &Arc<Guard>, args: MultiValue) -> mlua::Result<Funct
     })
 }
 
-/// `string.gsub(s, pattern, repl [, n])`.
+/// `string.gsub(s, pattern, repl [, n])`. The result is built outside Lua's allocator, so it
+/// is held to the memory cap as it grows, and what it copies is charged (an instruction per 16
+/// bytes).
 fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> {
-    let src = bytes(lua, &args, 0, "gsub")?;
-    let pat = bytes(lua, &args, 1, "gsub")?;
+    let original = string_arg(lua, &args, 0, "gsub")?;
+    let pat = string_arg(lua, &args, 1, "gsub")?;
+    let (src, pat) = (original.as_bytes(), pat.as_bytes());
+    // Lua reads the count before it looks at the replacement.
+    let max = integer(
+        lua,
+        &args,
+        3,
+        "gsub",
+        i64::try_from(src.len())
+            .unwrap_or(i64::MAX)
+            .saturating_add(1),
+    )?;
     let repl = args.get(2).cloned().unwrap_or(Value::Nil);
     if !matches!(
         repl,
@@ -427,22 +509,17 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
             ),
         ));
     }
-    let repl_text = match &repl {
+    let text = match &repl {
         Value::Table(_) | Value::Function(_) => None,
-        v => lua.coerce_string(v.clone())?.map(|s| s.as_bytes().to_vec()),
+        v => lua.coerce_string(v.clone())?,
     };
-    let max = integer(
-        lua,
-        &args,
-        3,
-        "gsub",
-        i64::try_from(src.len()).unwrap_or(i64::MAX) + 1,
-    )?;
+    let text = text.as_ref().map(|t| t.as_bytes());
     let (anchor, p) = pattern_and_anchor(&pat);
-    let cap = usize::try_from(guard.memory_bytes).unwrap_or(usize::MAX);
-    let too_big = || located(lua, "not enough memory (the script's `memory` cap)");
-
-    let mut out: Vec<u8> = Vec::new();
+    let mut out = Output {
+        bytes: Vec::new(),
+        cap: usize::try_from(guard.memory_bytes).unwrap_or(usize::MAX),
+        charged: 0,
+    };
     let (mut s, mut n, mut last) = (0usize, 0i64, None::<usize>);
     let mut changed = false;
     while n < max {
@@ -450,79 +527,81 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
         let mut m = Matcher::new(&src, p, &mut meter);
         let r = m.at(s);
         let settled = m.settle();
-        let caps = match r {
-            Ok(Some(e)) if Some(e) != last => Some((e, m.captures((s, e)))),
-            _ => None,
-        };
-        let whole_or_first = caps.as_ref().map(|(e, _)| m.capture(0, (s, *e)));
-        drop(m);
-        let r = r.map_err(|e| guard.pattern_error(lua, e))?;
-        settled.map_err(|e| guard.pattern_error(lua, e))?;
-        match (r, caps) {
-            (Some(e), Some((_, caps))) => {
-                n += 1;
-                let caps = caps.map_err(|e| guard.pattern_error(lua, e))?;
-                let value = match (&repl, &repl_text) {
-                    (_, Some(text)) => {
-                        changed = true;
-                        add_text(&mut out, text, &src, (s, e), &caps)
-                            .map_err(|m| located(lua, m))?;
-                        None
-                    }
-                    (Value::Function(f), None) => {
-                        Some(f.call::<Value>(captures(lua, &src, caps)?)?)
-                    }
-                    (Value::Table(t), None) => {
-                        let first = whole_or_first
-                            .expect("a match")
-                            .map_err(|e| guard.pattern_error(lua, e))?;
-                        Some(t.get::<Value>(capture_value(lua, &src, first)?)?)
-                    }
-                    _ => unreachable!("checked above"),
-                };
-                match value {
-                    None => {}
-                    Some(Value::Nil | Value::Boolean(false)) => out.extend_from_slice(&src[s..e]),
-                    Some(v @ (Value::String(_) | Value::Integer(_) | Value::Number(_))) => {
-                        changed = true;
-                        if let Some(t) = lua.coerce_string(v)? {
-                            out.extend_from_slice(&t.as_bytes());
-                        }
-                    }
-                    Some(v) => {
-                        return Err(located(
-                            lua,
-                            format!("invalid replacement value (a {})", v.type_name()),
-                        ))
-                    }
+        let e = match r {
+            Err(e) => {
+                drop(m);
+                return Err(guard.pattern_error(lua, e));
+            }
+            Ok(Some(e)) if Some(e) != last => e,
+            Ok(_) => {
+                drop(m);
+                settled.map_err(|e| guard.pattern_error(lua, e))?;
+                if s >= src.len() {
+                    break;
                 }
-                s = e;
-                last = Some(e);
-            }
-            _ if s < src.len() => {
-                out.push(src[s]);
+                out.push(lua, &src[s..=s])?;
                 s += 1;
+                if anchor {
+                    break;
+                }
+                continue;
             }
-            _ => break,
+        };
+        n += 1;
+        // Only the captures the replacement reads are looked at, as in Lua (an unfinished
+        // capture is an error only if it is read).
+        let value = match (&repl, &text) {
+            (_, Some(text)) => {
+                changed = true;
+                add_text(lua, &mut out, text, &src, (s, e), &m)?;
+                None
+            }
+            (Value::Function(f), None) => {
+                let caps = m
+                    .captures((s, e))
+                    .map_err(|e| guard.pattern_error(lua, e))?;
+                Some(f.call::<Value>(captures(lua, &src, caps)?)?)
+            }
+            (Value::Table(t), None) => {
+                let first = m
+                    .capture(0, (s, e))
+                    .map_err(|e| guard.pattern_error(lua, e))?;
+                Some(t.get::<Value>(capture_value(lua, &src, first)?)?)
+            }
+            _ => unreachable!("checked above"),
+        };
+        drop(m);
+        settled.map_err(|e| guard.pattern_error(lua, e))?;
+        match value {
+            None => {}
+            Some(Value::Nil | Value::Boolean(false)) => out.push(lua, &src[s..e])?,
+            Some(v @ (Value::String(_) | Value::Integer(_) | Value::Number(_))) => {
+                changed = true;
+                if let Some(t) = lua.coerce_string(v)? {
+                    out.push(lua, &t.as_bytes())?;
+                }
+            }
+            Some(v) => {
+                return Err(located(
+                    lua,
+                    format!("invalid replacement value (a {})", v.type_name()),
+                ))
+            }
         }
-        if out.len() > cap {
-            return Err(too_big());
+        s = e;
+        last = Some(e);
+        if !guard.spend(out.uncharged()) {
+            return Err(guard.halt_in(lua));
         }
         if anchor {
             break;
         }
     }
     let result = if changed {
-        out.extend_from_slice(&src[s..]);
-        if out.len() > cap {
-            return Err(too_big());
-        }
-        lua.create_string(&out)?
+        out.push(lua, &src[s..])?;
+        lua.create_string(&out.bytes)?
     } else {
-        match args.front() {
-            Some(Value::String(original)) => original.clone(),
-            _ => lua.create_string(&src)?,
-        }
+        original.clone()
     };
     Ok(MultiValue::from_iter([
         Value::String(result),
@@ -530,39 +609,68 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
     ]))
 }
 
-/// lstrlib.c's `add_s`: a replacement string with `%0`–`%9` and `%%`.
+/// `gsub`'s result as it grows, held to the script's memory cap.
+struct Output {
+    bytes: Vec<u8>,
+    cap: usize,
+    /// Bytes already charged to the budget.
+    charged: usize,
+}
+
+impl Output {
+    fn push(&mut self, lua: &Lua, more: &[u8]) -> mlua::Result<()> {
+        if self.bytes.len().saturating_add(more.len()) > self.cap {
+            let _ = lua;
+            return Err(mlua::Error::MemoryError(
+                "not enough memory (gsub's result would pass the script's `memory` cap)".into(),
+            ));
+        }
+        self.bytes.extend_from_slice(more);
+        Ok(())
+    }
+
+    /// Instructions owed for what was written since the last charge: one per 16 bytes.
+    fn uncharged(&mut self) -> u64 {
+        let owed = (self.bytes.len() - self.charged) / 16;
+        self.charged += owed * 16;
+        owed as u64
+    }
+}
+
+/// lstrlib.c's `add_s`: a replacement string with `%0`–`%9` and `%%`; each capture is read
+/// from the matcher only when named.
 fn add_text(
-    out: &mut Vec<u8>,
+    lua: &Lua,
+    out: &mut Output,
     text: &[u8],
     src: &[u8],
     whole: (usize, usize),
-    caps: &[Capture],
-) -> Result<(), String> {
+    m: &Matcher<'_, '_>,
+) -> mlua::Result<()> {
     let mut i = 0;
     while i < text.len() {
-        let c = text[i];
-        i += 1;
-        if c != b'%' {
-            out.push(c);
-            continue;
+        // The run up to the next `%`, in one piece.
+        let run = text[i..]
+            .iter()
+            .position(|&c| c == b'%')
+            .unwrap_or(text.len() - i);
+        out.push(lua, &text[i..i + run])?;
+        i += run;
+        if i >= text.len() {
+            break;
         }
-        let d = text.get(i).copied().unwrap_or(0);
-        i += 1;
+        let d = text.get(i + 1).copied().unwrap_or(0);
+        i += 2;
         match d {
-            b'%' => out.push(b'%'),
-            b'0' => out.extend_from_slice(&src[whole.0..whole.1]),
-            b'1'..=b'9' => {
-                let k = usize::from(d - b'1');
-                // With no captures of its own, `%1` is the whole match (`caps` holds it).
-                let cap = *caps
-                    .get(k)
-                    .ok_or_else(|| format!("invalid capture index %{}", k + 1))?;
-                match cap {
-                    Capture::Text { start, len } => out.extend_from_slice(&src[start..start + len]),
-                    Capture::Position(p) => out.extend_from_slice((p + 1).to_string().as_bytes()),
-                }
-            }
-            _ => return Err("invalid use of '%' in replacement string".into()),
+            b'%' => out.push(lua, b"%")?,
+            b'0' => out.push(lua, &src[whole.0..whole.1])?,
+            b'1'..=b'9' => match m.capture(usize::from(d - b'1'), whole) {
+                Ok(Capture::Text { start, len }) => out.push(lua, &src[start..start + len])?,
+                Ok(Capture::Position(p)) => out.push(lua, (p + 1).to_string().as_bytes())?,
+                Err(pattern::Error::Pattern(msg)) => return Err(located(lua, msg)),
+                Err(pattern::Error::Stopped) => unreachable!("reading a capture runs no match"),
+            },
+            _ => return Err(located(lua, "invalid use of '%' in replacement string")),
         }
     }
     Ok(())
@@ -586,7 +694,8 @@ mod tests {
         // Lua's own C functions, kept under other names before ours replace them.
         lua.load(
             "raw = {find = string.find, match = string.match, gmatch = string.gmatch, \
-             gsub = string.gsub, rep = string.rep}",
+             gsub = string.gsub, rep = string.rep, insert = table.insert, remove = table.remove, \
+             concat = table.concat, unpack = table.unpack, sort = table.sort}",
         )
         .exec()
         .unwrap();
@@ -646,11 +755,11 @@ for _, s in ipairs(subjects) do
       end
     end
     for _, r in ipairs(repls) do
-      for _, max in ipairs({nil, 1}) do
-        same(pack(pcall(string.gsub, s, p, r, max)), pack(pcall(raw.gsub, s, p, r, max)),
-          "gsub " .. string.format("%q %q %s", s, p, tostring(r)))
-        n = n + 1
-      end
+      same(pack(pcall(string.gsub, s, p, r)), pack(pcall(raw.gsub, s, p, r)),
+        "gsub " .. string.format("%q %q %s", s, p, tostring(r)))
+      same(pack(pcall(string.gsub, s, p, r, 1)), pack(pcall(raw.gsub, s, p, r, 1)),
+        "gsub once " .. string.format("%q %q %s", s, p, tostring(r)))
+      n = n + 2
     end
   end
 end
@@ -662,10 +771,20 @@ same(pack(pcall(string.gsub, "abc", "%w", "%1%1", 2.0)), pack(pcall(raw.gsub, "a
 same(pack(pcall(string.rep, "ab", 3, ",")), pack(pcall(raw.rep, "ab", 3, ",")), "rep")
 same(pack(pcall(string.rep, "", 2^40)), pack(pcall(raw.rep, "", 0)), "rep of nothing")
 same(pack(pcall(string.rep, "", "x")), pack(pcall(raw.rep, "", "x")), "rep's bad count")
+same(pack(pcall(string.gsub, "", "(", "<%0>")), pack(pcall(raw.gsub, "", "(", "<%0>")), "an unfinished capture not read")
+same(pack(pcall(string.gsub, "abc", "(b)", "[%1]", 1)), pack(pcall(raw.gsub, "abc", "(b)", "[%1]", 1)), "count")
+same(pack(pcall(string.gsub, "abc", "b", {}, "x")), pack(pcall(raw.gsub, "abc", "b", {}, "x")), "count before repl")
+for _, f in ipairs({"insert", "remove", "concat", "unpack", "sort"}) do
+  local t1, t2 = {3, 1, 2}, {3, 1, 2}
+  local a = pack(pcall(table[f], t1, 2, f == "insert" and 9 or nil))
+  local b = pack(pcall(raw[f], t2, 2, f == "insert" and 9 or nil))
+  same(a, b, f)
+  same(pack(table.concat(t1, ",")), pack(table.concat(t2, ",")), f .. " leaves the same table")
+end
 return n
 "##;
         let n: i64 = lua.load(compare).set_name("=t.lua").eval().unwrap();
-        assert!(n > 7_000, "{n}");
+        assert!(n > 9_000, "{n}");
     }
 
     #[test]
@@ -700,6 +819,59 @@ return n
             .eval()
             .unwrap();
         assert_eq!(moved, "aabc");
+    }
+
+    /// Each of these ran for hours, or for ever, inside one library call, or grew memory outside
+    /// the cap (found in review). Each is now stopped by the budget, or by the cap.
+    #[test]
+    fn no_library_call_escapes_the_budget_or_the_memory_cap() {
+        let stopped = [
+            // Shifts 2^62 nils: no memory grows, no instruction runs.
+            "table.insert(setmetatable({}, {__len = function() return 1 << 62 end}), 1, 0)",
+            "table.remove(setmetatable({}, {__len = function() return 1 << 62 end}), 1)",
+            // Each element is "" from a C function: nothing grows.
+            "table.concat(setmetatable({}, {__index = table.concat}), '', 1, math.maxinteger)",
+            "table.unpack({}, 1, 1 << 40)",
+            "table.sort(setmetatable({}, {__len = function() return (1 << 31) - 2 end}))",
+            // Quadratic plain search: 4e6 compares at each of 4e6 places.
+            "local s = ('a'):rep(8e6) return s:find(('a'):rep(4e6) .. 'b', 1, true)",
+            // A set of 2e6 classes read at every place.
+            "return ('!'):rep(1e5):find('[' .. ('%a'):rep(2e6) .. ']')",
+            // Work in proportion to the bytes written.
+            "return ('ab'):rep(5e8)",
+            "local s = ('a'):rep(8e6) for i = 1, 10 do s:upper() end",
+        ];
+        for code in stopped {
+            let (lua, guard) = guarded(1_000_000);
+            let e = lua.load(code).set_name("=t.lua").exec().unwrap_err();
+            assert!(
+                e.to_string().contains("stopped by the sandbox")
+                    && guard.halted.load(Ordering::Relaxed),
+                "{code}: {e}"
+            );
+        }
+        // 4 MB written 2 million times: refused at the cap, not built.
+        let (lua, _) = guarded(u64::MAX);
+        let e = lua
+            .load("local s = ('a'):rep(4e6) return s:gsub('.+', ('%0'):rep(2e6))")
+            .set_name("=t.lua")
+            .exec()
+            .unwrap_err();
+        assert!(e.to_string().contains("memory` cap"), "{e}");
+        // Legitimate code runs as it did, paying for what it does (here about 1.5 M).
+        let (lua, guard) = guarded(10_000_000);
+        let n: i64 = lua
+            .load(
+                "local t = {} for i = 1, 10000 do table.insert(t, i) end \
+                 for i = 1, 10 do table.insert(t, 1, i) table.remove(t, 1) end \
+                 table.sort(t, function(a, b) return a > b end) \
+                 return #table.concat(t, ',') + select('#', table.unpack(t))",
+            )
+            .eval()
+            .unwrap();
+        // Digits of 1..=10000 (9 + 180 + 2,700 + 36,000 + 5), 9,999 commas, 10,000 values.
+        assert_eq!(n, 38_894 + 9_999 + 10_000);
+        assert!(!guard.halted.load(Ordering::Relaxed));
     }
 
     #[test]

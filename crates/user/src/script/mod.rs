@@ -42,14 +42,23 @@ const PRELUDE: &str = include_str!("prelude.lua");
 /// Rethrows the sandbox's own stops through `pcall`/`xpcall`, so that a script cannot catch
 /// its budget running out and loop on.
 const GUARDS: &str = r#"
-local raw_pcall, raw_xpcall, halted, error = pcall, xpcall, __halted, error
+local raw_pcall, raw_xpcall, halted, error, type = pcall, xpcall, __halted, error, type
 __halted = nil
 local function pass(ok, ...)
   if not ok and halted() then error((...), 0) end
   return ok, ...
 end
 function pcall(f, ...) return pass(raw_pcall(f, ...)) end
-function xpcall(f, h, ...) return pass(raw_xpcall(f, h, ...)) end
+-- A stop raised by the instruction hook reaches the message handler while Lua still has the
+-- hook switched off: the user's handler is not run then (a loop there would be counted by
+-- nothing), the stop passes on.
+function xpcall(f, h, ...)
+  if type(h) ~= "function" then return pass(raw_xpcall(f, h, ...)) end
+  return pass(raw_xpcall(f, function(...)
+    if halted() then return ... end
+    return h(...)
+  end, ...))
+end
 dofile, loadfile, load, collectgarbage, warn = nil, nil, nil, nil, nil
 "#;
 

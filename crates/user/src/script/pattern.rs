@@ -153,7 +153,13 @@ impl<'a, 'm> Matcher<'a, 'm> {
         }
     }
 
-    fn class_end(&self, mut p: usize) -> Result<usize, Error> {
+    fn class_end(&mut self, p: usize) -> Result<usize, Error> {
+        let end = self.class_end_of(p)?;
+        self.steps += (end - p) as u64 / 8;
+        Ok(end)
+    }
+
+    fn class_end_of(&self, mut p: usize) -> Result<usize, Error> {
         let c = self.p(p);
         p += 1;
         match c {
@@ -216,11 +222,14 @@ impl<'a, 'm> Matcher<'a, 'm> {
         !sig
     }
 
-    /// Whether the subject's byte at `s` matches the single-character class `p..ep`.
-    fn single(&self, s: usize, p: usize, ep: usize) -> bool {
+    /// Whether the subject's byte at `s` matches the single-character class `p..ep`. A set
+    /// `[...]` is read anew each time, so its length is charged each time (counted now, the
+    /// meter asked at the next step).
+    fn single(&mut self, s: usize, p: usize, ep: usize) -> bool {
         let Some(&c) = self.src.get(s) else {
             return false;
         };
+        self.steps += (ep - p) as u64 / 8;
         match self.p(p) {
             b'.' => true,
             ESC => class(c, self.p(p + 1)),
@@ -481,15 +490,57 @@ pub fn plain(pat: &[u8]) -> bool {
     !pat.iter().any(|c| SPECIALS.contains(c))
 }
 
-/// The first occurrence of `needle` in `hay` at or after `from`.
-pub fn find_plain(hay: &[u8], needle: &[u8], from: usize) -> Option<usize> {
+/// The first occurrence of `needle` in `hay` at or after `from`, metered: a search costs a
+/// step for every 16 bytes it looks at, the bytes it skips to a candidate and the bytes it
+/// compares there alike (a needle that almost matches everywhere makes the search quadratic,
+/// and it is charged so).
+pub fn find_plain(
+    hay: &[u8],
+    needle: &[u8],
+    from: usize,
+    meter: Meter<'_>,
+) -> Result<Option<usize>, Error> {
     if needle.is_empty() {
-        return Some(from);
+        return Ok(Some(from));
     }
-    hay.get(from..)?
-        .windows(needle.len())
-        .position(|w| w == needle)
-        .map(|i| i + from)
+    let Some(last) = hay.len().checked_sub(needle.len()) else {
+        return Ok(None);
+    };
+    let (first, rest) = (needle[0], &needle[1..]);
+    let mut looked = 0u64;
+    let mut i = from;
+    let found = loop {
+        if i > last {
+            break None;
+        }
+        // To the next candidate: its first byte.
+        let Some(skip) = hay[i..=last].iter().position(|&b| b == first) else {
+            looked += (last + 1 - i) as u64;
+            break None;
+        };
+        looked += skip as u64 + 1;
+        i += skip;
+        let same = hay[i + 1..]
+            .iter()
+            .zip(rest)
+            .take_while(|(a, b)| a == b)
+            .count();
+        looked += same as u64;
+        if same == rest.len() {
+            break Some(i);
+        }
+        i += 1;
+        if looked >= 16 * STEP {
+            if !meter(looked / 16) {
+                return Err(Error::Stopped);
+            }
+            looked %= 16;
+        }
+    };
+    if looked >= 16 && !meter(looked / 16) {
+        return Err(Error::Stopped);
+    }
+    Ok(found)
 }
 
 /// Lua's `posrelatI`: a 1-based, possibly negative, start index as a 0-based offset (which may
@@ -601,6 +652,48 @@ mod tests {
         );
     }
 
+    /// A needle that almost matches at every place: quadratic, and charged so.
+    #[test]
+    fn a_plain_search_is_charged_for_the_bytes_it_compares() {
+        let hay = vec![b'a'; 20_000];
+        let needle = [vec![b'a'; 10_000], vec![b'b']].concat();
+        let mut counted = 0u64;
+        let mut meter = |n| {
+            counted += n;
+            counted < 100_000
+        };
+        assert_eq!(
+            find_plain(&hay, &needle, 0, &mut meter),
+            Err(Error::Stopped)
+        );
+        // About 100,000 × 16 bytes compared: some 160 candidates of the 10,001.
+        assert!((100_000..100_000 + STEP).contains(&counted), "{counted}");
+    }
+
+    #[test]
+    fn a_long_set_costs_its_length_each_time_it_is_read() {
+        let src = vec![b'!'; 1_000];
+        let pat = format!("[{}]", "%a".repeat(10_000));
+        let mut counted = 0u64;
+        let mut meter = |n| {
+            counted += n;
+            counted < 1_000_000
+        };
+        let mut m = Matcher::new(&src, pat.as_bytes(), &mut meter);
+        let mut stopped = false;
+        for s in 0..src.len() {
+            match m.at(s) {
+                Err(Error::Stopped) => {
+                    stopped = true;
+                    break;
+                }
+                r => assert_eq!(r, Ok(None)),
+            }
+        }
+        // 20,000 bytes of set read twice (its end, then the match) per place, an eighth each.
+        assert!(stopped, "charged {counted}");
+    }
+
     #[test]
     fn start_offsets_follow_lua_s_rules() {
         assert_eq!(start_offset(1, 5), 0);
@@ -608,8 +701,11 @@ mod tests {
         assert_eq!(start_offset(-2, 5), 3);
         assert_eq!(start_offset(-9, 5), 0);
         assert_eq!(start_offset(7, 5), 6);
-        assert_eq!(find_plain(b"a.b.c", b".", 2), Some(3));
-        assert_eq!(find_plain(b"abc", b"", 3), Some(3));
-        assert_eq!(find_plain(b"abc", b"x", 9), None);
+        let mut go = |_| true;
+        assert_eq!(find_plain(b"a.b.c", b".", 2, &mut go), Ok(Some(3)));
+        assert_eq!(find_plain(b"abc", b"", 3, &mut go), Ok(Some(3)));
+        assert_eq!(find_plain(b"abc", b"x", 9, &mut go), Ok(None));
+        assert_eq!(find_plain(b"abcab", b"ab", 1, &mut go), Ok(Some(3)));
+        assert_eq!(find_plain(b"ab", b"abc", 0, &mut go), Ok(None));
     }
 }
