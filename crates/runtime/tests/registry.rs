@@ -304,6 +304,12 @@ fn an_offloaded_behaviour_reports_its_logic_s_own_status() {
     assert_eq!(status(&rt, "user").as_deref(), Some("ticked 4"));
 }
 
+/// r1 seen at the origin at `t`.
+fn see_r1(rt: &mut Runtime, t: Duration) {
+    rt.push_pose("cam", "r1", easyrobots_core::Pose::new(0.0, 0.0, 0.0), t)
+        .unwrap();
+}
+
 /// A Rust behaviour whose build waits for the test's word (or 20 s), noting the thread it ran
 /// on and whether it was released; it then drives at 4 m/s, or fails to build when told to.
 struct Gate {
@@ -344,13 +350,7 @@ fn gated(
     registry.set_offloader(offloader_with(timing, cancel, start));
     let mut rt = Runtime::new(app("gated"));
     rt.set_registry(Arc::new(registry));
-    rt.push_pose(
-        "cam",
-        "r1",
-        easyrobots_core::Pose::new(0.0, 0.0, 0.0),
-        Duration::ZERO,
-    )
-    .unwrap();
+    see_r1(&mut rt, Duration::ZERO);
     (rt, tx, gate)
 }
 
@@ -389,13 +389,7 @@ fn a_start_runs_off_the_control_thread_and_the_loop_ticks_on_meanwhile() {
         assert!(std::time::Instant::now() < deadline, "never drove");
         std::thread::sleep(Duration::from_millis(2));
         t += 1;
-        rt.push_pose(
-            "cam",
-            "r1",
-            easyrobots_core::Pose::new(0.0, 0.0, 0.0),
-            ms(t),
-        )
-        .unwrap();
+        see_r1(&mut rt, ms(t));
         rt.advance(ms(t), &mut NoSink);
     }
     assert_eq!(twist(&rt, "r1"), Twist::new(4.0, 0.0, 0.0));
@@ -485,13 +479,7 @@ fn a_simulated_tick_s_wait_ends_when_the_run_is_cancelled_and_counts_no_miss() {
         Duration::from_secs(60),
     ));
     rt.set_registry(Arc::new(reg));
-    rt.push_pose(
-        "cam",
-        "r1",
-        easyrobots_core::Pose::new(0.0, 0.0, 0.0),
-        Duration::ZERO,
-    )
-    .unwrap();
+    see_r1(&mut rt, Duration::ZERO);
     rt.activate("user").unwrap();
     assert_eq!(rt.wait_started(Duration::from_secs(10)), Ok(vec![]));
     let c = cancel.clone();
