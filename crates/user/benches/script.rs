@@ -4,6 +4,9 @@
 //!
 //! A tick includes everything the runtime pays: building the script's `positions` and
 //! `speeds` tables, the call under the instruction hook, and reading back the twists.
+//!
+//! `patterns`: what the sandbox's metered string matching (`script/pattern.rs`) costs against
+//! Lua's own C matcher, on the same work (a `gmatch`, a `gsub` and a `find` over 220 bytes).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -101,5 +104,53 @@ fn bench(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench);
+/// 20 `key=value; ` pairs: each pair's key and value by `gmatch`, the spaces by `gsub`, the end by
+/// `find`; returns a number that depends on all three.
+const PATTERN_WORK: &str = "local s = ('key=value; '):rep(20) local n = 0 \
+    for k, v in s:gmatch('(%w+)=(%w+)') do n = n + #k + #v end \
+    local t = s:gsub('%s', '_') \
+    return n + #t + (s:find('value;%s*$') or 0)";
+
+fn patterns(c: &mut Criterion) {
+    let lua = mlua::Lua::new();
+    let raw: mlua::Function = lua
+        .load(format!("return function() {PATTERN_WORK} end"))
+        .eval()
+        .expect("it loads");
+    // 20 × (3 + 5) matched, 220 bytes after gsub, the last `value` at byte 214.
+    assert_eq!(raw.call::<i64>(()).expect("it runs"), 160 + 220 + 214);
+    c.bench_function("patterns, Lua's own C matcher", |b| {
+        b.iter(|| black_box(raw.call::<i64>(()).unwrap()))
+    });
+    // The same work inside a script's `speeds`, metered; a tick's own cost is in `tick lua`.
+    let path = Path::new("patterns.lua");
+    let source = format!("function speeds()\n  local n = (function() {PATTERN_WORK} end)()\n  print(n)\n  return {{}}\nend\n");
+    let h = EntityHandle::from_index;
+    let mut script = Script::new(
+        path,
+        source.as_bytes(),
+        vec![(h(3), "r0".into())],
+        vec![],
+        Limits::default(),
+    )
+    .expect("it loads");
+    let w = world(1);
+    let controlled = [h(3)];
+    let tick = Tick {
+        world: &w,
+        period: Duration::from_millis(16),
+        controlled: &controlled,
+    };
+    let mut out = Commands::new();
+    script.tick(&tick, &mut out).unwrap();
+    assert_eq!(script.status().as_deref(), Some("594"));
+    c.bench_function("patterns, metered in a script tick", |b| {
+        b.iter(|| {
+            out.clear();
+            script.tick(black_box(&tick), &mut out).unwrap();
+        })
+    });
+}
+
+criterion_group!(benches, bench, patterns);
 criterion_main!(benches);
