@@ -287,7 +287,9 @@ fn integer(lua: &Lua, args: &MultiValue, i: usize, name: &str, default: i64) -> 
             let type_name = v.type_name();
             match lua.coerce_integer(v.clone())? {
                 Some(n) => Ok(n),
-                None if matches!(v, Value::Number(_)) => {
+                None if matches!(v, Value::Number(_))
+                    || lua.coerce_number(v.clone()).ok().flatten().is_some() =>
+                {
                     Err(bad(lua, i, name, "number has no integer representation"))
                 }
                 None => Err(bad(
@@ -766,6 +768,8 @@ end
 same(pack(pcall(string.find, 12345, 3)), pack(pcall(raw.find, 12345, 3)), "numbers")
 same(pack(pcall(string.find)), pack(pcall(raw.find)), "no arguments")
 same(pack(pcall(string.find, "x", "x", 1.5)), pack(pcall(raw.find, "x", "x", 1.5)), "float init")
+same(pack(pcall(string.find, "x", "x", "1.5")), pack(pcall(raw.find, "x", "x", "1.5")), "string float init")
+same(pack(pcall(string.find, "x", "x", "1")), pack(pcall(raw.find, "x", "x", "1")), "string init")
 same(pack(pcall(string.gsub, "x", "x")), pack(pcall(raw.gsub, "x", "x")), "no repl")
 same(pack(pcall(string.gsub, "abc", "%w", "%1%1", 2.0)), pack(pcall(raw.gsub, "abc", "%w", "%1%1", 2.0)), "max")
 same(pack(pcall(string.rep, "ab", 3, ",")), pack(pcall(raw.rep, "ab", 3, ",")), "rep")
