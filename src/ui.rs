@@ -35,8 +35,21 @@ pub struct Args {
     pub apps: Option<PathBuf>,
     /// A host name the API may be reached by (the `Host` of a request), besides loopback
     /// names and its own address; repeatable. Requests for any other name are refused.
-    #[arg(long = "allow-host", value_name = "NAME", requires = "ui")]
+    #[arg(long = "allow-host", value_name = "NAME", requires = "ui", value_parser = parse_host)]
     pub hosts: Vec<String>,
+}
+
+/// `--allow-host`: a plain host name, as a browser writes it in `Host` without its port: a
+/// port or a trailing dot would never match one, so they are refused here rather than ignored.
+fn parse_host(s: &str) -> Result<String, String> {
+    let ok = |c: char| c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_');
+    if s.is_empty() || s.ends_with('.') || s.starts_with('.') || !s.chars().all(ok) {
+        return Err(format!(
+            "{s:?} is not a host name: give the name alone, as browsers send it (robots.lab), \
+             without a port, scheme or trailing dot; any port is allowed"
+        ));
+    }
+    Ok(s.to_ascii_lowercase())
 }
 
 /// `--listen`: an IP address and port; `localhost:PORT` is taken as 127.0.0.1 (no name lookup:

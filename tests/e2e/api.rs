@@ -79,6 +79,16 @@ fn allow_host_adds_a_name_the_api_answers_to_and_others_stay_refused() {
     assert_eq!(status_for_host(&addr, &format!("localhost:{port}")), 200);
     assert_eq!(status_for_host(&addr, &format!("evil.example:{port}")), 403);
     signal_and_summary(&mut child, nix::sys::signal::Signal::SIGTERM);
+    // A name that could never match a Host is a usage error, not a silent no-op.
+    for bad in ["robots.lab:8080", "robots.lab.", "http://robots.lab"] {
+        let out = easyrobots(["sim", "examples/chase.xml", "--ui", "--allow-host", bad]);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {}", describe(&out));
+        assert!(
+            String::from_utf8_lossy(&out.stderr).contains("is not a host name"),
+            "{}",
+            describe(&out)
+        );
+    }
 }
 
 #[test]

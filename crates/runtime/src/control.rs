@@ -146,7 +146,8 @@ pub fn check_speed(speed: Option<f64>) -> Result<(), SimError> {
     let (lo, hi) = SPEED_RANGE;
     match speed {
         Some(s) if !(lo..=hi).contains(&s) => Err(SimError::Invalid(format!(
-            "speed {s} is out of range: give {lo} to {hi} times real time, or null for as fast as possible"
+            "speed {} is out of range: give {lo} to {hi} times real time, or null for as fast as possible",
+            text::short(s)
         ))),
         _ => Ok(()),
     }
@@ -156,7 +157,8 @@ pub fn check_speed(speed: Option<f64>) -> Result<(), SimError> {
 pub fn check_step(seconds: f64) -> Result<Duration, SimError> {
     if !(seconds > 0.0 && seconds <= MAX_STEP_SECONDS) {
         return Err(SimError::Invalid(format!(
-            "a step of {seconds} s is out of range: give more than 0 and at most {MAX_STEP_SECONDS} s"
+            "a step of {} s is out of range: give more than 0 and at most {MAX_STEP_SECONDS} s",
+            text::short(seconds)
         )));
     }
     Ok(Duration::from_secs_f64(seconds))
@@ -186,7 +188,8 @@ pub fn grid(field: (f64, f64), step: f64) -> Result<(Vec<f64>, Vec<f64>), SimErr
     let (lo, hi) = FIELD_STEP_RANGE;
     if !(lo..=hi).contains(&step) {
         return Err(SimError::Invalid(format!(
-            "step {step} is out of range: give {lo} to {hi} m"
+            "step {} is out of range: give {lo} to {hi} m",
+            text::short(step)
         )));
     }
     // A hair of slack, so that a step that divides the field ends on the far wall.
@@ -198,8 +201,10 @@ pub fn grid(field: (f64, f64), step: f64) -> Result<(Vec<f64>, Vec<f64>), SimErr
     let n = xs.len() * ys.len();
     if n > MAX_FIELD_POINTS {
         return Err(SimError::Invalid(format!(
-            "step {step} m gives {n} points over a {} × {} m field; at most {MAX_FIELD_POINTS}: give a larger step",
-            field.0, field.1
+            "step {} m gives {n} points over a {} × {} m field; at most {MAX_FIELD_POINTS}: give a larger step",
+            text::short(step),
+            text::short(field.0),
+            text::short(field.1)
         )));
     }
     Ok((xs, ys))
@@ -331,5 +336,14 @@ mod tests {
         assert_eq!(check_step(0.5).unwrap(), Duration::from_millis(500));
         assert!(check_step(0.0).is_err());
         assert!(check_step(10.5).is_err());
+        // Numbers out of range are said in a few characters, not 309 digits (issue 17).
+        let said = |r: Result<(), SimError>| match r {
+            Err(SimError::Invalid(why)) => why,
+            other => panic!("{other:?}"),
+        };
+        assert!(said(check_speed(Some(1e308))).starts_with("speed 1e308 is out of range"));
+        assert!(said(check_step(1e308).map(|_| ())).starts_with("a step of 1e308 s is out"));
+        assert!(said(check_step(-1e-300).map(|_| ())).starts_with("a step of -1e-300 s is out"));
+        assert!(said(grid((9.0, 6.0), 1e308).map(|_| ())).starts_with("step 1e308 is out"));
     }
 }

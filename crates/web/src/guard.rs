@@ -78,9 +78,11 @@ pub(crate) fn host_allowed(
     let Ok(ip) = host.host.parse::<IpAddr>() else {
         return false;
     };
-    // Without a port the browser meant 80.
-    let at = SocketAddr::new(ip, host.port.unwrap_or(80));
-    at == local || at == listen
+    // Without a port the browser meant 80. An IPv4 client of a dual-stack listener arrives at
+    // [::ffff:a.b.c.d]: the same address.
+    let canonical = |a: SocketAddr| (a.ip().to_canonical(), a.port());
+    let at = (ip.to_canonical(), host.port.unwrap_or(80));
+    at == canonical(local) || at == canonical(listen)
 }
 
 /// Whether `origin` (the header's text) is the page origin that `host` makes: `http://` or
@@ -108,9 +110,33 @@ pub(crate) async fn origin(State(s): State<Arc<Shared>>, req: Request, next: Nex
         .extensions()
         .get::<Arc<Slot>>()
         .map_or(s.listen, |slot| slot.local);
-    let Some(given) = req.headers().get(header::HOST) else {
+    if req.headers().get_all(header::HOST).iter().count() > 1 {
+        return error(
+            StatusCode::BAD_REQUEST,
+            "bad_request",
+            "the request has more than one Host header",
+            Some("send one `Host: ADDRESS`"),
+        );
+    }
+    // A request line in absolute form (`GET http://host/…`) names its host there.
+    let named = req
+        .uri()
+        .authority()
+        .map(|a| a.as_str().to_owned())
+        .or_else(|| {
+            req.headers()
+                .get(header::HOST)
+                .map(|h| h.to_str().unwrap_or("").to_owned())
+        });
+    let Some(text) = named else {
         if req.version() == Version::HTTP_10 || req.version() == Version::HTTP_09 {
-            return next.run(req).await;
+            // HTTP/1.0 may name no host: it meant the address it reached, and an Origin it
+            // sends is still checked against that.
+            let host = Authority {
+                host: local.ip().to_string(),
+                port: Some(local.port()),
+            };
+            return check_origin(req, next, &host).await;
         }
         return error(
             StatusCode::BAD_REQUEST,
@@ -119,7 +145,7 @@ pub(crate) async fn origin(State(s): State<Arc<Shared>>, req: Request, next: Nex
             Some("an HTTP/1.1 request names the host it is for: send `Host: ADDRESS`"),
         );
     };
-    let text = given.to_str().unwrap_or("");
+    let text = text.as_str();
     let host = authority(text).filter(|h| host_allowed(h, local, s.listen, &s.hosts));
     let Some(host) = host else {
         return forbidden(
@@ -133,11 +159,18 @@ pub(crate) async fn origin(State(s): State<Arc<Shared>>, req: Request, next: Nex
             ),
         );
     };
+    check_origin(req, next, &host).await
+}
+
+/// The Origin rule of [`origin`], for a request to `host`.
+async fn check_origin(req: Request, next: Next, host: &Authority) -> Response {
+    let forbidden =
+        |message: &str, help: &str| error(StatusCode::FORBIDDEN, "forbidden", message, Some(help));
     let checked = req.uri().path().starts_with("/api/")
         || !matches!(*req.method(), Method::GET | Method::HEAD);
     if let (true, Some(o)) = (checked, req.headers().get(header::ORIGIN)) {
         let o = o.to_str().unwrap_or("");
-        if !own_origin(o, &host) {
+        if !own_origin(o, host) {
             let own = match host.port {
                 Some(p) if host.host.contains(':') => format!("http://[{}]:{p}", host.host),
                 Some(p) => format!("http://{}:{p}", host.host),
@@ -154,6 +187,36 @@ pub(crate) async fn origin(State(s): State<Arc<Shared>>, req: Request, next: Nex
         }
     }
     next.run(req).await
+}
+
+/// Headers on every answer: no page may frame ours (a framed dashboard would act with our own
+/// Origin on a foreign page's clicks), nothing is sniffed into another type; and a refusal
+/// closes its connection, so that a client refused once does not keep its place under the
+/// connection cap by asking again on it.
+pub(crate) async fn harden(req: Request, next: Next) -> Response {
+    let mut r = next.run(req).await;
+    let h = r.headers_mut();
+    h.insert(header::X_FRAME_OPTIONS, "DENY".parse().expect("static"));
+    h.insert(
+        header::CONTENT_SECURITY_POLICY,
+        "frame-ancestors 'none'".parse().expect("static"),
+    );
+    h.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        "nosniff".parse().expect("static"),
+    );
+    if matches!(
+        r.status(),
+        StatusCode::BAD_REQUEST
+            | StatusCode::UNAUTHORIZED
+            | StatusCode::FORBIDDEN
+            | StatusCode::REQUEST_TIMEOUT
+            | StatusCode::PAYLOAD_TOO_LARGE
+    ) {
+        r.headers_mut()
+            .insert(header::CONNECTION, "close".parse().expect("static"));
+    }
+    r
 }
 
 /// The declared body length, when there is one that parses.

@@ -71,6 +71,9 @@ pub struct Config {
     pub header_timeout: Duration,
     /// How long a request's body may take to arrive once its head has (then 408).
     pub body_timeout: Duration,
+    /// How long a client may read nothing while the server has something to write to it (an
+    /// answer, the WebSocket's stream); then the connection is closed and its place freed.
+    pub write_timeout: Duration,
     /// Connections open at once, WebSocket clients included; one more is answered 503 and
     /// closed.
     pub max_connections: usize,
@@ -82,7 +85,7 @@ pub struct Config {
 impl Config {
     /// `listen`, no token, no loading, a queue of 64 messages per client (two seconds of
     /// state), 10 s for a request's head (and for idling between requests), 10 s for its body,
-    /// 64 connections, no other host names.
+    /// 10 s for a client that reads nothing, 64 connections, no other host names.
     pub fn new(listen: SocketAddr) -> Config {
         Config {
             listen,
@@ -91,6 +94,7 @@ impl Config {
             client_queue: 64,
             header_timeout: Duration::from_secs(10),
             body_timeout: Duration::from_secs(10),
+            write_timeout: Duration::from_secs(10),
             max_connections: 64,
             hosts: Vec::new(),
         }
@@ -178,8 +182,9 @@ fn generate_token() -> String {
     format!("{bits:032x}")
 }
 
-/// How long the end of a run waits for the WebSocket clients to be told it ended.
-const GOODBYE: Duration = Duration::from_secs(1);
+/// How long the end of a run waits for the WebSocket clients to be told it ended: with
+/// [`conn::DRAIN`], the API is gone within a second of the end.
+const GOODBYE: Duration = Duration::from_millis(400);
 
 /// Starts the API: binds now (so a bad address is an error here), then serves on a thread of
 /// its own, with a fan-out thread reading `events` (subscribe it with [`streamed`] as the
@@ -220,6 +225,7 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
         listen: addr,
         hosts: config.hosts.clone(),
         body_timeout: config.body_timeout,
+        write_timeout: config.write_timeout,
         hub: hub.clone(),
         _alive: alive,
     });
@@ -234,16 +240,20 @@ pub fn serve(config: Config, inbox: Inbox, events: Events) -> Result<Server, Web
                 let app = routes::router(shared);
                 let limits = conn::Limits {
                     header_timeout: config.header_timeout,
+                    write_timeout: config.write_timeout,
                     max_connections: config.max_connections,
                 };
                 conn::run(listener, app, limits, async move {
                     let _ = stopped.await;
                 })
                 .await;
-                // The WebSocket writers are sending their goodbyes: a second at most, so a
+                // The WebSocket writers are sending their goodbyes: a moment at most, so a
                 // client that does not read cannot hold the end of the run.
                 let _ = tokio::time::timeout(GOODBYE, gone.recv()).await;
             });
+            // A request still waiting on the blocking pool for a control loop that has stopped
+            // (up to ANSWER_TIMEOUT) is not waited for.
+            rt.shutdown_timeout(Duration::from_millis(100));
         })
         .map_err(WebError::Runtime)?;
     Ok(Server {

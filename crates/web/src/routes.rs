@@ -34,6 +34,8 @@ pub(crate) struct Shared {
     /// Host names requests may be addressed to besides loopback names and our addresses.
     pub(crate) hosts: Vec<String>,
     pub(crate) body_timeout: std::time::Duration,
+    /// How long a client may read nothing before it is dropped ([`crate::Config::write_timeout`]).
+    pub(crate) write_timeout: std::time::Duration,
     pub(crate) hub: Arc<Hub>,
     /// Held by every handler and WebSocket writer: the server's thread waits, at the end, until
     /// the writers have said goodbye (all dropped it), at most a second.
@@ -87,13 +89,15 @@ pub(crate) fn router(shared: Arc<Shared>) -> Router {
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(DefaultBodyLimit::max(crate::BODY_LIMIT))
-        // Outermost last: Host and Origin first, then the token, then the body.
+        // Outermost last: the headers every answer carries, Host and Origin, then the token,
+        // then the body.
         .layer(middleware::from_fn_with_state(shared.clone(), guard::body))
         .layer(middleware::from_fn_with_state(shared.clone(), auth))
         .layer(middleware::from_fn_with_state(
             shared.clone(),
             guard::origin,
         ))
+        .layer(middleware::from_fn(guard::harden))
         .with_state(shared)
 }
 
@@ -683,7 +687,7 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>, _slot: Option<Arc<Slot>>)
                         code: close_code::AWAY,
                         reason: RUN_ENDED.into(),
                     };
-                    let _ = socket.send(Message::Close(Some(bye))).await;
+                    let _ = send(&mut socket, Message::Close(Some(bye)), s.write_timeout).await;
                     break;
                 };
                 let n = missed.swap(0, Ordering::Relaxed);
@@ -694,7 +698,7 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>, _slot: Option<Arc<Slot>>)
                         dropped += 1;
                     }
                     let lag = j::lagged_message(n + dropped);
-                    if socket.send(Message::Text(lag.into())).await.is_err() {
+                    if send(&mut socket, Message::Text(lag.into()), s.write_timeout).await.is_err() {
                         break;
                     }
                     m = match ask_blocking(&s, |reply| Command::Status { reply }).await {
@@ -702,7 +706,7 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>, _slot: Option<Arc<Slot>>)
                         None => s.hub.latest().unwrap_or(m),
                     };
                 }
-                if socket.send(Message::Text(m.as_ref().into())).await.is_err() {
+                if send(&mut socket, Message::Text(m.as_ref().into()), s.write_timeout).await.is_err() {
                     break;
                 }
             }
@@ -712,5 +716,14 @@ async fn client(mut socket: WebSocket, s: Arc<Shared>, _slot: Option<Arc<Slot>>)
                 Some(Ok(_)) => {}
             },
         }
+    }
+}
+
+/// One WebSocket send, given up (and the client dropped) when the client has read nothing for
+/// `limit`: a client that stops reading must not keep its place under the connection cap.
+async fn send(socket: &mut WebSocket, m: Message, limit: std::time::Duration) -> Result<(), ()> {
+    match tokio::time::timeout(limit, socket.send(m)).await {
+        Ok(Ok(())) => Ok(()),
+        _ => Err(()),
     }
 }

@@ -559,3 +559,157 @@ fn a_load_never_names_lists_or_quotes_what_lies_outside_the_directory() {
         "{shown}"
     );
 }
+
+/// A connection with a small receive buffer, that the test never reads from.
+fn deaf(addr: SocketAddr) -> TcpStream {
+    let socket = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
+    socket.set_recv_buffer_size(2048).unwrap();
+    socket.connect(&addr.into()).unwrap();
+    socket.into()
+}
+
+/// Whether a fresh connection is served within [`PATIENCE`].
+fn served_again(addr: SocketAddr) -> bool {
+    let deadline = std::time::Instant::now() + PATIENCE;
+    while std::time::Instant::now() < deadline {
+        let mut s = connect(addr);
+        let asked = write!(
+            s,
+            "GET /api/health HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+        );
+        if asked.is_ok() && read_reply(&mut s).is_ok_and(|r| r.status == 200) {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    false
+}
+
+/// Found in review: once a request's head was read no timeout applied, so a client that asks
+/// for answers and never reads them held its place for ever, and 64 such clients locked the
+/// dashboard out, token or not. Now a client that reads nothing for the write timeout is closed.
+#[test]
+fn a_client_that_reads_no_answer_is_closed_after_the_write_timeout_and_frees_its_place() {
+    let run = Run::start(XML, |c| {
+        c.max_connections = 1;
+        c.write_timeout = Duration::from_secs(1);
+    });
+    let addr = run.addr();
+    let mut greedy = deaf(addr);
+    // Thirty pipelined copies of the page's script: far more than the two buffers hold.
+    let ask = format!("GET /assets/app.js HTTP/1.1\r\nHost: {addr}\r\n\r\n").repeat(30);
+    greedy.write_all(ask.as_bytes()).unwrap();
+    assert!(served_again(addr), "the deaf client kept the only place");
+    drop(greedy);
+}
+
+/// The same for a WebSocket client that stops reading the state stream.
+#[test]
+fn a_websocket_client_that_reads_nothing_is_dropped_after_the_write_timeout() {
+    let run = Run::start(XML, |c| {
+        c.max_connections = 1;
+        c.write_timeout = Duration::from_secs(1);
+    });
+    let addr = run.addr();
+    let mut greedy = deaf(addr);
+    write!(
+        greedy,
+        "GET /api/events HTTP/1.1\r\nHost: {addr}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+         Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
+    )
+    .unwrap();
+    assert!(
+        served_again(addr),
+        "the deaf WebSocket client kept the only place"
+    );
+    drop(greedy);
+}
+
+/// Found in review: a foreign page could frame the dashboard and click for the user, with our
+/// own Origin. Every answer forbids framing.
+#[test]
+fn no_answer_may_be_framed_by_another_page() {
+    let run = Run::start(XML, |_| {});
+    for path in ["/", "/assets/app.js", "/api/health", "/nowhere"] {
+        let r = run.get(path);
+        let header = |name: &str| {
+            r.headers
+                .iter()
+                .find(|(n, _)| n.eq_ignore_ascii_case(name))
+                .map(|(_, v)| v.clone())
+        };
+        assert_eq!(header("x-frame-options").as_deref(), Some("DENY"), "{path}");
+        assert_eq!(
+            header("content-security-policy").as_deref(),
+            Some("frame-ancestors 'none'"),
+            "{path}"
+        );
+    }
+}
+
+/// A refused request closes its connection (asking again on it would keep its place), two Host
+/// headers are refused, and a request line naming another host is refused like its Host.
+#[test]
+fn refusals_close_the_connection_and_no_second_or_absolute_host_gets_in() {
+    let run = Run::start(XML, |_| {});
+    let addr = run.addr();
+    let mut s = connect(addr);
+    write!(
+        s,
+        "GET /api/state HTTP/1.1\r\nHost: evil.example:{}\r\n\r\n",
+        addr.port()
+    )
+    .unwrap();
+    let r = read_reply(&mut s).unwrap();
+    assert_eq!(r.status, 403, "{}", r.text());
+    assert!(closed_by_server(&mut s), "a refused connection stayed open");
+    let r = with_headers(
+        addr,
+        "GET",
+        "/api/state",
+        &format!("Host: {addr}\r\nHost: evil.example\r\n"),
+    );
+    assert_eq!(r.status, 400, "{}", r.text());
+    let r = with_headers(
+        addr,
+        "GET",
+        "http://evil.example/api/state",
+        &format!("Host: {addr}\r\n"),
+    );
+    assert_eq!(r.status, 403, "{}", r.text());
+    let r = with_headers(
+        addr,
+        "GET",
+        &format!("http://{addr}/api/health"),
+        &format!("Host: {addr}\r\n"),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
+}
+
+/// Found in review: the end of the API waited for connections still answering up to 6 s and
+/// then 1 s for the WebSocket goodbyes, so a run with a half-sent request open took 7 s to end
+/// on Ctrl-C. It ends in well under a second now; 3 s is the bound checked, so only the old
+/// wait fails it.
+#[test]
+fn the_api_ends_at_once_even_with_a_half_sent_request_open() {
+    let mut run = Run::start(XML, |_| {});
+    let addr = run.addr();
+    let mut half = connect(addr);
+    write!(half, "GET /api/health HTTP/1.1\r\nHost: {addr}\r\nX-A").unwrap();
+    let mut body = connect(addr);
+    write!(
+        body,
+        "POST /api/stop HTTP/1.1\r\nHost: {addr}\r\nContent-Length: 5\r\n\r\n"
+    )
+    .unwrap();
+    let ws = Ws::connect(addr);
+    std::thread::sleep(Duration::from_millis(200));
+    let started = std::time::Instant::now();
+    drop(run.server.take());
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_secs(3),
+        "the API took {took:?} to end"
+    );
+    drop((half, body, ws));
+}
