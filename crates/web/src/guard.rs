@@ -166,8 +166,21 @@ pub(crate) async fn origin(State(s): State<Arc<Shared>>, req: Request, next: Nex
 async fn check_origin(req: Request, next: Next, host: &Authority) -> Response {
     let forbidden =
         |message: &str, help: &str| error(StatusCode::FORBIDDEN, "forbidden", message, Some(help));
-    let checked = req.uri().path().starts_with("/api/")
-        || !matches!(*req.method(), Method::GET | Method::HEAD);
+    let api = req.uri().path().starts_with("/api/");
+    // A cross-site request that carries no Origin (an `<img>` or `<script>` of a foreign page
+    // pointing at /api/…) says so in Sec-Fetch-Site: it is not served either.
+    let cross_site = req
+        .headers()
+        .get("sec-fetch-site")
+        .is_some_and(|v| v.as_bytes().eq_ignore_ascii_case(b"cross-site"));
+    if api && cross_site {
+        return forbidden(
+            "requests from other web pages are refused: this one is cross-site (Sec-Fetch-Site)",
+            "use the dashboard this server serves, or a client that sends no Origin \
+             (curl, a script)",
+        );
+    }
+    let checked = api || !matches!(*req.method(), Method::GET | Method::HEAD);
     if let (true, Some(o)) = (checked, req.headers().get(header::ORIGIN)) {
         let o = o.to_str().unwrap_or("");
         if !own_origin(o, host) {

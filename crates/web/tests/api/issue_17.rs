@@ -684,6 +684,21 @@ fn refusals_close_the_connection_and_no_second_or_absolute_host_gets_in() {
         &format!("Host: {addr}\r\n"),
     );
     assert_eq!(r.status, 200, "{}", r.text());
+    // An <img> of a foreign page sends no Origin, but says it is cross-site.
+    let r = with_headers(
+        addr,
+        "GET",
+        "/api/health",
+        &format!("Host: {addr}\r\nSec-Fetch-Site: cross-site\r\n"),
+    );
+    assert_eq!(r.status, 403, "{}", r.text());
+    let r = with_headers(
+        addr,
+        "GET",
+        "/api/health",
+        &format!("Host: {addr}\r\nSec-Fetch-Site: same-origin\r\n"),
+    );
+    assert_eq!(r.status, 200, "{}", r.text());
 }
 
 /// Found in review: the end of the API waited for connections still answering up to 6 s and
