@@ -568,9 +568,9 @@ fn deaf(addr: SocketAddr) -> TcpStream {
     socket.into()
 }
 
-/// Whether a fresh connection is served within [`PATIENCE`].
-fn served_again(addr: SocketAddr) -> bool {
-    let deadline = std::time::Instant::now() + PATIENCE;
+/// Whether a fresh connection is served within `patience`.
+fn served_again(addr: SocketAddr, patience: Duration) -> bool {
+    let deadline = std::time::Instant::now() + patience;
     while std::time::Instant::now() < deadline {
         let mut s = connect(addr);
         let asked = write!(
@@ -599,7 +599,10 @@ fn a_client_that_reads_no_answer_is_closed_after_the_write_timeout_and_frees_its
     // Thirty pipelined copies of the page's script: far more than the two buffers hold.
     let ask = format!("GET /assets/app.js HTTP/1.1\r\nHost: {addr}\r\n\r\n").repeat(30);
     greedy.write_all(ask.as_bytes()).unwrap();
-    assert!(served_again(addr), "the deaf client kept the only place");
+    assert!(
+        served_again(addr, PATIENCE),
+        "the deaf client kept the only place"
+    );
     drop(greedy);
 }
 
