@@ -621,8 +621,10 @@ fn a_websocket_client_that_reads_nothing_is_dropped_after_the_write_timeout() {
          Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n"
     )
     .unwrap();
+    // The stream fills the buffers at its own pace (a state is about a kilobyte, 30 a second,
+    // against some 130 kB of buffers): seconds, so the patience is a minute.
     assert!(
-        served_again(addr),
+        served_again(addr, Duration::from_secs(60)),
         "the deaf WebSocket client kept the only place"
     );
     drop(greedy);
