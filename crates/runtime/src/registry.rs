@@ -1,8 +1,8 @@
 //! How behaviours are made: a registry of kinds.
 //!
 //! Every `<strategy>` is built through a [`Registry`] by its kind's key
-//! ([`BehaviourKind::key`]): `PotentialFieldsStrategy`, `JavaStrategy`, `RustStrategy:spiral`,
-//! … The built-in kinds are registered by [`Registry::builtin`]; a program adds the kinds it
+//! ([`BehaviourKind::key`](easyrobots_core::model::BehaviourKind::key)):
+//! `PotentialFieldsStrategy`, `JavaStrategy`, `RustStrategy:spiral`, … The built-in kinds are registered by [`Registry::builtin`]; a program adds the kinds it
 //! can run (the binary adds Java and scripts; a user's own program adds its Rust behaviours
 //! with [`Registry::register_native`]). A kind registered as [`Placement::Offloaded`] — all
 //! user code — is handed to the registry's [`Offloader`], which builds it and runs it off the

@@ -1,5 +1,5 @@
 //! A behaviour written in Rust, in a crate of its own: implement
-//! [`BehaviourLogic`](easyrobots::core::behaviour::BehaviourLogic), register it under a name
+//! [`BehaviourLogic`], register it under a name
 //! with [`Registry::register_native`](easyrobots::runtime::registry::Registry::register_native),
 //! and an application file names it with `<strategy xsi:type="RustStrategy" name="…">`.
 //!

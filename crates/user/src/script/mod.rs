@@ -11,7 +11,7 @@
 //! library's ways to reach files or bytecode (`dofile`, `loadfile`, `load`) are removed. An
 //! instruction hook enforces the per-tick `budget` and the Lua allocator the `memory` cap; the
 //! library functions that work inside one long C call, where the hook cannot reach (pattern
-//! matching above all), are metered or guarded by [`metered`], so that no call escapes them.
+//! matching above all), are metered or guarded (`metered.rs`), so that no call escapes them.
 
 mod metered;
 mod pattern;
