@@ -2,9 +2,10 @@
 //!
 //! Every `<strategy>` is built through a [`Registry`] by its kind's key
 //! ([`BehaviourKind::key`](easyrobots_core::model::BehaviourKind::key)):
-//! `PotentialFieldsStrategy`, `JavaStrategy`, `RustStrategy:spiral`, … The built-in kinds are registered by [`Registry::builtin`]; a program adds the kinds it
-//! can run (the binary adds Java and scripts; a user's own program adds its Rust behaviours
-//! with [`Registry::register_native`]). A kind registered as [`Placement::Offloaded`] — all
+//! `PotentialFieldsStrategy`, `JavaStrategy`, `RustStrategy:spiral`, … The built-in kinds are
+//! registered by [`Registry::builtin`]; a program adds the kinds it can run (the binary adds
+//! Java and scripts; a user's own program adds its Rust behaviours with
+//! [`Registry::register_native`]). A kind registered as [`Placement::Offloaded`] — all
 //! user code — is handed to the registry's [`Offloader`], which builds it and runs it off the
 //! control thread, with a start deadline and a per-tick deadline (`easyrobots_user::offload`),
 //! so that a slow, hung or crashing user behaviour can never stall the control loop: not while
