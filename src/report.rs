@@ -1293,6 +1293,7 @@ mod tests {
                         untracked: 7,
                         headless: 0,
                         clock_resets: 1,
+                        last_datagram: None,
                     }),
                     filter: None,
                     age: Some(Duration::from_millis(4)),

@@ -30,5 +30,6 @@ pub mod ssl;
 #[cfg(test)]
 mod proto_text;
 
-pub use net::{spawn, Delivery, LocalClock, Receiver, SourceStats};
+pub use easyrobots_runtime::driver::SourceCounts;
+pub use net::{spawn, Delivery, LocalClock, Receiver};
 pub use realtime::{Listener, RealTime};

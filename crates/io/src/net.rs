@@ -16,6 +16,7 @@
 use crate::feed::{DoraemonFeed, SslFeed};
 use crate::ssl::FieldSize;
 use easyrobots_core::model::{Endpoint, GlobalSource, Measurement, SensorHandle};
+use easyrobots_runtime::driver::SourceCounts;
 use socket2::{Domain, Protocol, SockAddr, Socket, Type};
 use std::io;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, UdpSocket};
@@ -73,29 +74,6 @@ impl Default for LocalClock {
     }
 }
 
-/// Counters of one receiver, cumulative since it started.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct SourceStats {
-    /// Datagrams read, whatever became of them.
-    pub datagrams: u64,
-    /// Datagrams the decoder refused as unreadable: truncated, garbage, oversized, a required
-    /// field missing.
-    pub malformed: u64,
-    /// Datagrams that decoded but cannot be true: NaN, huge coordinates or speeds, robot ids
-    /// above 15, a camera id above [`crate::feed::MAX_CAMERA_ID`], a capture time more than 1 s
-    /// after the send time or more than 1 s before the arrival (after mapping).
-    pub absurd: u64,
-    /// Detections (not datagrams) of objects no `<track>` names.
-    pub untracked: u64,
-    /// Robot detections without an orientation, of a robot whose heading was never seen, so
-    /// not delivered (SSL-Vision only).
-    pub headless: u64,
-    /// How often a sender's clock jumped and its offset estimate restarted (SSL-Vision only).
-    pub clock_resets: u64,
-    /// When the last datagram arrived, local time.
-    pub last_datagram: Option<Duration>,
-}
-
 /// What a receiver hands the driver for one datagram, or for a batch of refused ones.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Delivery {
@@ -107,7 +85,7 @@ pub struct Delivery {
     /// When the last datagram it accounts for arrived, local time.
     pub arrived: Duration,
     /// The receiver's counters, including this datagram.
-    pub stats: SourceStats,
+    pub stats: SourceCounts,
     /// The field size of the latest geometry packet, once one came (SSL-Vision only).
     pub field: Option<FieldSize>,
 }
@@ -123,7 +101,7 @@ pub struct Receiver {
 
 #[derive(Debug, Default, Clone, Copy)]
 struct Shared {
-    stats: SourceStats,
+    stats: SourceCounts,
     field: Option<FieldSize>,
 }
 
@@ -134,7 +112,7 @@ impl Receiver {
     }
 
     /// The counters so far.
-    pub fn stats(&self) -> SourceStats {
+    pub fn stats(&self) -> SourceCounts {
         self.shared().stats
     }
 
@@ -302,7 +280,7 @@ impl Intake {
     }
 
     /// The counters so far.
-    pub fn stats(&self) -> SourceStats {
+    pub fn stats(&self) -> SourceCounts {
         self.feed.shared().stats
     }
 

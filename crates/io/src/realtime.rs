@@ -25,7 +25,7 @@ use std::time::Duration;
 use nix::poll::{PollFd, PollFlags};
 
 use easyrobots_core::model::Application;
-use easyrobots_runtime::driver::{Bell, Inbox, Input, Plant, SourceCounts};
+use easyrobots_runtime::driver::{Bell, Inbox, Input, Plant};
 use easyrobots_runtime::{Generation, WheelSink};
 
 use crate::net::{Delivery, Intake, LocalClock};
@@ -80,7 +80,7 @@ impl Listener {
     /// counters.
     fn inputs(&mut self, d: Delivery, out: &mut Vec<Input>) {
         let generation = self.generation;
-        let counts = counts(&d);
+        let counts = d.stats;
         let size = d.field.map(|f| (f.field_length_m, f.field_width_m));
         if size.is_some() && size != self.field {
             self.field = size;
@@ -100,18 +100,6 @@ impl Listener {
             sensor: d.sensor,
             counts,
         });
-    }
-}
-
-/// A delivery's counters, as the driver keeps them.
-fn counts(d: &Delivery) -> SourceCounts {
-    SourceCounts {
-        datagrams: d.stats.datagrams,
-        malformed: d.stats.malformed,
-        absurd: d.stats.absurd,
-        untracked: d.stats.untracked,
-        headless: d.stats.headless,
-        clock_resets: d.stats.clock_resets,
     }
 }
 

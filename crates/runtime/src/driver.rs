@@ -196,23 +196,28 @@ impl std::fmt::Debug for Logic {
 }
 
 /// The counters of a network position source (a vision receiver): what it received, and what
-/// it dropped and why. Cumulative since the source started.
+/// it dropped and why. Cumulative since the source started. The one type for them: the
+/// receiver counts into it (`easyrobots_io`), and the driver keeps and reports it.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SourceCounts {
-    /// Datagrams received.
+    /// Datagrams read, whatever became of them.
     pub datagrams: u64,
-    /// Datagrams refused as not the protocol: truncated, garbage, oversized.
+    /// Datagrams refused as unreadable: truncated, garbage, oversized, a required field
+    /// missing.
     pub malformed: u64,
-    /// Datagrams that decoded but cannot be true: NaN, huge coordinates, unknown robot
-    /// numbers, capture times far from the present.
+    /// Datagrams that decoded but cannot be true: NaN, huge coordinates or speeds, unknown
+    /// robot numbers or camera ids, capture times far from the present.
     pub absurd: u64,
-    /// Detections of objects no `<track>` names.
+    /// Detections (not datagrams) of objects no `<track>` names.
     pub untracked: u64,
     /// Robot detections without a heading, of a robot whose heading was never seen: not
-    /// delivered.
+    /// delivered (SSL-Vision only).
     pub headless: u64,
-    /// Times the sender's clock was found to have jumped and its mapping was started afresh.
+    /// Times the sender's clock was found to have jumped and its mapping was started afresh
+    /// (SSL-Vision only).
     pub clock_resets: u64,
+    /// When the last datagram arrived, on the receiver's clock.
+    pub last_datagram: Option<Duration>,
 }
 
 impl SourceCounts {

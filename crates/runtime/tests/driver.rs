@@ -313,6 +313,7 @@ fn every_sensor_is_reported_once_a_second_with_its_rate_and_its_source_counters(
         untracked: 0,
         headless: 0,
         clock_resets: 0,
+        last_datagram: None,
     };
     let at = script.iter().position(|(t, _)| *t > ms(1500)).unwrap();
     script.insert(

@@ -10,12 +10,12 @@
 //!   measurement is dated by its arrival.
 
 use crate::clock::ClockMap;
-use crate::net::SourceStats;
 use crate::{doraemon, ssl};
 use easyrobots_core::geometry::Pose;
 use easyrobots_core::model::{
     EntityHandle, Measurement, SensorHandle, SslObject, Team as ModelTeam, Track,
 };
+use easyrobots_runtime::driver::SourceCounts;
 use std::collections::{BTreeMap, HashMap};
 use std::time::Duration;
 
@@ -41,7 +41,7 @@ pub const SAME_INSTANT: Duration = Duration::from_millis(8);
 ///
 /// **Heading.** `orientation` is optional on the wire. A robot detected without one keeps the
 /// last heading this feed saw for it; before any, it is not delivered and counts as
-/// [`SourceStats::headless`]: a made-up heading of 0 would turn every command the robot gets.
+/// [`SourceCounts::headless`]: a made-up heading of 0 would turn every command the robot gets.
 /// The ball's pose has heading 0.
 #[derive(Debug, Clone)]
 pub struct SslFeed {
@@ -55,7 +55,7 @@ pub struct SslFeed {
     /// Per object slot: the time and camera of the last measurement delivered.
     delivered: [Option<(Duration, u32)>; SLOTS],
     field: Option<ssl::FieldSize>,
-    stats: SourceStats,
+    stats: SourceCounts,
 }
 
 /// The ball and 16 robots per team.
@@ -96,7 +96,7 @@ impl SslFeed {
             headings: [None; SLOTS],
             delivered: [None; SLOTS],
             field: None,
-            stats: SourceStats::default(),
+            stats: SourceCounts::default(),
         }
     }
 
@@ -242,7 +242,7 @@ impl SslFeed {
     }
 
     /// The counters so far.
-    pub fn stats(&self) -> SourceStats {
+    pub fn stats(&self) -> SourceCounts {
         self.stats
     }
 
@@ -273,7 +273,7 @@ fn object(r: &ssl::Robot) -> SslObject {
 pub struct DoraemonFeed {
     sensor: SensorHandle,
     tracks: HashMap<String, EntityHandle>,
-    stats: SourceStats,
+    stats: SourceCounts,
 }
 
 impl DoraemonFeed {
@@ -285,7 +285,7 @@ impl DoraemonFeed {
                 .iter()
                 .map(|t| (t.object.clone(), t.entity))
                 .collect(),
-            stats: SourceStats::default(),
+            stats: SourceCounts::default(),
         }
     }
 
@@ -321,7 +321,7 @@ impl DoraemonFeed {
     }
 
     /// The counters so far.
-    pub fn stats(&self) -> SourceStats {
+    pub fn stats(&self) -> SourceCounts {
         self.stats
     }
 }

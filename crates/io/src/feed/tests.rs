@@ -322,11 +322,11 @@ fn doraemon_measurements_are_dated_by_arrival() {
     let got = f.datagram(text.as_bytes(), ms(42));
     same(&got, &[m(R0, 1.5, -0.25, 0.5, ms(42))]);
     // `other` is found and untracked; `ball` and `lost2` are lost: nothing.
-    let want = SourceStats {
+    let want = SourceCounts {
         datagrams: 1,
         untracked: 1,
         last_datagram: Some(ms(42)),
-        ..SourceStats::default()
+        ..SourceCounts::default()
     };
     assert_eq!(f.stats(), want);
 }

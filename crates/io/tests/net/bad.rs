@@ -3,7 +3,7 @@
 
 use crate::wire::{robot, Frame, Msg};
 use crate::*;
-use easyrobots_io::SourceStats;
+use easyrobots_io::SourceCounts;
 
 /// Blue 0 at `x_mm`, camera 0, on a sender clock 1000 s ahead of `now`.
 fn frame(now: Duration, x_mm: f32) -> Frame {
@@ -64,7 +64,7 @@ fn ssl_garbage_interleaved_with_valid_frames_is_counted_and_blocks_nothing() {
         }
     };
     assert_eq!(got_x, want_x);
-    let want = SourceStats {
+    let want = SourceCounts {
         datagrams: n,
         // 0xff…, the truncated frame, the empty datagram, field 0, wire type 7, the HTTP line.
         malformed: 6,
@@ -129,13 +129,13 @@ fn doraemon_garbage_interleaved_with_valid_frames_is_counted_and_blocks_nothing(
         }
     };
     assert_eq!(got_x, [0.1, 0.2, 0.3]);
-    let want = SourceStats {
+    let want = SourceCounts {
         datagrams: n,
         malformed: 4,
         absurd: 2,
         untracked: 1,
         last_datagram: Some(last.arrived),
-        ..SourceStats::default()
+        ..SourceCounts::default()
     };
     assert_eq!(last.stats, want);
 }
