@@ -13,7 +13,6 @@ use std::sync::OnceLock;
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use easyrobots_core::text;
 
-use crate::report;
 use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -916,13 +915,13 @@ fn fit(text: &str, max_px: i32, em: f32) -> String {
     let (mut lo, mut hi) = (1usize, text.chars().count() - 1);
     while lo < hi {
         let mid = (lo + hi).div_ceil(2);
-        if measure(&report::shorten(text, mid), em).0 <= max_px {
+        if measure(&easyrobots_core::text::shorten(text, mid), em).0 <= max_px {
             lo = mid;
         } else {
             hi = mid - 1;
         }
     }
-    report::shorten(text, lo).into_owned()
+    easyrobots_core::text::shorten(text, lo).into_owned()
 }
 
 /// Whether the plot shows its robots as a density map.

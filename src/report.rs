@@ -29,23 +29,8 @@ const ID_WIDTH_MAX: usize = 24;
 /// output; JSON has them whole.
 pub const ID_MAX: usize = 48;
 
-/// `text` in at most `max` characters: when longer, its start and its end around an ellipsis,
-/// the end a third of what is kept, because ids often differ only there (`robot-12`,
-/// `robot-13`). The one shortener of the terminal output and the plot's labels.
-pub fn shorten(text: &str, max: usize) -> Cow<'_, str> {
-    let n = text.chars().count();
-    if n <= max {
-        return Cow::Borrowed(text);
-    }
-    let keep = max.max(1) - 1;
-    let tail = keep / 3;
-    let head_end = text.char_indices().nth(keep - tail).map_or(0, |(i, _)| i);
-    let tail_start = text
-        .char_indices()
-        .nth(n - tail)
-        .map_or(text.len(), |(i, _)| i);
-    Cow::Owned(format!("{}…{}", &text[..head_end], &text[tail_start..]))
-}
+/// The one shortener of the terminal output and the plot's labels.
+pub use easyrobots_core::text::shorten;
 
 /// `text` cut to at most `max` characters at its end, with an ellipsis: for a line or a
 /// message whose start says what it is about.

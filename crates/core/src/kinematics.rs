@@ -14,7 +14,6 @@ use nalgebra::DMatrix;
 use smallvec::SmallVec;
 
 use crate::geometry::{wrap_angle, Twist};
-use crate::model::Limits;
 
 /// Wheel speeds in rad/s, one per wheel in declaration order (inline up to four).
 pub type WheelSpeeds = SmallVec<[f64; 4]>;
@@ -184,6 +183,15 @@ impl Differential {
         let (l, rt) = (speeds[0], speeds[1]);
         Twist::new(r * (l + rt) / 2.0, 0.0, r * (rt - l) / (2.0 * big_r))
     }
+}
+
+/// Speed limits (SPEC §4). `None` means no limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Limits {
+    /// Largest |vx|, |vy|, |ω| in the robot's body frame (m/s, m/s, rad/s).
+    pub max_speed: Option<Twist>,
+    /// Largest wheel rim speed |φ̇|·r, m/s (`maxwheelrotation`; absent or 0 means no limit).
+    pub max_wheel_rim_m_s: Option<f64>,
 }
 
 /// How a robot turns a twist into motion.

@@ -315,14 +315,8 @@ pub struct Robot {
     pub physical: Option<PhysicalRobot>,
 }
 
-/// Speed limits (SPEC §4). `None` means no limit.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Limits {
-    /// Largest |vx|, |vy|, |ω| in the robot's body frame (m/s, m/s, rad/s).
-    pub max_speed: Option<Twist>,
-    /// Largest wheel rim speed |φ̇|·r, m/s (`maxwheelrotation`; absent or 0 means no limit).
-    pub max_wheel_rim_m_s: Option<f64>,
-}
+/// Speed limits: the kinematics' own type, which applies them ([`Drive::command`]).
+pub use crate::kinematics::Limits;
 
 /// A 48-bit Bluetooth MAC address.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

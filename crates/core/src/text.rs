@@ -253,6 +253,24 @@ pub fn short(x: f64) -> String {
     }
 }
 
+/// `text` in at most `max` characters: when longer, its start and its end around an ellipsis,
+/// the end a third of what is kept, because ids often differ only there (`robot-12`,
+/// `robot-13`). The one shortener of the binary's terminal output and its plots' labels.
+pub fn shorten(text: &str, max: usize) -> std::borrow::Cow<'_, str> {
+    let n = text.chars().count();
+    if n <= max {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let keep = max.max(1) - 1;
+    let tail = keep / 3;
+    let head_end = text.char_indices().nth(keep - tail).map_or(0, |(i, _)| i);
+    let tail_start = text
+        .char_indices()
+        .nth(n - tail)
+        .map_or(text.len(), |(i, _)| i);
+    std::borrow::Cow::Owned(format!("{}…{}", &text[..head_end], &text[tail_start..]))
+}
+
 /// `x` with at most `decimals` decimals, trailing zeros dropped, and anything that rounds to
 /// zero printed as `0`: for wheel speeds and poses, where `0.000001` is noise.
 pub fn fixed(x: f64, decimals: usize) -> String {
