@@ -496,7 +496,9 @@ pub fn parse_str(text: &str, origin: &Origin) -> Result<Loaded, LoadError> {
                         "close it with `</{name}>` (or end its start tag with `/>`); the file may have been cut short"
                     ));
                 }
-            } else if let Some((open, name)) = unclosed_start_tag(text, &e.message, e.offset) {
+            } else if let Some((open, name)) =
+                unclosed_start_tag(text, e.expected_close.as_deref(), e.offset)
+            {
                 d.related
                     .push((open, format!("<{name}> opened here is never closed")));
                 d.help = Some(format!(
@@ -533,7 +535,7 @@ fn parse_tolerating_undeclared_xsi(text: &str) -> Result<(raw::Element, bool), r
         Ok(root) => return Ok((root, false)),
         Err(e) => e,
     };
-    if !first.message.contains("unknown namespace prefix 'xsi'") {
+    if first.unknown_prefix.as_deref() != Some("xsi") {
         return Err(first);
     }
     let Some(at) = root_name_end(text) else {
@@ -550,15 +552,15 @@ fn parse_tolerating_undeclared_xsi(text: &str) -> Result<(raw::Element, bool), r
     }
 }
 
-/// For a mismatched closing tag ("expected 'NAME' tag, …"), the most recent `<NAME` start tag
+/// For a mismatched closing tag where `</NAME>` was expected, the most recent `<NAME` start tag
 /// before `offset` that is neither self-closed nor closed later: where the unclosed element
 /// began.
 fn unclosed_start_tag(
     text: &str,
-    message: &str,
+    expected: Option<&str>,
     offset: usize,
 ) -> Option<(std::ops::Range<usize>, String)> {
-    let name = message.strip_prefix("expected '")?.split('\'').next()?;
+    let name = expected?;
     let before = text.get(..offset)?;
     let open = format!("<{name}");
     let close = format!("</{name}");

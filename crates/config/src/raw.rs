@@ -94,6 +94,11 @@ pub(crate) struct SyntaxError {
     pub no_root: bool,
     /// `offset` is a `--` inside a comment.
     pub comment_dash: bool,
+    /// The namespace prefix that was used without being declared, if that is the problem.
+    pub unknown_prefix: Option<String>,
+    /// The element whose closing tag was expected where another one stood, if that is the
+    /// problem.
+    pub expected_close: Option<String>,
 }
 
 /// Parses XML text into the raw tree of its root element.
@@ -111,6 +116,8 @@ pub(crate) fn parse_xml(text: &str) -> Result<Element, SyntaxError> {
             at_end: false,
             no_root: false,
             comment_dash: false,
+            unknown_prefix: None,
+            expected_close: None,
         }),
         Err(e) => Err(syntax_error(text, &e)),
     }
@@ -144,6 +151,14 @@ fn syntax_error(text: &str, e: &roxmltree::Error) -> SyntaxError {
             roxmltree::Error::UnclosedRootNode | roxmltree::Error::UnexpectedEndOfStream
         ),
         no_root: matches!(e, roxmltree::Error::NoRootNode),
+        unknown_prefix: match e {
+            roxmltree::Error::UnknownNamespace(prefix, _) => Some(prefix.clone()),
+            _ => None,
+        },
+        expected_close: match e {
+            roxmltree::Error::UnexpectedCloseTag(expected, _, _) => Some(expected.clone()),
+            _ => None,
+        },
     }
 }
 
