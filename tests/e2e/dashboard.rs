@@ -1378,11 +1378,14 @@ fn serve_run(file: &Path) -> (Reaped, String) {
 
 #[test]
 fn a_controller_link_coming_up_and_going_down_shows_in_its_panel_and_is_notified() {
-    // A port with nothing on it yet: the NXT link is refused until the test listens there.
-    let port = TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .unwrap()
-        .port();
+    // A port with nothing on it yet: the NXT link is refused until the test listens there. The
+    // socket holds the port meanwhile (bound, not listening, so connections are refused): a
+    // port let go and bound again later could be taken in between by another test's
+    // connection (it was, once in the full suite).
+    let held = socket2::Socket::new(socket2::Domain::IPV4, socket2::Type::STREAM, None).unwrap();
+    held.bind(&std::net::SocketAddr::from(([127, 0, 0, 1], 0)).into())
+        .unwrap();
+    let port = held.local_addr().unwrap().as_socket().unwrap().port();
     let dir = TempDir::new("nxt");
     let file = dir.file(
         "nxt.xml",
@@ -1407,7 +1410,8 @@ fn a_controller_link_coming_up_and_going_down_shows_in_its_panel_and_is_notified
     );
 
     // The server comes up: the link connects and the page says so.
-    let server = TcpListener::bind(("127.0.0.1", port)).expect("the port is free again");
+    held.listen(8).expect("listens on the port it held");
+    let server: TcpListener = held.into();
     // A stand-in for the bridge: it answers the client's hello with its own (the protocol's
     // first bytes both ways) and then holds the connection until dropped.
     let accepted = std::thread::spawn(move || {
