@@ -65,19 +65,9 @@ impl Diagnostic {
         message: impl Into<String>,
         label: impl Into<String>,
     ) -> Diagnostic {
-        let span = clamp_span(source, span);
-        let (line, column) = line_column(source, span.start);
-        Diagnostic {
-            severity,
-            message: message.into(),
-            file: file.to_owned(),
-            line,
-            column,
-            span,
-            label: label.into(),
-            help: None,
-            related: Vec::new(),
-        }
+        let mut d = Diagnostic::unlocated(severity, file, source, span, message, label);
+        (d.line, d.column) = line_column(source, d.span.start);
+        d
     }
 
     /// Renders it as compiler-style text, `color` choosing ANSI colours or plain text.

@@ -541,7 +541,7 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
                 if s >= src.len() {
                     break;
                 }
-                out.push(lua, &src[s..=s])?;
+                out.push(&src[s..=s])?;
                 s += 1;
                 if anchor {
                     break;
@@ -576,11 +576,11 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
         settled.map_err(|e| guard.pattern_error(lua, e))?;
         match value {
             None => {}
-            Some(Value::Nil | Value::Boolean(false)) => out.push(lua, &src[s..e])?,
+            Some(Value::Nil | Value::Boolean(false)) => out.push(&src[s..e])?,
             Some(v @ (Value::String(_) | Value::Integer(_) | Value::Number(_))) => {
                 changed = true;
                 if let Some(t) = lua.coerce_string(v)? {
-                    out.push(lua, &t.as_bytes())?;
+                    out.push(&t.as_bytes())?;
                 }
             }
             Some(v) => {
@@ -600,7 +600,7 @@ fn gsub(lua: &Lua, guard: &Guard, args: MultiValue) -> mlua::Result<MultiValue> 
         }
     }
     let result = if changed {
-        out.push(lua, &src[s..])?;
+        out.push(&src[s..])?;
         lua.create_string(&out.bytes)?
     } else {
         original.clone()
@@ -620,9 +620,8 @@ struct Output {
 }
 
 impl Output {
-    fn push(&mut self, lua: &Lua, more: &[u8]) -> mlua::Result<()> {
+    fn push(&mut self, more: &[u8]) -> mlua::Result<()> {
         if self.bytes.len().saturating_add(more.len()) > self.cap {
-            let _ = lua;
             return Err(mlua::Error::MemoryError(
                 "not enough memory (gsub's result would pass the script's `memory` cap)".into(),
             ));
@@ -656,7 +655,7 @@ fn add_text(
             .iter()
             .position(|&c| c == b'%')
             .unwrap_or(text.len() - i);
-        out.push(lua, &text[i..i + run])?;
+        out.push(&text[i..i + run])?;
         i += run;
         if i >= text.len() {
             break;
@@ -664,11 +663,11 @@ fn add_text(
         let d = text.get(i + 1).copied().unwrap_or(0);
         i += 2;
         match d {
-            b'%' => out.push(lua, b"%")?,
-            b'0' => out.push(lua, &src[whole.0..whole.1])?,
+            b'%' => out.push(b"%")?,
+            b'0' => out.push(&src[whole.0..whole.1])?,
             b'1'..=b'9' => match m.capture(usize::from(d - b'1'), whole) {
-                Ok(Capture::Text { start, len }) => out.push(lua, &src[start..start + len])?,
-                Ok(Capture::Position(p)) => out.push(lua, (p + 1).to_string().as_bytes())?,
+                Ok(Capture::Text { start, len }) => out.push(&src[start..start + len])?,
+                Ok(Capture::Position(p)) => out.push((p + 1).to_string().as_bytes())?,
                 Err(pattern::Error::Pattern(msg)) => return Err(located(lua, msg)),
                 Err(pattern::Error::Stopped) => unreachable!("reading a capture runs no match"),
             },
